@@ -1,0 +1,107 @@
+cmake_minimum_required(VERSION 3.16)
+# C is enabled because PCL's VTK config needs it.
+project(lvicalib VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_C_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+endif()
+
+# -march=native stays off (STYLE.md section 5): mixed with Debian's PCL it
+# breaks Eigen alignment.
+add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(Ceres 2.1 REQUIRED)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
+find_package(PCL 1.13 REQUIRED COMPONENTS common io)
+find_package(yaml-cpp REQUIRED)
+find_package(GTest REQUIRED)
+find_package(benchmark QUIET)
+find_package(Threads REQUIRED)
+
+# glog and gflags: Debian ships CMake configs for both; fall back to the bare
+# libraries if a config is missing.
+find_package(glog QUIET)
+if(NOT TARGET glog::glog)
+  find_library(GLOG_LIBRARY glog REQUIRED)
+  add_library(glog::glog UNKNOWN IMPORTED)
+  set_target_properties(glog::glog PROPERTIES IMPORTED_LOCATION ${GLOG_LIBRARY})
+endif()
+find_library(GFLAGS_LIBRARY gflags REQUIRED)
+
+# ROS1 bag storage without a ROS runtime. Debian's rosbag_storage CMake config
+# pulls in ROS 2 ament files and fails, so the libraries are linked directly;
+# Debian's rosbag/bag.h includes the ROS 2 pluginlib headers, hence the extra
+# include directories.
+set(LVICALIB_ROS_LIBS rosbag_storage roscpp_serialization rostime cpp_common console_bridge)
+set(LVICALIB_ROS_LIBRARIES "")
+foreach(lib ${LVICALIB_ROS_LIBS})
+  find_library(LVICALIB_ROS_${lib} ${lib} REQUIRED)
+  list(APPEND LVICALIB_ROS_LIBRARIES ${LVICALIB_ROS_${lib}})
+endforeach()
+add_library(lvicalib_ros INTERFACE)
+target_link_libraries(lvicalib_ros INTERFACE ${LVICALIB_ROS_LIBRARIES})
+target_include_directories(lvicalib_ros SYSTEM INTERFACE
+  /usr/include/pluginlib /usr/include/class_loader /usr/include/rcpputils
+  /usr/include/rcutils /usr/include/ament_index_cpp)
+
+# ---------------------------------------------------------------- libraries
+# lvicalib_core: Eigen + glog only (geometry, time, data model, status).
+add_library(lvicalib_core
+  src/core/pose_trajectory.cc
+  src/core/progress.cc)
+target_include_directories(lvicalib_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(lvicalib_core PUBLIC Eigen3::Eigen glog::glog)
+
+# lvicalib_config: Kalibr-style and rig YAML files (yaml-cpp kept private).
+add_library(lvicalib_config
+  src/config/yaml_fields.cc
+  src/config/camchain.cc
+  src/config/imu_config.cc
+  src/config/target_config.cc
+  src/config/rig_config.cc)
+target_link_libraries(lvicalib_config PUBLIC lvicalib_core PRIVATE yaml-cpp)
+
+# lvicalib_io: ROS1 bags, folders, PointCloud2 and image decoding.
+add_library(lvicalib_io
+  src/io/pointcloud_decoder.cc
+  src/io/pointcloud_encoder.cc
+  src/io/image_decode.cc
+  src/io/bag_reader.cc
+  src/io/bag_writer.cc
+  src/io/folder_reader.cc
+  src/io/pcd_reader.cc
+  src/io/recording_summary.cc
+  src/io/stream_common.cc)
+target_link_libraries(lvicalib_io
+  PUBLIC lvicalib_core
+  PRIVATE lvicalib_ros ${OpenCV_LIBS} ${PCL_LIBRARIES} Threads::Threads)
+target_include_directories(lvicalib_io SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+
+# lvicalib_cli: the subcommands (flags live here only).
+add_library(lvicalib_cli
+  src/cli/commands.cc
+  src/cli/info_command.cc)
+target_link_libraries(lvicalib_cli PUBLIC lvicalib_io lvicalib_config ${GFLAGS_LIBRARY})
+
+add_executable(lvicalib src/cli/main.cc)
+target_link_libraries(lvicalib PRIVATE lvicalib_cli ${GFLAGS_LIBRARY})
+
+# -------------------------------------------------------------------- tests
+include(CTest)
+if(BUILD_TESTING)
+  add_subdirectory(tests)
+endif()
+if(benchmark_FOUND)
+  add_subdirectory(benchmarks)
+endif()

@@ -1,0 +1,50 @@
+// The project's own rig YAML: LiDAR topic and per-point time convention,
+// local gravity, extrinsic priors with sigmas, solver options, and optional
+// paths of the Kalibr files (relative to the rig file). Every key is checked;
+// unknown keys are errors (a typo must not silently drop a prior). See
+// configs/rig.example.yaml for every key with its unit.
+#pragma once
+
+#include <optional>
+#include <string>
+
+#include "lvicalib/io/pointcloud_decoder.h"
+#include "lvicalib/lie.h"
+#include "lvicalib/status.h"
+
+namespace lvicalib {
+
+/// A prior on an extrinsic T_I_X: mean and 1-sigma per tangent direction
+/// [rotation (rad, right perturbation); translation (m)].
+struct ExtrinsicPrior {
+  Pose T_I_X;
+  Vec6 sigma = Vec6::Constant(1.0);
+};
+
+struct SolverConfig {
+  int max_iterations = 50;
+  int threads = 0;  ///< 0: all cores
+  std::string linear_solver = "sparse_normal_cholesky";  ///< or "sparse_schur"
+  std::string loss = "huber";                            ///< "huber", "cauchy" or "none"
+  double loss_scale_px = 1.0;                            ///< robust-loss scale for pixels
+};
+
+struct RigConfig {
+  std::string path;
+  // Kalibr files, resolved against the rig file's folder; empty if not given.
+  std::string camchain_path, imu_path, target_path;
+  // LiDAR.
+  std::string lidar_topic;
+  TimeFieldSpec lidar_time;  ///< auto when not configured
+  double lidar_min_range_m = 0.5;
+  double lidar_max_range_m = 150.0;
+  /// Local gravity magnitude, m/s^2 (9.78 .. 9.83 on Earth).
+  double gravity_m_s2 = 9.81;
+  std::optional<ExtrinsicPrior> prior_T_I_L, prior_T_I_C;
+  SolverConfig solver;
+};
+
+/// Loads and validates a rig YAML.
+StatusOr<RigConfig> LoadRigConfig(const std::string& path);
+
+}  // namespace lvicalib

@@ -1,0 +1,34 @@
+// Decoding of recorded camera messages (sensor_msgs/Image and
+// sensor_msgs/CompressedImage payloads) into lvicalib::Image.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "lvicalib/sensor_data.h"
+#include "lvicalib/status.h"
+
+namespace lvicalib {
+
+enum class ImageColor {
+  kGray,    ///< 1 channel, what the board detector wants
+  kNative,  ///< mono stays 1 channel; colour and bayer become 3-channel BGR
+};
+
+/// Raw encodings accepted for sensor_msgs/Image.
+const std::vector<std::string>& SupportedImageEncodings();
+
+/// Decodes a message. Raw images: mono8, mono16, bgr8, rgb8, bgra8, rgba8,
+/// bayer_{rggb,bggr,gbrg,grbg}{8,16}, 8UC1, 8UC3, 16UC1 (is_bigendian and
+/// step honoured). Compressed: png and jpeg (the `format` field as
+/// image_transport writes it, e.g. "jpeg" or "bgr8; jpeg compressed bgr8").
+/// Errors name the topic, the stamp and what was wrong (empty data, size
+/// mismatch, unknown encoding, undecodable payload).
+Status DecodeImage(const ImageMessage& msg, ImageColor color, Image* out);
+
+/// Encodes an 8/16-bit gray or BGR image as PNG (used by writers and tests).
+StatusOr<std::vector<uint8_t>> EncodePng(const Image& image);
+/// Encodes an 8-bit image as JPEG with the given quality (1..100).
+StatusOr<std::vector<uint8_t>> EncodeJpeg(const Image& image, int quality);
+
+}  // namespace lvicalib

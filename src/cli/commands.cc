@@ -1,0 +1,132 @@
+#include "commands.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstring>
+#include <iostream>
+
+#include <gflags/gflags.h>
+
+#include "lvicalib/logging.h"
+#include "lvicalib/progress.h"
+
+DEFINE_bool(quiet, false, "No progress output (progress is also off when stderr is not a TTY).");
+
+namespace lvicalib::cli {
+
+int RunInfo();
+
+const std::vector<Command>& Commands() {
+  static const std::vector<Command> kCommands = {
+      {"info",
+       "Summarise a recording for calibration: rates, gaps, stamps, time fields, warnings.",
+       "--bag FILE|DIR [--cam camchain.yaml] [--imu imu.yaml] [--lidar-topic T] [--rig rig.yaml] "
+       "[--lidar-time-field name:unit:base]",
+       "info_command.cc",
+       &RunInfo},
+  };
+  return kCommands;
+}
+
+namespace {
+
+constexpr const char* kCommonFlagFile = "commands.cc";
+
+bool EndsWith(const std::string& s, const std::string& suffix) {
+  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
+void PrintTopHelp() {
+  std::cout << "lvicalib: joint extrinsic calibration of a LiDAR, an IMU and a camera.\n\n"
+               "Usage: lvicalib <command> [flags]\n\nCommands:\n";
+  for (const auto& c : Commands()) {
+    std::printf("  %-12s %s\n", c.name, c.summary);
+  }
+  std::cout << "\nRun 'lvicalib <command> --help' for a command's flags.\n";
+}
+
+void PrintFlags(const std::string& file) {
+  std::vector<gflags::CommandLineFlagInfo> flags;
+  gflags::GetAllFlags(&flags);
+  for (const auto& f : flags) {
+    if (!EndsWith(f.filename, file)) continue;
+    std::string def = f.type == "string" ? "\"" + f.default_value + "\"" : f.default_value;
+    std::string name = f.name;
+    std::replace(name.begin(), name.end(), '_', '-');
+    std::printf("  --%-22s %s (default: %s)\n", name.c_str(), f.description.c_str(), def.c_str());
+  }
+}
+
+void PrintCommandHelp(const Command& c) {
+  std::cout << "Usage: lvicalib " << c.name << " " << c.usage << "\n\n" << c.summary << "\n\nFlags:\n";
+  PrintFlags(c.flag_file);
+  PrintFlags(kCommonFlagFile);
+  std::cout << "  --v N / --logtostderr etc.: glog's flags\n";
+}
+
+/// Flags set on the command line that belong to another command.
+bool CheckFlagOwnership(const Command& c) {
+  std::vector<gflags::CommandLineFlagInfo> flags;
+  gflags::GetAllFlags(&flags);
+  bool ok = true;
+  for (const auto& f : flags) {
+    if (f.is_default || EndsWith(f.filename, c.flag_file) || EndsWith(f.filename, kCommonFlagFile) ||
+        f.filename.find("src/cli/") == std::string::npos) {
+      continue;  // glog/gflags' own flags are fine anywhere
+    }
+    std::cerr << "lvicalib " << c.name << ": --" << f.name << " is not a flag of '" << c.name
+              << "' (see 'lvicalib " << c.name << " --help')\n";
+    ok = false;
+  }
+  return ok;
+}
+
+}  // namespace
+
+int Main(int argc, char** argv) {
+  if (argc < 2 || !std::strcmp(argv[1], "--help") || !std::strcmp(argv[1], "-h") ||
+      !std::strcmp(argv[1], "help")) {
+    PrintTopHelp();
+    return argc < 2 ? 1 : 0;
+  }
+  const Command* command = nullptr;
+  for (const auto& c : Commands()) {
+    if (argv[1] == std::string(c.name)) command = &c;
+  }
+  if (command == nullptr) {
+    std::cerr << "lvicalib: unknown command '" << argv[1] << "'\n\n";
+    PrintTopHelp();
+    return 1;
+  }
+  for (int i = 2; i < argc; ++i) {
+    if (!std::strcmp(argv[i], "--help") || !std::strcmp(argv[i], "-h") ||
+        !std::strcmp(argv[i], "-help")) {
+      PrintCommandHelp(*command);
+      return 0;
+    }
+  }
+  // Shift so gflags sees "lvicalib <flags...>".
+  std::string program = std::string("lvicalib ") + command->name;
+  std::vector<char*> args;
+  args.push_back(program.data());
+  for (int i = 2; i < argc; ++i) args.push_back(argv[i]);
+  int n = static_cast<int>(args.size());
+  char** a = args.data();
+  gflags::SetUsageMessage(std::string("lvicalib ") + command->name + " " + command->usage);
+  FLAGS_logtostderr = true;
+  FLAGS_colorlogtostderr = isatty(STDERR_FILENO) == 1;
+  gflags::ParseCommandLineFlags(&n, &a, /*remove_flags=*/true);
+  if (n > 1) {
+    std::cerr << "lvicalib " << command->name << ": unexpected argument '" << a[1]
+              << "' (flags take the form --name=value or --name value)\n";
+    return 1;
+  }
+  if (!CheckFlagOwnership(*command)) return 1;
+  google::InitGoogleLogging("lvicalib");
+  google::InstallFailureSignalHandler();
+  Progress::SetQuiet(FLAGS_quiet);
+  return command->run();
+}
+
+}  // namespace lvicalib::cli

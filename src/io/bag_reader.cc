@@ -1,0 +1,286 @@
+// ROS1 bag input through Debian's librosbag-storage (no ROS runtime).
+#include <sys/stat.h>
+
+#include <map>
+#include <optional>
+
+#include <rosbag/bag.h>
+#include <rosbag/exceptions.h>
+#include <rosbag/view.h>
+#include <sensor_msgs/CompressedImage.h>
+#include <sensor_msgs/Image.h>
+#include <sensor_msgs/Imu.h>
+#include <sensor_msgs/PointCloud2.h>
+
+#include "lvicalib/io/sensor_source.h"
+#include "lvicalib/time.h"
+#include "lvicalib/logging.h"
+#include "stream_common.h"
+
+namespace lvicalib {
+namespace {
+
+int64_t StampNs(const ros::Time& t) {
+  return static_cast<int64_t>(t.sec) * kNsPerSecond + static_cast<int64_t>(t.nsec);
+}
+
+CloudLayout LayoutOf(const sensor_msgs::PointCloud2& msg) {
+  CloudLayout layout;
+  layout.width = msg.width;
+  layout.height = msg.height;
+  layout.point_step = msg.point_step;
+  layout.row_step = msg.row_step;
+  layout.is_bigendian = msg.is_bigendian;
+  layout.fields.reserve(msg.fields.size());
+  for (const auto& f : msg.fields) {
+    layout.fields.push_back(PointFieldDesc{f.name, f.offset, f.datatype, f.count});
+  }
+  return layout;
+}
+
+class BagSource final : public SensorSource {
+ public:
+  BagSource(std::string path, std::unique_ptr<rosbag::Bag> bag, std::vector<TopicInfo> topics)
+      : path_(std::move(path)), bag_(std::move(bag)), topics_(std::move(topics)) {}
+
+  const std::string& path() const override { return path_; }
+  std::vector<TopicInfo> Topics() const override { return topics_; }
+
+  Status Read(const StreamRequest& request,
+              const StreamHandlers& handlers,
+              StreamReport* report) override;
+
+ private:
+  std::string TypeOf(const std::string& topic) const {
+    for (const auto& t : topics_) {
+      if (t.name == topic) {
+        return t.type;
+      }
+    }
+    return "";
+  }
+  int64_t CountOf(const std::string& topic) const {
+    for (const auto& t : topics_) {
+      if (t.name == topic) {
+        return t.message_count;
+      }
+    }
+    return 0;
+  }
+
+  std::string path_;
+  std::unique_ptr<rosbag::Bag> bag_;
+  std::vector<TopicInfo> topics_;
+};
+
+Status BagSource::Read(const StreamRequest& request,
+                       const StreamHandlers& handlers,
+                       StreamReport* report) {
+  StreamReport local_report;
+  if (report == nullptr) {
+    report = &local_report;
+  }
+  *report = StreamReport{};
+  internal::TopicGate gate(report);
+
+  enum class Kind { kImu, kCloud, kImage, kCompressed };
+  std::map<std::string, std::pair<Kind, size_t>> wanted;
+  if (!request.imu_topic.empty()) {
+    LVICALIB_RETURN_IF_ERROR(CheckTopic(topics_, path_, request.imu_topic, {kImuType}));
+    wanted[request.imu_topic] = {Kind::kImu,
+                                 gate.Add(request.imu_topic, kImuType, CountOf(request.imu_topic))};
+  }
+  if (!request.lidar_topic.empty()) {
+    LVICALIB_RETURN_IF_ERROR(CheckTopic(topics_, path_, request.lidar_topic, {kPointCloud2Type}));
+    wanted[request.lidar_topic] = {
+        Kind::kCloud,
+        gate.Add(request.lidar_topic, kPointCloud2Type, CountOf(request.lidar_topic))};
+  }
+  for (const auto& cam : request.camera_topics) {
+    LVICALIB_RETURN_IF_ERROR(
+        CheckTopic(topics_, path_, cam, {kImageType, kCompressedImageType}));
+    const std::string type = TypeOf(cam);
+    wanted[cam] = {type == kImageType ? Kind::kImage : Kind::kCompressed,
+                   gate.Add(cam, type, CountOf(cam))};
+  }
+  if (wanted.empty()) {
+    return Status::Ok();
+  }
+  std::vector<std::string> topic_list;
+  for (const auto& [name, kind] : wanted) {
+    topic_list.push_back(name);
+  }
+
+  std::optional<PointCloudDecoder> decoder;
+  try {
+    rosbag::View view(*bag_, rosbag::TopicQuery(topic_list));
+    for (const rosbag::MessageInstance& m : view) {
+      const auto it = wanted.find(m.getTopic());
+      if (it == wanted.end()) {
+        continue;
+      }
+      const auto [kind, index] = it->second;
+      switch (kind) {
+        case Kind::kImu: {
+          auto msg = m.instantiate<sensor_msgs::Imu>();
+          if (msg == nullptr) {
+            gate.Fail(index, "message could not be read as sensor_msgs/Imu");
+            break;
+          }
+          ImuSample s;
+          s.t_ns = StampNs(msg->header.stamp);
+          s.omega_I = Eigen::Vector3d(
+              msg->angular_velocity.x, msg->angular_velocity.y, msg->angular_velocity.z);
+          s.accel_I = Eigen::Vector3d(msg->linear_acceleration.x,
+                                      msg->linear_acceleration.y,
+                                      msg->linear_acceleration.z);
+          if (!s.omega_I.allFinite() || !s.accel_I.allFinite()) {
+            gate.Fail(index, "IMU sample at " + std::to_string(s.t_ns) + " ns has NaN/Inf values");
+            break;
+          }
+          if (gate.Admit(index, s.t_ns) && handlers.on_imu) {
+            handlers.on_imu(s);
+          }
+          break;
+        }
+        case Kind::kCloud: {
+          auto msg = m.instantiate<sensor_msgs::PointCloud2>();
+          if (msg == nullptr) {
+            gate.Fail(index, "message could not be read as sensor_msgs/PointCloud2");
+            break;
+          }
+          const int64_t stamp = StampNs(msg->header.stamp);
+          const CloudLayout layout = LayoutOf(*msg);
+          if (!decoder || !decoder->MatchesLayout(layout)) {
+            auto created = PointCloudDecoder::Create(layout, request.lidar_time);
+            if (!created.ok()) {
+              // A layout the decoder cannot read will not get better with
+              // the next message: stop with a structural error.
+              return Status::Error(path_ + ": topic '" + m.getTopic() + "' at stamp " +
+                                   std::to_string(stamp) + " ns: " + created.status().message() +
+                                   " [layout: " + layout.Describe() + "]");
+            }
+            if (!decoder) {
+              report->lidar_time_used = created->time_spec();
+              report->lidar_layout = layout.Describe();
+              LOG(INFO) << "'" << m.getTopic() << "': per-point time "
+                        << created->time_spec().Describe()
+                        << (request.lidar_time.IsAuto() ? " (auto-detected)" : " (configured)");
+            }
+            decoder = std::move(created).value();
+          }
+          if (!gate.Admit(index, stamp)) {
+            break;
+          }
+          LidarScan scan;
+          scan.frame_id = msg->header.frame_id;
+          const Status st = decoder->Decode(msg->data.data(),
+                                            msg->data.size(),
+                                            msg->width,
+                                            msg->height,
+                                            msg->row_step,
+                                            stamp,
+                                            &scan);
+          if (!st.ok()) {
+            --report->topics[index].delivered;
+            gate.Fail(index, "cloud at " + std::to_string(stamp) + " ns: " + st.message());
+            break;
+          }
+          if (handlers.on_scan) {
+            handlers.on_scan(std::move(scan));
+          }
+          break;
+        }
+        case Kind::kImage:
+        case Kind::kCompressed: {
+          ImageMessage out;
+          out.topic = m.getTopic();
+          if (kind == Kind::kImage) {
+            auto msg = m.instantiate<sensor_msgs::Image>();
+            if (msg == nullptr) {
+              gate.Fail(index, "message could not be read as sensor_msgs/Image");
+              break;
+            }
+            out.stamp_ns = StampNs(msg->header.stamp);
+            out.frame_id = msg->header.frame_id;
+            out.encoding = msg->encoding;
+            out.width = msg->width;
+            out.height = msg->height;
+            out.step = msg->step;
+            out.is_bigendian = msg->is_bigendian;
+            if (request.image_payloads) {
+              out.data = std::move(msg->data);
+            }
+          } else {
+            auto msg = m.instantiate<sensor_msgs::CompressedImage>();
+            if (msg == nullptr) {
+              gate.Fail(index, "message could not be read as sensor_msgs/CompressedImage");
+              break;
+            }
+            out.stamp_ns = StampNs(msg->header.stamp);
+            out.frame_id = msg->header.frame_id;
+            out.compressed = true;
+            out.encoding = msg->format;
+            if (request.image_payloads) {
+              out.data = std::move(msg->data);
+            }
+          }
+          if (gate.Admit(index, out.stamp_ns) && handlers.on_image) {
+            handlers.on_image(std::move(out));
+          }
+          break;
+        }
+      }
+    }
+  } catch (const rosbag::BagException& e) {
+    return Status::Error(path_ + ": error while reading the bag (truncated or corrupt?): " +
+                         e.what());
+  } catch (const std::exception& e) {
+    return Status::Error(path_ + ": error while reading the bag: " + e.what());
+  }
+  return Status::Ok();
+}
+
+}  // namespace
+
+StatusOr<std::unique_ptr<SensorSource>> OpenBag(const std::string& path) {
+  struct stat st;
+  if (stat(path.c_str(), &st) != 0) {
+    return Status::Error(path + ": no such file");
+  }
+  if (!S_ISREG(st.st_mode)) {
+    return Status::Error(path + ": not a regular file (a ROS1 .bag is expected)");
+  }
+  auto bag = std::make_unique<rosbag::Bag>();
+  std::vector<TopicInfo> topics;
+  try {
+    bag->open(path, rosbag::bagmode::Read);
+    rosbag::View all(*bag);
+    std::map<std::string, TopicInfo> by_topic;
+    for (const rosbag::ConnectionInfo* c : all.getConnections()) {
+      TopicInfo& t = by_topic[c->topic];
+      if (!t.name.empty() && t.type != c->datatype) {
+        return Status::Error(path + ": topic '" + c->topic + "' carries two message types, " +
+                             t.type + " and " + c->datatype);
+      }
+      t.name = c->topic;
+      t.type = c->datatype;
+    }
+    for (auto& [name, info] : by_topic) {
+      rosbag::View one(*bag, rosbag::TopicQuery(name));
+      info.message_count = static_cast<int64_t>(one.size());
+      topics.push_back(info);
+    }
+  } catch (const rosbag::BagUnindexedException& e) {
+    return Status::Error(path + ": the bag has no index (truncated, or still being recorded); "
+                         "`rosbag reindex` may recover it: " + std::string(e.what()));
+  } catch (const rosbag::BagException& e) {
+    return Status::Error(path + ": not a readable ROS1 bag (" + std::string(e.what()) + ")");
+  } catch (const std::exception& e) {
+    return Status::Error(path + ": not a readable ROS1 bag (" + std::string(e.what()) + ")");
+  }
+  return std::unique_ptr<SensorSource>(
+      std::make_unique<BagSource>(path, std::move(bag), std::move(topics)));
+}
+
+}  // namespace lvicalib

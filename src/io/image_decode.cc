@@ -1,0 +1,235 @@
+#include "lvicalib/io/image_decode.h"
+
+#include <algorithm>
+#include <cstring>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+namespace lvicalib {
+namespace {
+
+struct RawEncoding {
+  const char* name;
+  int cv_type;     // element type of the recorded buffer
+  int bayer_code;  // demosaic to BGR, -1 if not bayer
+  int gray_code;   // to gray, -1 if already gray
+};
+
+// ROS bayer names give the top-left 2x2 pattern; OpenCV names the pattern by
+// the second row, second and third pixels, hence the shifted codes (the same
+// table as cv_bridge).
+const RawEncoding kRawEncodings[] = {
+    {"mono8", CV_8UC1, -1, -1},
+    {"8UC1", CV_8UC1, -1, -1},
+    {"mono16", CV_16UC1, -1, -1},
+    {"16UC1", CV_16UC1, -1, -1},
+    {"bgr8", CV_8UC3, -1, cv::COLOR_BGR2GRAY},
+    {"8UC3", CV_8UC3, -1, cv::COLOR_BGR2GRAY},
+    {"rgb8", CV_8UC3, -1, cv::COLOR_RGB2GRAY},
+    {"bgra8", CV_8UC4, -1, cv::COLOR_BGRA2GRAY},
+    {"rgba8", CV_8UC4, -1, cv::COLOR_RGBA2GRAY},
+    {"bayer_rggb8", CV_8UC1, cv::COLOR_BayerBG2BGR, cv::COLOR_BayerBG2GRAY},
+    {"bayer_bggr8", CV_8UC1, cv::COLOR_BayerRG2BGR, cv::COLOR_BayerRG2GRAY},
+    {"bayer_gbrg8", CV_8UC1, cv::COLOR_BayerGR2BGR, cv::COLOR_BayerGR2GRAY},
+    {"bayer_grbg8", CV_8UC1, cv::COLOR_BayerGB2BGR, cv::COLOR_BayerGB2GRAY},
+    {"bayer_rggb16", CV_16UC1, cv::COLOR_BayerBG2BGR, cv::COLOR_BayerBG2GRAY},
+    {"bayer_bggr16", CV_16UC1, cv::COLOR_BayerRG2BGR, cv::COLOR_BayerRG2GRAY},
+    {"bayer_gbrg16", CV_16UC1, cv::COLOR_BayerGR2BGR, cv::COLOR_BayerGR2GRAY},
+    {"bayer_grbg16", CV_16UC1, cv::COLOR_BayerGB2BGR, cv::COLOR_BayerGB2GRAY},
+};
+
+std::string Where(const ImageMessage& msg) {
+  return "image on '" + msg.topic + "' at stamp " + std::to_string(msg.stamp_ns) + " ns";
+}
+
+void ToImage(const cv::Mat& m, Image* out) {
+  CHECK(m.depth() == CV_8U || m.depth() == CV_16U) << "unexpected depth " << m.depth();
+  CHECK(m.channels() == 1 || m.channels() == 3) << "unexpected channels " << m.channels();
+  out->width = m.cols;
+  out->height = m.rows;
+  out->channels = m.channels();
+  out->bytes_per_channel = static_cast<int>(m.elemSize1());
+  const size_t row_bytes = static_cast<size_t>(m.cols) * m.elemSize();
+  out->data.resize(row_bytes * m.rows);
+  for (int r = 0; r < m.rows; ++r) {
+    std::memcpy(out->data.data() + r * row_bytes, m.ptr(r), row_bytes);
+  }
+}
+
+/// Brings a decoded 1/3/4-channel Mat to the requested colour form.
+cv::Mat Finish(const cv::Mat& m, ImageColor color, int gray_code) {
+  cv::Mat out;
+  if (color == ImageColor::kGray) {
+    if (m.channels() == 1) {
+      return m;
+    }
+    cv::cvtColor(m, out, gray_code);
+    return out;
+  }
+  if (m.channels() == 4) {
+    cv::cvtColor(m, out, gray_code == cv::COLOR_RGBA2GRAY ? cv::COLOR_RGBA2BGR : cv::COLOR_BGRA2BGR);
+    return out;
+  }
+  if (gray_code == cv::COLOR_RGB2GRAY) {
+    cv::cvtColor(m, out, cv::COLOR_RGB2BGR);
+    return out;
+  }
+  return m;
+}
+
+Status DecodeRaw(const ImageMessage& msg, ImageColor color, Image* out) {
+  const RawEncoding* enc = nullptr;
+  for (const auto& e : kRawEncodings) {
+    if (msg.encoding == e.name) {
+      enc = &e;
+    }
+  }
+  if (enc == nullptr) {
+    std::string list;
+    for (const auto& e : kRawEncodings) {
+      list += (list.empty() ? "" : ", ") + std::string(e.name);
+    }
+    return Status::Error(Where(msg) + ": unknown encoding '" + msg.encoding + "' (supported: " +
+                         list + ")");
+  }
+  if (msg.width == 0 || msg.height == 0) {
+    return Status::Error(Where(msg) + ": empty image (" + std::to_string(msg.width) + "x" +
+                         std::to_string(msg.height) + ")");
+  }
+  const size_t elem = CV_ELEM_SIZE(enc->cv_type);
+  const size_t min_step = elem * msg.width;
+  if (msg.step < min_step) {
+    return Status::Error(Where(msg) + ": step " + std::to_string(msg.step) + " is smaller than " +
+                         std::to_string(msg.width) + " x " + std::to_string(elem) + " bytes");
+  }
+  const size_t needed = static_cast<size_t>(msg.step) * msg.height;
+  if (msg.data.size() < needed) {
+    return Status::Error(Where(msg) + ": data holds " + std::to_string(msg.data.size()) +
+                         " bytes, " + std::to_string(msg.height) + " rows of step " +
+                         std::to_string(msg.step) + " need " + std::to_string(needed));
+  }
+  cv::Mat view(static_cast<int>(msg.height),
+               static_cast<int>(msg.width),
+               enc->cv_type,
+               const_cast<uint8_t*>(msg.data.data()),
+               msg.step);
+  cv::Mat m = view;
+  const bool host_big_endian = __BYTE_ORDER__ == __ORDER_BIG_ENDIAN__;
+  if (CV_MAT_DEPTH(enc->cv_type) == CV_16U && msg.is_bigendian != host_big_endian) {
+    m = view.clone();
+    for (int r = 0; r < m.rows; ++r) {
+      uint16_t* row = m.ptr<uint16_t>(r);
+      for (int c = 0; c < m.cols; ++c) {
+        row[c] = static_cast<uint16_t>((row[c] >> 8) | (row[c] << 8));
+      }
+    }
+  }
+  cv::Mat result;
+  try {
+    if (enc->bayer_code >= 0) {
+      cv::cvtColor(m, result, color == ImageColor::kGray ? enc->gray_code : enc->bayer_code);
+    } else {
+      result = Finish(m, color, enc->gray_code);
+    }
+  } catch (const cv::Exception& e) {
+    return Status::Error(Where(msg) + ": OpenCV could not convert '" + msg.encoding +
+                         "': " + e.what());
+  }
+  ToImage(result, out);
+  return Status::Ok();
+}
+
+Status DecodeCompressed(const ImageMessage& msg, ImageColor color, Image* out) {
+  std::string fmt = msg.encoding;
+  std::transform(fmt.begin(), fmt.end(), fmt.begin(), ::tolower);
+  if (fmt.find("png") == std::string::npos && fmt.find("jpeg") == std::string::npos &&
+      fmt.find("jpg") == std::string::npos) {
+    return Status::Error(Where(msg) + ": compressed format '" + msg.encoding +
+                         "' is not supported (png or jpeg)");
+  }
+  if (msg.data.empty()) {
+    return Status::Error(Where(msg) + ": empty compressed payload");
+  }
+  cv::Mat decoded;
+  try {
+    const cv::Mat buf(1, static_cast<int>(msg.data.size()), CV_8UC1,
+                      const_cast<uint8_t*>(msg.data.data()));
+    decoded = cv::imdecode(buf, cv::IMREAD_UNCHANGED | cv::IMREAD_ANYDEPTH);
+  } catch (const cv::Exception& e) {
+    return Status::Error(Where(msg) + ": " + e.what());
+  }
+  if (decoded.empty()) {
+    return Status::Error(Where(msg) + ": the " + msg.encoding + " payload of " +
+                         std::to_string(msg.data.size()) + " bytes could not be decoded");
+  }
+  cv::Mat result;
+  if (decoded.channels() == 1) {
+    result = decoded;
+  } else if (color == ImageColor::kGray) {
+    cv::cvtColor(decoded, result,
+                 decoded.channels() == 4 ? cv::COLOR_BGRA2GRAY : cv::COLOR_BGR2GRAY);
+  } else if (decoded.channels() == 4) {
+    cv::cvtColor(decoded, result, cv::COLOR_BGRA2BGR);
+  } else {
+    result = decoded;
+  }
+  ToImage(result, out);
+  return Status::Ok();
+}
+
+cv::Mat AsMat(const Image& image) {
+  const int depth = image.bytes_per_channel == 2 ? CV_16U : CV_8U;
+  return cv::Mat(image.height, image.width, CV_MAKETYPE(depth, image.channels),
+                 const_cast<uint8_t*>(image.data.data()));
+}
+
+StatusOr<std::vector<uint8_t>> Encode(const Image& image, const char* ext,
+                                      const std::vector<int>& params) {
+  if (image.empty() || (image.channels != 1 && image.channels != 3) ||
+      (image.bytes_per_channel != 1 && image.bytes_per_channel != 2)) {
+    return Status::Error("cannot encode an empty image or one with " +
+                         std::to_string(image.channels) + " channels of " +
+                         std::to_string(image.bytes_per_channel) + " bytes");
+  }
+  std::vector<uint8_t> buf;
+  try {
+    if (!cv::imencode(ext, AsMat(image), buf, params)) {
+      return Status::Error(std::string("OpenCV failed to encode ") + ext);
+    }
+  } catch (const cv::Exception& e) {
+    return Status::Error(std::string("OpenCV failed to encode ") + ext + ": " + e.what());
+  }
+  return buf;
+}
+
+}  // namespace
+
+const std::vector<std::string>& SupportedImageEncodings() {
+  static const std::vector<std::string> kList = [] {
+    std::vector<std::string> v;
+    for (const auto& e : kRawEncodings) {
+      v.push_back(e.name);
+    }
+    return v;
+  }();
+  return kList;
+}
+
+Status DecodeImage(const ImageMessage& msg, ImageColor color, Image* out) {
+  return msg.compressed ? DecodeCompressed(msg, color, out) : DecodeRaw(msg, color, out);
+}
+
+StatusOr<std::vector<uint8_t>> EncodePng(const Image& image) {
+  return Encode(image, ".png", {cv::IMWRITE_PNG_COMPRESSION, 3});
+}
+
+StatusOr<std::vector<uint8_t>> EncodeJpeg(const Image& image, int quality) {
+  if (image.bytes_per_channel != 1) {
+    return Status::Error("JPEG needs an 8-bit image");
+  }
+  return Encode(image, ".jpg", {cv::IMWRITE_JPEG_QUALITY, std::clamp(quality, 1, 100)});
+}
+
+}  // namespace lvicalib

@@ -1,0 +1,129 @@
+#include "stream_common.h"
+
+#include <sys/stat.h>
+
+#include <algorithm>
+
+#include "lvicalib/logging.h"
+
+namespace lvicalib {
+
+TopicReadStats* StreamReport::Find(const std::string& topic) {
+  for (auto& t : topics) {
+    if (t.topic == topic) {
+      return &t;
+    }
+  }
+  return nullptr;
+}
+
+namespace internal {
+
+size_t TopicGate::Add(const std::string& topic, const std::string& type, int64_t messages) {
+  TopicReadStats s;
+  s.topic = topic;
+  s.type = type;
+  s.messages = messages;
+  report_->topics.push_back(std::move(s));
+  return report_->topics.size() - 1;
+}
+
+bool TopicGate::Admit(size_t index, int64_t t_ns) {
+  TopicReadStats* stats = &report_->topics[index];
+  auto it = last_stamp_ns_.find(index);
+  if (it != last_stamp_ns_.end() && t_ns <= it->second) {
+    ++stats->non_monotonic;
+    if (stats->non_monotonic <= 5) {
+      LOG(WARNING) << "'" << stats->topic << "': stamp " << t_ns << " ns is not after the previous "
+                   << it->second << " ns (" << (t_ns - it->second) * 1e-6
+                   << " ms); message dropped";
+    }
+    return false;
+  }
+  last_stamp_ns_[index] = t_ns;
+  ++stats->delivered;
+  return true;
+}
+
+void TopicGate::Fail(size_t index, const std::string& message) {
+  TopicReadStats* stats = &report_->topics[index];
+  ++stats->decode_failures;
+  if (stats->first_errors.size() < 5) {
+    stats->first_errors.push_back(message);
+    LOG(WARNING) << "'" << stats->topic << "': " << message << "; message dropped";
+  }
+}
+
+}  // namespace internal
+
+Status CheckTopic(const std::vector<TopicInfo>& topics,
+                  const std::string& source_path,
+                  const std::string& topic,
+                  const std::vector<std::string>& expected_types) {
+  std::string expected;
+  for (const auto& t : expected_types) {
+    expected += (expected.empty() ? "" : " or ") + t;
+  }
+  for (const auto& t : topics) {
+    if (t.name != topic) {
+      continue;
+    }
+    if (std::find(expected_types.begin(), expected_types.end(), t.type) == expected_types.end()) {
+      return Status::Error(source_path + ": topic '" + topic + "' has type " + t.type +
+                           ", expected " + expected);
+    }
+    return Status::Ok();
+  }
+  std::string present;
+  for (const auto& t : topics) {
+    present += (present.empty() ? "" : ", ") + t.name + " (" + t.type + ")";
+  }
+  return Status::Error(source_path + ": topic '" + topic + "' (" + expected +
+                       ") is not in the recording; topics present: " +
+                       (present.empty() ? "none" : present));
+}
+
+StatusOr<std::string> ResolveCameraTopic(const std::vector<TopicInfo>& topics,
+                                         const std::string& rostopic) {
+  auto type_of = [&](const std::string& name) -> std::string {
+    for (const auto& t : topics) {
+      if (t.name == name) {
+        return t.type;
+      }
+    }
+    return "";
+  };
+  const std::string type = type_of(rostopic);
+  if (type == kImageType || type == kCompressedImageType) {
+    return rostopic;
+  }
+  if (type_of(rostopic + "/compressed") == kCompressedImageType) {
+    return rostopic + "/compressed";
+  }
+  std::string images;
+  for (const auto& t : topics) {
+    if (t.type == kImageType || t.type == kCompressedImageType) {
+      images += (images.empty() ? "" : ", ") + t.name + " (" + t.type + ")";
+    }
+  }
+  if (!type.empty()) {
+    return Status::Error("camera topic '" + rostopic + "' has type " + type +
+                         ", expected sensor_msgs/Image or sensor_msgs/CompressedImage");
+  }
+  return Status::Error("camera topic '" + rostopic + "' (nor '" + rostopic +
+                       "/compressed') is not in the recording; image topics present: " +
+                       (images.empty() ? "none" : images));
+}
+
+StatusOr<std::unique_ptr<SensorSource>> OpenRecording(const std::string& path) {
+  struct stat st;
+  if (stat(path.c_str(), &st) != 0) {
+    return Status::Error(path + ": no such file or directory");
+  }
+  if (S_ISDIR(st.st_mode)) {
+    return OpenFolder(path);
+  }
+  return OpenBag(path);
+}
+
+}  // namespace lvicalib

@@ -1,0 +1,31 @@
+// Shared by the bag and folder readers (internal to lvicalib_io).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <unordered_map>
+
+#include "lvicalib/io/sensor_source.h"
+
+namespace lvicalib::internal {
+
+/// Enforces strictly increasing stamps per topic and keeps the counts of a
+/// StreamReport; the first offences are logged.
+class TopicGate {
+ public:
+  explicit TopicGate(StreamReport* report) : report_(report) {}
+
+  /// Registers a topic to read (creates its stats entry); returns its index.
+  size_t Add(const std::string& topic, const std::string& type, int64_t messages);
+  /// True if a message of topic `index` stamped `t_ns` may be delivered.
+  bool Admit(size_t index, int64_t t_ns);
+  /// Records a decode failure of one message of topic `index`.
+  void Fail(size_t index, const std::string& message);
+  TopicReadStats& stats(size_t index) { return report_->topics[index]; }
+
+ private:
+  StreamReport* report_;
+  std::unordered_map<size_t, int64_t> last_stamp_ns_;
+};
+
+}  // namespace lvicalib::internal
