@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.16)
-# C is enabled because PCL's VTK config needs it.
+# C is enabled because PCL's VTK config needs it (front-ends use PCL).
 project(lvicalib VERSION 0.1.0 LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 17)
@@ -23,7 +23,6 @@ add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Ceres 2.1 REQUIRED)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
-find_package(PCL 1.13 REQUIRED COMPONENTS common io)
 find_package(yaml-cpp REQUIRED)
 find_package(GTest REQUIRED)
 find_package(benchmark QUIET)
@@ -85,8 +84,7 @@ add_library(lvicalib_io
   src/io/stream_common.cc)
 target_link_libraries(lvicalib_io
   PUBLIC lvicalib_core
-  PRIVATE lvicalib_ros ${OpenCV_LIBS} ${PCL_LIBRARIES} Threads::Threads)
-target_include_directories(lvicalib_io SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+  PRIVATE lvicalib_ros ${OpenCV_LIBS} Threads::Threads)
 
 # lvicalib_cli: the subcommands (flags live here only).
 add_library(lvicalib_cli

@@ -1,1 +1,30 @@
+# Shared data (../shared/data/real beside the repository); a missing file
+# fails the test that needs it, it is never skipped silently.
+set(LVICALIB_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH "The project's shared/ folder")
+find_program(LVICALIB_DEBIAN_PYTHON python3 PATHS /usr/bin NO_DEFAULT_PATH)
 
+function(lvicalib_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS;LABELS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE
+    LVICALIB_SHARED_DIR="${LVICALIB_SHARED_DIR}"
+    LVICALIB_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+    LVICALIB_BINARY="$<TARGET_FILE:lvicalib>"
+    LVICALIB_DEBIAN_PYTHON="${LVICALIB_DEBIAN_PYTHON}")
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  add_test(NAME ${name} COMMAND ${name})
+  if(T_LABELS)
+    set_tests_properties(${name} PROPERTIES LABELS "${T_LABELS}")
+  endif()
+endfunction()
+
+lvicalib_test(lie_test SOURCES core/lie_test.cc core/pose_trajectory_test.cc LIBS lvicalib_core)
+lvicalib_test(pointcloud_test SOURCES io/pointcloud_test.cc LIBS lvicalib_io)
+lvicalib_test(image_decode_test SOURCES io/image_decode_test.cc LIBS lvicalib_io ${OpenCV_LIBS})
+lvicalib_test(bag_io_test SOURCES io/bag_io_test.cc io/test_bags.cc LIBS lvicalib_io)
+lvicalib_test(folder_reader_test SOURCES io/folder_reader_test.cc io/test_bags.cc LIBS lvicalib_io ${OpenCV_LIBS})
+lvicalib_test(real_clouds_test SOURCES io/real_clouds_test.cc io/test_bags.cc LIBS lvicalib_io)
+lvicalib_test(config_test SOURCES config/config_test.cc io/test_bags.cc LIBS lvicalib_config lvicalib_io)
+lvicalib_test(cli_test SOURCES cli/info_command_test.cc io/test_bags.cc LIBS lvicalib_io)
+add_dependencies(cli_test lvicalib)

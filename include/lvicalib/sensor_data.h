@@ -9,6 +9,8 @@
 
 #include <Eigen/Core>
 
+#include "lvicalib/time.h"
+
 namespace lvicalib {
 
 /// One IMU sample in the IMU frame I. Stamp from the message header.

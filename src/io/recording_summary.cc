@@ -228,22 +228,20 @@ StatusOr<RecordingSummary> SummarizeRecording(SensorSource& source, const Summar
   StreamRequest request;
   request.lidar_time = options.lidar_time;
   request.image_payloads = true;
-  const bool explicit_topics = !options.imu_topic.empty() || !options.lidar_topic.empty() ||
-                               !options.camera_topics.empty();
+  // Each kind of stream: the configured topic, else every topic of that type
+  // (the first IMU only).
+  request.imu_topic = options.imu_topic;
+  request.camera_topics = options.camera_topics;
   std::vector<std::string> clouds;
-  if (explicit_topics) {
-    request.imu_topic = options.imu_topic;
-    request.camera_topics = options.camera_topics;
-    if (!options.lidar_topic.empty()) clouds.push_back(options.lidar_topic);
-  } else {
-    for (const auto& t : topics) {
-      if (t.type == kImuType && request.imu_topic.empty()) {
-        request.imu_topic = t.name;
-      } else if (t.type == kPointCloud2Type) {
-        clouds.push_back(t.name);
-      } else if (t.type == kImageType || t.type == kCompressedImageType) {
-        request.camera_topics.push_back(t.name);
-      }
+  if (!options.lidar_topic.empty()) clouds.push_back(options.lidar_topic);
+  for (const auto& t : topics) {
+    if (t.type == kImuType && options.imu_topic.empty() && request.imu_topic.empty()) {
+      request.imu_topic = t.name;
+    } else if (t.type == kPointCloud2Type && options.lidar_topic.empty()) {
+      clouds.push_back(t.name);
+    } else if ((t.type == kImageType || t.type == kCompressedImageType) &&
+               options.camera_topics.empty()) {
+      request.camera_topics.push_back(t.name);
     }
   }
   // Several IMU topics: only the first is summarised; list the rest.

@@ -1,6 +1,7 @@
-// PCD files (ascii, binary, binary_compressed) as raw clouds, through PCL's
-// reader; fields keep their names, types and offsets so the PointCloud2
-// decoder reads them exactly like a bag message.
+// PCD files (ascii, binary, binary_compressed) as raw clouds: fields keep
+// their names, types and offsets (packed in file order), so the PointCloud2
+// decoder reads them exactly like a bag message. Malformed files give a
+// message naming the file and line, never a crash.
 #pragma once
 
 #include <string>

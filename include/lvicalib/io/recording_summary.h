@@ -72,8 +72,8 @@ struct RecordingSummary {
 };
 
 struct SummaryOptions {
-  /// Topics to summarise; all empty: every Imu, PointCloud2, Image and
-  /// CompressedImage topic of the recording.
+  /// Topics to summarise. For each kind left empty: every topic of that type
+  /// in the recording (the first one for IMU).
   std::string imu_topic;
   std::string lidar_topic;
   std::vector<std::string> camera_topics;

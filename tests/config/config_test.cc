@@ -1,0 +1,245 @@
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "io/test_bags.h"
+#include "lvicalib/config/camchain.h"
+#include "lvicalib/config/imu_config.h"
+#include "lvicalib/config/rig_config.h"
+#include "lvicalib/config/target_config.h"
+
+namespace lvicalib {
+namespace {
+
+std::string Write(const std::string& dir, const std::string& name, const std::string& text) {
+  const std::string path = dir + "/" + name;
+  std::ofstream(path) << text;
+  return path;
+}
+
+// Kalibr's documented camchain example (kalibr wiki, yaml formats).
+const char* kCamchain = R"(cam0:
+  camera_model: pinhole
+  intrinsics: [461.629, 460.152, 362.680, 246.049]
+  distortion_model: radtan
+  distortion_coeffs: [-0.27695497, 0.06712482, 0.00087538, 0.00011556]
+  T_cam_imu:
+  - [0.01779318, 0.99967549, -0.01822936, 0.07008565]
+  - [-0.9998017, 0.01795239, 0.00860714, -0.01771023]
+  - [0.00893160, 0.01807260, 0.99979678, 0.00399246]
+  - [0.0, 0.0, 0.0, 1.0]
+  timeshift_cam_imu: -8.121e-05
+  rostopic: /cam0/image_raw
+  resolution: [752, 480]
+cam1:
+  camera_model: pinhole
+  intrinsics: [400.0, 400.0, 376.0, 240.0]
+  distortion_model: equidistant
+  distortion_coeffs: [0.1, 0.01, -0.001, 0.0001]
+  rostopic: /cam1/image_raw
+  resolution: [752, 480]
+  cam_overlaps: [0]
+)";
+
+const char* kImu = R"(#Accelerometers
+accelerometer_noise_density: 1.86e-03   #Noise density (continuous-time)
+accelerometer_random_walk:   4.33e-04   #Bias random walk
+#Gyroscopes
+gyroscope_noise_density:     1.87e-04   #Noise density (continuous-time)
+gyroscope_random_walk:       2.66e-05   #Bias random walk
+rostopic:                    /imu0      #the IMU ROS topic
+update_rate:                 200.0      #Hz (for discretization of the values above)
+)";
+
+const char* kTarget = R"(target_type: 'checkerboard'
+targetCols: 6
+targetRows: 7
+rowSpacingMeters: 0.06
+colSpacingMeters: 0.06
+)";
+
+TEST(Camchain, ReadsKalibrExample) {
+  const std::string dir = testing::TempDir("cfg");
+  auto chain = LoadCameraChain(Write(dir, "camchain.yaml", kCamchain));
+  ASSERT_TRUE(chain.ok()) << chain.status().message();
+  ASSERT_EQ(chain->cameras.size(), 2u);
+  const CameraConfig& c = chain->cameras[0];
+  EXPECT_EQ(c.rostopic, "/cam0/image_raw");
+  EXPECT_DOUBLE_EQ(c.intrinsics.fu, 461.629);
+  EXPECT_DOUBLE_EQ(c.intrinsics.cv, 246.049);
+  EXPECT_EQ(c.intrinsics.distortion, DistortionModel::kRadTan);
+  EXPECT_DOUBLE_EQ(c.intrinsics.coeffs[3], 0.00011556);
+  EXPECT_EQ(c.intrinsics.width, 752);
+  ASSERT_TRUE(c.T_C_I.has_value());
+  EXPECT_NEAR(c.T_C_I->t.x(), 0.07008565, 1e-12);
+  // The matrix is re-orthonormalised; its rows were given to 8 digits.
+  EXPECT_NEAR(c.T_C_I->R()(0, 1), 0.99967549, 1e-6);
+  EXPECT_DOUBLE_EQ(c.timeshift_cam_imu_s, -8.121e-05);
+  EXPECT_EQ(chain->cameras[1].intrinsics.distortion, DistortionModel::kEquidistant);
+  EXPECT_FALSE(chain->cameras[1].T_C_I.has_value());
+}
+
+struct BadCase {
+  const char* from;
+  const char* to;
+  const char* message;
+};
+
+TEST(Camchain, BadValuesNameFileAndKey) {
+  const std::string dir = testing::TempDir("cfg");
+  const BadCase cases[] = {
+      {"  intrinsics: [461.629, 460.152, 362.680, 246.049]", "  intrinsics: [461.629, 460.152, 362.680]",
+       "key 'cam0.intrinsics' (line 3): should be [fu, fv, pu, pv], but got 3 values"},
+      {"  camera_model: pinhole\n  intrinsics: [461", "  camera_model: omni\n  intrinsics: [461",
+       "camera model 'omni' is not supported"},
+      {"  rostopic: /cam0/image_raw\n", "", "missing key 'cam0.rostopic'"},
+      {"  resolution: [752, 480]\ncam1", "  resolution: [752, -480]\ncam1",
+       "key 'cam0.resolution'"},
+      {"  distortion_model: radtan", "  distortion_model: fov", "distortion model 'fov'"},
+      {"  - [0.0, 0.0, 0.0, 1.0]", "  - [0.0, 0.0, 1.0, 1.0]", "last row of a rigid transform"},
+      {"  - [-0.9998017, 0.01795239", "  - [-0.5, 0.01795239", "not a rotation"},
+      {"461.629, 460.152", "abc, 460.152", "element 0 should be a finite number, but is 'abc'"},
+  };
+  for (const auto& c : cases) {
+    std::string text = kCamchain;
+    const size_t at = text.find(c.from);
+    ASSERT_NE(at, std::string::npos) << c.from;
+    text.replace(at, std::strlen(c.from), c.to);
+    const std::string path = Write(dir, "bad.yaml", text);
+    auto chain = LoadCameraChain(path);
+    ASSERT_FALSE(chain.ok()) << c.to;
+    EXPECT_NE(chain.status().message().find(c.message), std::string::npos)
+        << "got: " << chain.status().message();
+    EXPECT_EQ(chain.status().message().rfind(path, 0), 0u) << chain.status().message();
+  }
+  auto none = LoadCameraChain(Write(dir, "empty.yaml", "foo: 1\n"));
+  ASSERT_FALSE(none.ok());
+  EXPECT_NE(none.status().message().find("missing key 'cam0'"), std::string::npos);
+  auto syntax = LoadCameraChain(Write(dir, "syntax.yaml", "cam0: [1, 2\n"));
+  ASSERT_FALSE(syntax.ok());
+  EXPECT_NE(syntax.status().message().find("YAML syntax error at line"), std::string::npos);
+  auto missing = LoadCameraChain(dir + "/nope.yaml");
+  EXPECT_NE(missing.status().message().find("no such file"), std::string::npos);
+}
+
+TEST(ImuConfig, ReadsKalibrFormatTopLevelAndUnderImu0) {
+  const std::string dir = testing::TempDir("cfg");
+  auto imu = LoadImuConfig(Write(dir, "imu.yaml", kImu));
+  ASSERT_TRUE(imu.ok()) << imu.status().message();
+  EXPECT_EQ(imu->rostopic, "/imu0");
+  EXPECT_DOUBLE_EQ(imu->update_rate_hz, 200.0);
+  EXPECT_DOUBLE_EQ(imu->accelerometer_noise_density, 1.86e-03);
+  EXPECT_DOUBLE_EQ(imu->gyroscope_random_walk, 2.66e-05);
+  std::string nested = "imu0:\n";
+  std::istringstream lines(kImu);
+  for (std::string l; std::getline(lines, l);) nested += "  " + l + "\n";
+  auto imu0 = LoadImuConfig(Write(dir, "imu0.yaml", nested));
+  ASSERT_TRUE(imu0.ok()) << imu0.status().message();
+  EXPECT_DOUBLE_EQ(imu0->gyroscope_noise_density, 1.87e-04);
+}
+
+TEST(ImuConfig, NegativeOrMissingNoiseIsRefused) {
+  const std::string dir = testing::TempDir("cfg");
+  std::string text = kImu;
+  text.replace(text.find("1.87e-04"), 8, "-1.87e-4");
+  auto neg = LoadImuConfig(Write(dir, "neg.yaml", text));
+  ASSERT_FALSE(neg.ok());
+  EXPECT_NE(neg.status().message().find("key 'gyroscope_noise_density' (line 5): should be positive"),
+            std::string::npos)
+      << neg.status().message();
+  text = kImu;
+  text.replace(text.find("update_rate:"), 12, "update_rat:");
+  auto missing = LoadImuConfig(Write(dir, "missing.yaml", text));
+  ASSERT_FALSE(missing.ok());
+  EXPECT_NE(missing.status().message().find("missing key 'update_rate'"), std::string::npos);
+}
+
+TEST(TargetConfig, CheckerboardAndRefusals) {
+  const std::string dir = testing::TempDir("cfg");
+  auto t = LoadTargetConfig(Write(dir, "target.yaml", kTarget));
+  ASSERT_TRUE(t.ok()) << t.status().message();
+  EXPECT_EQ(t->cols, 6);
+  EXPECT_EQ(t->rows, 7);
+  EXPECT_EQ(t->NumCorners(), 42);
+  EXPECT_EQ(t->CornerInBoard(7), Eigen::Vector3d(0.06, 0.06, 0.0));
+  auto april = LoadTargetConfig(Write(dir, "april.yaml",
+                                      "target_type: 'aprilgrid'\ntagCols: 6\ntagRows: 6\n"
+                                      "tagSize: 0.088\ntagSpacing: 0.3\n"));
+  ASSERT_FALSE(april.ok());
+  EXPECT_NE(april.status().message().find("'aprilgrid' is not supported yet"), std::string::npos);
+  auto april_bad = LoadTargetConfig(Write(dir, "april2.yaml", "target_type: aprilgrid\ntagCols: 6\n"));
+  EXPECT_NE(april_bad.status().message().find("missing key 'tagRows'"), std::string::npos);
+  std::string zero = kTarget;
+  zero.replace(zero.find("targetCols: 6"), 13, "targetCols: 0");
+  auto z = LoadTargetConfig(Write(dir, "zero.yaml", zero));
+  ASSERT_FALSE(z.ok());
+  EXPECT_NE(z.status().message().find("key 'targetCols'"), std::string::npos);
+  std::string neg = kTarget;
+  neg.replace(neg.find("rowSpacingMeters: 0.06"), 22, "rowSpacingMeters: 0");
+  EXPECT_NE(LoadTargetConfig(Write(dir, "neg.yaml", neg)).status().message().find("should be positive"),
+            std::string::npos);
+}
+
+const char* kRig = R"(camchain: camchain.yaml
+imu: /abs/imu.yaml
+lidar:
+  topic: /os_cloud_node/points
+  time_field: {name: t, unit: ns, base: relative}
+  min_range_m: 1.0
+  max_range_m: 80
+gravity_m_s2: 9.8066
+priors:
+  T_I_L:
+    rpy_deg: [0, 0, 90]
+    xyz_m: [0.1, 0.0, -0.05]
+    sigma_rpy_deg: [5, 5, 5]
+    sigma_xyz_m: [0.1, 0.1, 0.1]
+solver:
+  max_iterations: 30
+  linear_solver: sparse_schur
+)";
+
+TEST(RigConfig, ReadsEveryKey) {
+  const std::string dir = testing::TempDir("cfg");
+  auto rig = LoadRigConfig(Write(dir, "rig.yaml", kRig));
+  ASSERT_TRUE(rig.ok()) << rig.status().message();
+  EXPECT_EQ(rig->camchain_path, dir + "/camchain.yaml");
+  EXPECT_EQ(rig->imu_path, "/abs/imu.yaml");
+  EXPECT_EQ(rig->lidar_topic, "/os_cloud_node/points");
+  EXPECT_EQ(rig->lidar_time.name, "t");
+  EXPECT_EQ(rig->lidar_time.unit, TimeUnit::kNanoseconds);
+  EXPECT_DOUBLE_EQ(rig->lidar_max_range_m, 80.0);
+  EXPECT_DOUBLE_EQ(rig->gravity_m_s2, 9.8066);
+  ASSERT_TRUE(rig->prior_T_I_L.has_value());
+  EXPECT_FALSE(rig->prior_T_I_C.has_value());
+  EXPECT_LT((rig->prior_T_I_L->T_I_X.R() * Vec3::UnitX() - Vec3::UnitY()).norm(), 1e-12);
+  EXPECT_NEAR(rig->prior_T_I_L->sigma(0), 5 * M_PI / 180, 1e-15);
+  EXPECT_EQ(rig->solver.linear_solver, "sparse_schur");
+  EXPECT_EQ(rig->solver.max_iterations, 30);
+}
+
+TEST(RigConfig, TyposAndImpossibleValuesAreErrors) {
+  const std::string dir = testing::TempDir("cfg");
+  const BadCase cases[] = {
+      {"  topic: /os", "  topik: /os", "unknown key 'lidar.topik'"},
+      {"gravity_m_s2: 9.8066", "gravity_m_s2: 1.0", "within 9.7 .. 9.9"},
+      {"unit: ns", "unit: minutes", "key 'lidar.time_field.unit'"},
+      {"max_range_m: 80", "max_range_m: 0.5", "min_range_m < max_range_m"},
+      {"sigma_xyz_m: [0.1, 0.1, 0.1]", "sigma_xyz_m: [0.1, 0, 0.1]", "sigmas should be positive"},
+      {"linear_solver: sparse_schur", "linear_solver: dense_qr", "sparse_normal_cholesky or sparse_schur"},
+      {"lidar:\n  topic: /os_cloud_node/points\n", "lidar:\n", "missing key 'lidar.topic'"},
+  };
+  for (const auto& c : cases) {
+    std::string text = kRig;
+    const size_t at = text.find(c.from);
+    ASSERT_NE(at, std::string::npos) << c.from;
+    text.replace(at, std::strlen(c.from), c.to);
+    auto rig = LoadRigConfig(Write(dir, "bad_rig.yaml", text));
+    ASSERT_FALSE(rig.ok()) << c.to;
+    EXPECT_NE(rig.status().message().find(c.message), std::string::npos)
+        << "got: " << rig.status().message();
+  }
+}
+
+}  // namespace
+}  // namespace lvicalib

@@ -1,0 +1,322 @@
+#include <cstdlib>
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "io/test_bags.h"
+#include "lvicalib/io/image_decode.h"
+#include "lvicalib/io/sensor_source.h"
+
+namespace lvicalib {
+namespace {
+
+using testing::kT0;
+using testing::TempDir;
+using testing::TestBagSpec;
+
+struct Collected {
+  std::vector<ImuSample> imu;
+  std::vector<LidarScan> scans;
+  std::vector<ImageMessage> images;
+  std::vector<int64_t> order;  // stamps in delivery order
+};
+
+Status ReadAll(SensorSource& src, const StreamRequest& req, Collected* out,
+               StreamReport* report = nullptr) {
+  StreamHandlers h;
+  h.on_imu = [&](const ImuSample& s) {
+    out->imu.push_back(s);
+    out->order.push_back(s.t_ns);
+  };
+  h.on_scan = [&](LidarScan&& s) {
+    out->order.push_back(s.stamp_ns);
+    out->scans.push_back(std::move(s));
+  };
+  h.on_image = [&](ImageMessage&& m) {
+    out->order.push_back(m.stamp_ns);
+    out->images.push_back(std::move(m));
+  };
+  return src.Read(req, h, report);
+}
+
+StreamRequest DefaultRequest(bool compressed = false) {
+  StreamRequest r;
+  r.imu_topic = "/imu";
+  r.lidar_topic = "/os_cloud_node/points";
+  r.camera_topics = {compressed ? "/cam0/image_raw/compressed" : "/cam0/image_raw"};
+  return r;
+}
+
+void ExpectScansEqual(const LidarScan& a, const LidarScan& b, int64_t tol_ns) {
+  ASSERT_EQ(a.stamp_ns, b.stamp_ns);
+  ASSERT_EQ(a.points.size(), b.points.size());
+  for (size_t i = 0; i < a.points.size(); ++i) {
+    ASSERT_EQ(a.points[i].p_L, b.points[i].p_L);
+    ASSERT_EQ(a.points[i].ring, b.points[i].ring);
+    ASSERT_EQ(a.points[i].intensity, b.points[i].intensity);
+    ASSERT_LE(std::abs(int64_t(a.points[i].dt_ns) - b.points[i].dt_ns), tol_ns);
+  }
+}
+
+class BagRoundTrip : public ::testing::TestWithParam<std::tuple<LidarDriverLayout, BagCompression>> {};
+
+TEST_P(BagRoundTrip, EverythingReadsBackExactly) {
+  const auto [layout, compression] = GetParam();
+  TestBagSpec spec;
+  spec.lidar = layout;
+  spec.compression = compression;
+  const std::string path = TempDir("bag") + "/test.bag";
+  testing::WriteTestBag(path, spec);
+  auto src = OpenBag(path);
+  ASSERT_TRUE(src.ok()) << src.status().message();
+  const auto topics = (*src)->Topics();
+  ASSERT_EQ(topics.size(), 3u);
+  Collected got;
+  StreamReport report;
+  ASSERT_TRUE(ReadAll(**src, DefaultRequest(), &got, &report).ok());
+  ASSERT_EQ(got.imu.size(), 400u);
+  ASSERT_EQ(got.scans.size(), 10u);
+  ASSERT_EQ(got.images.size(), 20u);
+  for (int i = 0; i < 400; ++i) {
+    const ImuSample e = testing::TestImu(i);
+    ASSERT_EQ(got.imu[i].t_ns, e.t_ns);
+    ASSERT_EQ(got.imu[i].omega_I, e.omega_I);
+    ASSERT_EQ(got.imu[i].accel_I, e.accel_I);
+  }
+  // float32 seconds (Velodyne) have an ulp of 7.5 ns at 0.1 s; float64
+  // absolute seconds (Hesai) 238 ns at 1.6e9 s.
+  const int64_t tol = layout == LidarDriverLayout::kHesai ? 240 : layout == LidarDriverLayout::kVelodyne ? 8 : 0;
+  for (int k = 0; k < 10; ++k) ExpectScansEqual(testing::TestScan(k), got.scans[k], tol);
+  for (int j = 0; j < 20; ++j) {
+    Image img;
+    ASSERT_TRUE(DecodeImage(got.images[j], ImageColor::kGray, &img).ok());
+    ASSERT_EQ(img.data, testing::TestImage(j).data);
+    ASSERT_EQ(got.images[j].stamp_ns, kT0 + j * 50000000LL + 1);
+  }
+  EXPECT_TRUE(std::is_sorted(got.order.begin(), got.order.end()));
+  EXPECT_EQ(report.Find("/imu")->delivered, 400);
+  EXPECT_EQ(report.Find("/imu")->non_monotonic, 0);
+  EXPECT_FALSE(report.lidar_time_used.IsAuto());
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Layouts, BagRoundTrip,
+    ::testing::Values(std::make_tuple(LidarDriverLayout::kOuster, BagCompression::kNone),
+                      std::make_tuple(LidarDriverLayout::kVelodyne, BagCompression::kLz4),
+                      std::make_tuple(LidarDriverLayout::kHesai, BagCompression::kBz2),
+                      std::make_tuple(LidarDriverLayout::kLivox, BagCompression::kNone)));
+
+TEST(BagReader, CompressedImagesAndTheCompressedSiblingTopic) {
+  TestBagSpec spec;
+  spec.compressed_images = true;
+  const std::string path = TempDir("bag") + "/c.bag";
+  testing::WriteTestBag(path, spec);
+  auto src = OpenBag(path);
+  ASSERT_TRUE(src.ok());
+  auto topic = ResolveCameraTopic((*src)->Topics(), "/cam0/image_raw");
+  ASSERT_TRUE(topic.ok()) << topic.status().message();
+  EXPECT_EQ(*topic, "/cam0/image_raw/compressed");
+  Collected got;
+  ASSERT_TRUE(ReadAll(**src, DefaultRequest(true), &got).ok());
+  ASSERT_EQ(got.images.size(), 20u);
+  Image img;
+  ASSERT_TRUE(DecodeImage(got.images[3], ImageColor::kGray, &img).ok());
+  EXPECT_EQ(img.data, testing::TestImage(3).data);
+}
+
+TEST(BagReader, ReadsABagWrittenByPythonRosbag) {
+  ASSERT_STRNE(LVICALIB_DEBIAN_PYTHON, "") << "Debian's /usr/bin/python3 is required";
+  const std::string dir = TempDir("py");
+  const std::string path = dir + "/py.bag";
+  const std::string cmd = std::string(LVICALIB_DEBIAN_PYTHON) + " " + LVICALIB_SOURCE_DIR +
+                          "/tests/data/write_python_bag.py " + path;
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  auto src = OpenBag(path);
+  ASSERT_TRUE(src.ok()) << src.status().message();
+  StreamRequest req;
+  req.imu_topic = "/imu0";
+  req.lidar_topic = "/velodyne_points";
+  req.camera_topics = {"/camera/image"};
+  Collected got;
+  StreamReport report;
+  ASSERT_TRUE(ReadAll(**src, req, &got, &report).ok());
+  ASSERT_EQ(got.imu.size(), 50u);
+  const int64_t t0 = 1500000000LL * kNsPerSecond;
+  EXPECT_EQ(got.imu[7].t_ns, t0 + 7 * 5000000);
+  EXPECT_EQ(got.imu[7].omega_I, Eigen::Vector3d(0.007, -0.5, 0.25));
+  EXPECT_EQ(got.imu[7].accel_I, Eigen::Vector3d(0.0, 0.875, 9.80));
+  ASSERT_EQ(got.scans.size(), 3u);
+  EXPECT_EQ(report.lidar_time_used.name, "time");
+  const LidarScan& s = got.scans[2];
+  ASSERT_EQ(s.points.size(), 5u);
+  for (int p = 0; p < 5; ++p) {
+    EXPECT_EQ(s.points[p].p_L, Eigen::Vector3f(1.0f + p, -4.0f, 0.5f));
+    EXPECT_EQ(s.points[p].ring, p);
+    EXPECT_EQ(s.points[p].intensity, 10.0f * p);
+    EXPECT_EQ(s.points[p].dt_ns, 15625000 * p);
+  }
+  ASSERT_EQ(got.images.size(), 1u);
+  Image img;
+  ASSERT_TRUE(DecodeImage(got.images[0], ImageColor::kNative, &img).ok());
+  ASSERT_EQ(img.channels, 3);
+  // rgb8 (10, 20, 30) becomes BGR (30, 20, 10).
+  EXPECT_EQ(img.data[0], 30);
+  EXPECT_EQ(img.data[2], 10);
+  EXPECT_EQ(img.data[3 * 3 + 0], 3);  // second row, first pixel
+}
+
+TEST(BagReader, NotABagTruncatedAndMissingFiles) {
+  const std::string dir = TempDir("bad");
+  {
+    std::ofstream(dir + "/text.bag") << "hello, I am not a bag\n";
+    auto src = OpenBag(dir + "/text.bag");
+    ASSERT_FALSE(src.ok());
+    EXPECT_NE(src.status().message().find("text.bag: not a readable ROS1 bag"), std::string::npos)
+        << src.status().message();
+  }
+  {
+    auto src = OpenBag(dir + "/none.bag");
+    ASSERT_FALSE(src.ok());
+    EXPECT_NE(src.status().message().find("no such file"), std::string::npos);
+  }
+  {
+    auto src = OpenBag(dir);
+    ASSERT_FALSE(src.ok());
+    EXPECT_NE(src.status().message().find("not a regular file"), std::string::npos);
+  }
+  // Truncations at several points: a clear error, never a crash.
+  testing::WriteTestBag(dir + "/full.bag", TestBagSpec{});
+  std::ifstream in(dir + "/full.bag", std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  for (double frac : {0.02, 0.3, 0.7, 0.98}) {
+    const std::string cut = dir + "/cut.bag";
+    std::ofstream(cut, std::ios::binary) << bytes.substr(0, size_t(bytes.size() * frac));
+    auto src = OpenBag(cut);
+    if (src.ok()) {
+      // If the index survived, reading must fail cleanly or deliver fewer messages.
+      Collected got;
+      const Status st = ReadAll(**src, DefaultRequest(), &got);
+      EXPECT_TRUE(!st.ok() || got.imu.size() < 400u) << frac;
+    } else {
+      EXPECT_NE(src.status().message().find("cut.bag"), std::string::npos);
+    }
+  }
+}
+
+TEST(BagReader, MissingTopicAndWrongTypeNameBoth) {
+  const std::string path = TempDir("t") + "/t.bag";
+  testing::WriteTestBag(path, TestBagSpec{});
+  auto src = OpenBag(path);
+  ASSERT_TRUE(src.ok());
+  Collected got;
+  StreamRequest req;
+  req.imu_topic = "/imu_missing";
+  Status st = ReadAll(**src, req, &got);
+  ASSERT_FALSE(st.ok());
+  EXPECT_NE(st.message().find("topic '/imu_missing' (sensor_msgs/Imu) is not in the recording"),
+            std::string::npos)
+      << st.message();
+  EXPECT_NE(st.message().find("/os_cloud_node/points (sensor_msgs/PointCloud2)"), std::string::npos);
+  req.imu_topic = "/os_cloud_node/points";
+  st = ReadAll(**src, req, &got);
+  ASSERT_FALSE(st.ok());
+  EXPECT_NE(st.message().find("has type sensor_msgs/PointCloud2, expected sensor_msgs/Imu"),
+            std::string::npos)
+      << st.message();
+  EXPECT_TRUE(got.imu.empty());
+  auto cam = ResolveCameraTopic((*src)->Topics(), "/cam1/image_raw");
+  ASSERT_FALSE(cam.ok());
+  EXPECT_NE(cam.status().message().find("image topics present: /cam0/image_raw"), std::string::npos);
+}
+
+TEST(BagReader, CloudWithoutTimeFieldIsAStructuralError) {
+  const std::string path = TempDir("nt") + "/nt.bag";
+  {
+    auto w = BagWriter::Create(path, BagCompression::kNone);
+    ASSERT_TRUE(w.ok());
+    auto raw = EncodeCloud(LidarDriverLayout::kOuster, testing::TestScan(0), true);
+    ASSERT_TRUE(raw.ok());
+    for (auto& f : raw->layout.fields)
+      if (f.name == "t") f.name = "unknown_time";
+    ASSERT_TRUE((*w)->WriteCloud("/os_cloud_node/points", "l", kT0, raw->layout, raw->data).ok());
+    ASSERT_TRUE((*w)->Close().ok());
+  }
+  auto src = OpenBag(path);
+  ASSERT_TRUE(src.ok());
+  StreamRequest req;
+  req.lidar_topic = "/os_cloud_node/points";
+  Collected got;
+  Status st = ReadAll(**src, req, &got);
+  ASSERT_FALSE(st.ok());
+  EXPECT_NE(st.message().find("no per-point time field"), std::string::npos) << st.message();
+  EXPECT_NE(st.message().find("/os_cloud_node/points"), std::string::npos);
+  EXPECT_NE(st.message().find("unknown_time (uint32)"), std::string::npos);
+  // Configured, the same bag reads.
+  req.lidar_time = TimeFieldSpec{"unknown_time", TimeUnit::kNanoseconds,
+                                 TimeReference::kRelativeToStamp};
+  ASSERT_TRUE(ReadAll(**src, req, &got).ok());
+  ASSERT_EQ(got.scans.size(), 1u);
+}
+
+TEST(BagReader, NonMonotonicStampsAreDroppedAndCountedAndBadMessagesSkipped) {
+  const std::string path = TempDir("nm") + "/nm.bag";
+  {
+    auto w = BagWriter::Create(path, BagCompression::kNone);
+    ASSERT_TRUE(w.ok());
+    // Header stamps 0,1,2,1(dup back),3,3(repeat),4 in bag order.
+    for (int i : {0, 1, 2, 1, 3, 3, 4}) {
+      ASSERT_TRUE((*w)->WriteImu("/imu", "imu", testing::TestImu(i)).ok());
+    }
+    ImuSample nan = testing::TestImu(5);
+    nan.accel_I.x() = std::numeric_limits<double>::quiet_NaN();
+    ASSERT_TRUE((*w)->WriteImu("/imu", "imu", nan).ok());
+    // A cloud whose data is shorter than its layout says.
+    auto raw = EncodeCloud(LidarDriverLayout::kOuster, testing::TestScan(0), true);
+    raw->data.resize(raw->data.size() / 2);
+    ASSERT_TRUE((*w)->WriteCloud("/os_cloud_node/points", "l", kT0, raw->layout, raw->data).ok());
+    auto good = EncodeCloud(LidarDriverLayout::kOuster, testing::TestScan(1), true);
+    ASSERT_TRUE((*w)->WriteCloud("/os_cloud_node/points", "l", kT0 + 100000000, good->layout,
+                                 good->data)
+                    .ok());
+    // An empty image is recorded; decoding it later says so.
+    ImageMessage empty;
+    empty.topic = "/cam0/image_raw";
+    empty.stamp_ns = kT0 + 5;
+    empty.encoding = "mono8";
+    ASSERT_TRUE((*w)->WriteImage(empty).ok());
+    ASSERT_TRUE((*w)->Close().ok());
+  }
+  auto src = OpenBag(path);
+  ASSERT_TRUE(src.ok());
+  Collected got;
+  StreamReport report;
+  ASSERT_TRUE(ReadAll(**src, DefaultRequest(), &got, &report).ok());
+  ASSERT_EQ(got.imu.size(), 5u);
+  EXPECT_EQ(report.Find("/imu")->non_monotonic, 2);
+  EXPECT_EQ(report.Find("/imu")->decode_failures, 1);
+  EXPECT_TRUE(std::is_sorted(got.imu.begin(), got.imu.end(),
+                             [](auto& a, auto& b) { return a.t_ns < b.t_ns; }));
+  ASSERT_EQ(got.scans.size(), 1u);
+  EXPECT_EQ(report.Find("/os_cloud_node/points")->decode_failures, 1);
+  EXPECT_EQ(report.Find("/os_cloud_node/points")->delivered, 1);
+  EXPECT_NE(report.Find("/os_cloud_node/points")->first_errors[0].find("data holds"),
+            std::string::npos);
+  ASSERT_EQ(got.images.size(), 1u);
+  Image img;
+  const Status st = DecodeImage(got.images[0], ImageColor::kGray, &img);
+  ASSERT_FALSE(st.ok());
+  EXPECT_NE(st.message().find("empty image"), std::string::npos);
+}
+
+TEST(BagReader, OpenRecordingDispatches) {
+  auto missing = OpenRecording("/nonexistent/recording");
+  ASSERT_FALSE(missing.ok());
+  EXPECT_NE(missing.status().message().find("no such file or directory"), std::string::npos);
+  const std::string dir = TempDir("empty_dir");
+  auto empty = OpenRecording(dir);
+  ASSERT_FALSE(empty.ok());
+  EXPECT_NE(empty.status().message().find("not a recording folder"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace lvicalib

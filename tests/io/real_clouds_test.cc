@@ -1,0 +1,158 @@
+// Real clouds from ../shared/data/real, written into a ROS1 bag by the test
+// and read back through the bag reader: the per-point times must come out
+// right for two real field layouts.
+#include <cstring>
+#include <fstream>
+#include <set>
+
+#include <gtest/gtest.h>
+
+#include "io/test_bags.h"
+#include "lvicalib/io/bag_writer.h"
+#include "lvicalib/io/pcd_reader.h"
+#include "lvicalib/io/sensor_source.h"
+
+namespace lvicalib {
+namespace {
+
+const std::string kReal = std::string(LVICALIB_SHARED_DIR) + "/data/real/";
+
+std::vector<LidarScan> WriteAndReadBack(const RawCloud& raw, int64_t stamp_ns,
+                                        StreamReport* report) {
+  const std::string path = testing::TempDir("real") + "/real.bag";
+  {
+    auto w = BagWriter::Create(path, BagCompression::kLz4);
+    EXPECT_TRUE(w.ok());
+    EXPECT_TRUE((*w)->WriteCloud("/points", "lidar", stamp_ns, raw.layout, raw.data).ok());
+    EXPECT_TRUE((*w)->Close().ok());
+  }
+  auto src = OpenBag(path);
+  EXPECT_TRUE(src.ok());
+  std::vector<LidarScan> scans;
+  StreamRequest req;
+  req.lidar_topic = "/points";
+  StreamHandlers h;
+  h.on_scan = [&](LidarScan&& s) { scans.push_back(std::move(s)); };
+  const Status st = (*src)->Read(req, h, report);
+  EXPECT_TRUE(st.ok()) << st.message();
+  return scans;
+}
+
+TEST(RealClouds, NebulaVlp16NanosecondTimeStampAndChannel) {
+  const std::string pcd = kReal + "nebula_vlp16_scan/1673400472138016708.pcd";
+  // Independent byte-level parse of the binary PCD (32 bytes per point:
+  // x y z f32, intensity u8, return_type u8, channel u16, azimuth elevation
+  // distance f32, time_stamp u32).
+  std::ifstream in(pcd, std::ios::binary);
+  ASSERT_TRUE(in) << pcd << " is missing";
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const size_t data_at = bytes.find("DATA binary\n");
+  ASSERT_NE(data_at, std::string::npos);
+  const char* data = bytes.data() + data_at + std::strlen("DATA binary\n");
+  const int n = 14831;
+  ASSERT_EQ(bytes.size() - (data - bytes.data()), size_t(n) * 32);
+
+  auto raw = ReadPcd(pcd);
+  ASSERT_TRUE(raw.ok()) << raw.status().message();
+  const int64_t stamp = 1673400472138016708;  // the file name: the cloud's header stamp
+  StreamReport report;
+  auto scans = WriteAndReadBack(*raw, stamp, &report);
+  ASSERT_EQ(scans.size(), 1u);
+  EXPECT_EQ(report.lidar_time_used.name, "time_stamp");
+  EXPECT_EQ(report.lidar_time_used.unit, TimeUnit::kNanoseconds);
+  const LidarScan& scan = scans[0];
+
+  // Walk the raw points, skipping the ones the decoder drops, and compare.
+  size_t j = 0;
+  int64_t expected_drops = 0;
+  uint32_t max_t = 0;
+  std::set<int> channels;
+  for (int i = 0; i < n; ++i) {
+    const char* p = data + i * 32;
+    float x, y, z;
+    uint16_t channel;
+    uint32_t t;
+    std::memcpy(&x, p, 4);
+    std::memcpy(&y, p + 4, 4);
+    std::memcpy(&z, p + 8, 4);
+    std::memcpy(&channel, p + 14, 2);
+    std::memcpy(&t, p + 28, 4);
+    if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z) || (x == 0 && y == 0 && z == 0)) {
+      ++expected_drops;
+      continue;
+    }
+    ASSERT_LT(j, scan.points.size());
+    const LidarPoint& q = scan.points[j++];
+    ASSERT_EQ(q.p_L, Eigen::Vector3f(x, y, z)) << i;
+    ASSERT_EQ(q.dt_ns, static_cast<int32_t>(t)) << i;
+    ASSERT_EQ(q.ring, channel) << i;
+    max_t = std::max(max_t, t);
+    channels.insert(channel);
+  }
+  EXPECT_EQ(j, scan.points.size());
+  EXPECT_EQ(scan.dropped.Total(), expected_drops);
+  // A partial VLP-16 sweep: times within ~1.3 ms, 15 channels (PROVENANCE.md).
+  EXPECT_GT(max_t, 1000000u);
+  EXPECT_LT(max_t, 1500000u);
+  EXPECT_GE(channels.size(), 15u);
+}
+
+TEST(RealClouds, OpenCalib64BeamRingAndAbsoluteFloat64Time) {
+  for (const std::string name : {"top_center_lidar/2021-10-26-16-21-29-468.pcd",
+                                 "circle_board_frames/2022-01-18-15-25-03-449.pcd"}) {
+    const std::string pcd = kReal + "opencalib_lidar64_ins/" + name;
+    auto raw = ReadPcd(pcd);
+    ASSERT_TRUE(raw.ok()) << raw.status().message();  // binary_compressed (LZF)
+    // Find the absolute time range from the raw bytes.
+    const PointFieldDesc* tf = nullptr;
+    for (const auto& f : raw->layout.fields)
+      if (f.name == "timestamp") tf = &f;
+    ASSERT_NE(tf, nullptr);
+    ASSERT_EQ(tf->datatype, 8);
+    double t_min = 1e300, t_max = -1e300;
+    const size_t npts = size_t(raw->layout.width) * raw->layout.height;
+    for (size_t i = 0; i < npts; ++i) {
+      double t;
+      std::memcpy(&t, raw->data.data() + i * raw->layout.point_step + tf->offset, 8);
+      t_min = std::min(t_min, t);
+      t_max = std::max(t_max, t);
+    }
+    // A 10 Hz sweep: ~0.1 s of per-point times around 2021/2022.
+    EXPECT_GT(t_min, 1.6e9);
+    EXPECT_NEAR(t_max - t_min, 0.1, 0.01) << name;
+    // Stamp the cloud at the sweep's start, as many drivers do.
+    const int64_t stamp = static_cast<int64_t>(t_min * 1e6) * 1000;  // us-rounded
+    StreamReport report;
+    auto scans = WriteAndReadBack(*raw, stamp, &report);
+    ASSERT_EQ(scans.size(), 1u);
+    EXPECT_EQ(report.lidar_time_used.name, "timestamp");
+    EXPECT_EQ(report.lidar_time_used.reference, TimeReference::kAbsolute);
+    const LidarScan& scan = scans[0];
+    EXPECT_EQ(scan.dropped.time_out_of_scan, 0);
+    EXPECT_GT(scan.points.size(), npts * 9 / 10);
+    int32_t lo = INT32_MAX, hi = INT32_MIN;
+    std::set<int> rings;
+    for (const auto& p : scan.points) {
+      lo = std::min(lo, p.dt_ns);
+      hi = std::max(hi, p.dt_ns);
+      rings.insert(p.ring);
+    }
+    // dt = t_point - stamp, to the float64 resolution of the absolute times
+    // (2.4e-7 s) plus the 1 us rounding of the stamp.
+    const double stamp_s = stamp * 1e-9;
+    EXPECT_NEAR(lo * 1e-9, t_min - stamp_s, 1.5e-6) << name;
+    EXPECT_NEAR(hi * 1e-9, t_max - stamp_s, 1.5e-6) << name;
+    // 64 rings (0..63); a few low rings see nothing in some sweeps.
+    EXPECT_GE(rings.size(), 60u) << name;
+    EXPECT_LE(*rings.rbegin(), 63);
+  }
+}
+
+TEST(RealClouds, MissingRealFileFailsLoudly) {
+  auto raw = ReadPcd(kReal + "nebula_vlp16_scan/does_not_exist.pcd");
+  ASSERT_FALSE(raw.ok());
+  EXPECT_NE(raw.status().message().find("no such PCD file"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace lvicalib

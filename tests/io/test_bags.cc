@@ -1,0 +1,108 @@
+#include "io/test_bags.h"
+
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cstdlib>
+
+#include <gtest/gtest.h>
+
+#include "lvicalib/io/image_decode.h"
+
+namespace lvicalib::testing {
+
+std::string TempDir(const std::string& name) {
+  const char* base = std::getenv("TEST_TMPDIR");
+  std::string root = base ? base : "/tmp";
+  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+  std::string dir = root + "/lvicalib_" + std::to_string(getpid()) + "_" +
+                    (info ? std::string(info->test_suite_name()) + "_" + info->name() : "x") + "_" +
+                    name;
+  std::string cmd = "rm -rf '" + dir + "' && mkdir -p '" + dir + "'";
+  EXPECT_EQ(std::system(cmd.c_str()), 0);
+  return dir;
+}
+
+ImuSample TestImu(int i) {
+  ImuSample s;
+  s.t_ns = kT0 + static_cast<int64_t>(i) * 2500000;
+  s.omega_I = Eigen::Vector3d(0.01 * i, -0.002 * i, 0.5);
+  s.accel_I = Eigen::Vector3d(0.1, -0.2, 9.81 + 1e-3 * i);
+  return s;
+}
+
+LidarScan TestScan(int k) {
+  LidarScan scan;
+  scan.stamp_ns = kT0 + static_cast<int64_t>(k) * 100000000;
+  scan.width = 32;
+  scan.height = 16;
+  for (uint16_t r = 0; r < 16; ++r)
+    for (uint16_t c = 0; c < 32; ++c) {
+      if ((r + c + k) % 9 == 0) continue;
+      LidarPoint p;
+      p.p_L = Eigen::Vector3f(0.1f * c + k, 0.2f * r, 1.0f + 0.01f * (r * c));
+      p.intensity = static_cast<float>(r + c);
+      p.ring = r;
+      p.column = c;
+      p.dt_ns = c * 3125000;
+      scan.points.push_back(p);
+    }
+  return scan;
+}
+
+Image TestImage(int j) {
+  Image img;
+  img.width = 40;
+  img.height = 30;
+  img.channels = 1;
+  img.bytes_per_channel = 1;
+  img.data.resize(40 * 30);
+  for (int i = 0; i < 40 * 30; ++i) img.data[i] = static_cast<uint8_t>((i * 7 + j * 13) % 256);
+  return img;
+}
+
+void WriteTestBag(const std::string& path, const TestBagSpec& spec) {
+  auto writer = BagWriter::Create(path, spec.compression);
+  ASSERT_TRUE(writer.ok()) << writer.status().message();
+  // Interleave in time order, as a recorder would.
+  int i = 0, k = 0, j = 0;
+  while (i < spec.imu_samples || k < spec.scans || j < spec.images) {
+    const int64_t ti = i < spec.imu_samples ? TestImu(i).t_ns : INT64_MAX;
+    const int64_t tk = k < spec.scans ? TestScan(k).stamp_ns : INT64_MAX;
+    const int64_t tj = j < spec.images ? kT0 + j * 50000000LL + 1 : INT64_MAX;
+    if (ti <= tk && ti <= tj) {
+      ASSERT_TRUE((*writer)->WriteImu("/imu", "imu", TestImu(i++)).ok());
+    } else if (tk <= tj) {
+      const LidarScan scan = TestScan(k++);
+      auto raw = EncodeCloud(spec.lidar, scan, spec.organized);
+      ASSERT_TRUE(raw.ok()) << raw.status().message();
+      ASSERT_TRUE((*writer)->WriteCloud("/os_cloud_node/points", "os_lidar", scan.stamp_ns,
+                                        raw->layout, raw->data)
+                      .ok());
+    } else {
+      const Image img = TestImage(j++);
+      ImageMessage m;
+      m.stamp_ns = tj;
+      m.frame_id = "cam0";
+      if (spec.compressed_images) {
+        m.topic = "/cam0/image_raw/compressed";
+        m.compressed = true;
+        m.encoding = "png";
+        auto png = EncodePng(img);
+        ASSERT_TRUE(png.ok());
+        m.data = *png;
+      } else {
+        m.topic = "/cam0/image_raw";
+        m.encoding = "mono8";
+        m.width = img.width;
+        m.height = img.height;
+        m.step = img.width;
+        m.data = img.data;
+      }
+      ASSERT_TRUE((*writer)->WriteImage(m).ok());
+    }
+  }
+  ASSERT_TRUE((*writer)->Close().ok());
+}
+
+}  // namespace lvicalib::testing

@@ -1,0 +1,38 @@
+// Helpers that write small ROS1 bags for the tests with the C++ writer.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "lvicalib/io/bag_writer.h"
+#include "lvicalib/io/pointcloud_encoder.h"
+#include "lvicalib/sensor_data.h"
+
+namespace lvicalib::testing {
+
+constexpr int64_t kT0 = 1600000000000000000;  // 2020-09-13, ns
+
+/// A fresh directory under the test's temp dir.
+std::string TempDir(const std::string& name);
+
+/// IMU sample i of a deterministic stream at 400 Hz starting at kT0.
+ImuSample TestImu(int i);
+/// Organized 16 x 32 scan k at 10 Hz with a few empty cells.
+LidarScan TestScan(int k);
+/// Gray 40 x 30 image j at 20 Hz.
+Image TestImage(int j);
+
+struct TestBagSpec {
+  int imu_samples = 400;
+  int scans = 10;
+  int images = 20;
+  LidarDriverLayout lidar = LidarDriverLayout::kOuster;
+  bool organized = true;
+  bool compressed_images = false;
+  BagCompression compression = BagCompression::kNone;
+};
+
+/// Writes /imu, /os_cloud_node/points and /cam0/image_raw (or .../compressed).
+void WriteTestBag(const std::string& path, const TestBagSpec& spec);
+
+}  // namespace lvicalib::testing
