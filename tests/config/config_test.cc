@@ -243,3 +243,16 @@ TEST(RigConfig, TyposAndImpossibleValuesAreErrors) {
 
 }  // namespace
 }  // namespace lvicalib
+
+namespace lvicalib {
+namespace {
+
+TEST(RigConfig, TheShippedExampleLoads) {
+  auto rig = LoadRigConfig(std::string(LVICALIB_SOURCE_DIR) + "/configs/rig.example.yaml");
+  ASSERT_TRUE(rig.ok()) << rig.status().message();
+  EXPECT_TRUE(rig->lidar_time.IsAuto());
+  EXPECT_TRUE(rig->prior_T_I_L.has_value());
+}
+
+}  // namespace
+}  // namespace lvicalib
