@@ -58,7 +58,9 @@ target_include_directories(lvicalib_ros SYSTEM INTERFACE
 # lvicalib_core: Eigen + glog only (geometry, time, data model, status).
 add_library(lvicalib_core
   src/core/pose_trajectory.cc
-  src/core/progress.cc)
+  src/core/progress.cc
+  src/core/camera_model.cc
+  src/core/imu_integration.cc)
 target_include_directories(lvicalib_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(lvicalib_core PUBLIC Eigen3::Eigen glog::glog)
 
@@ -86,11 +88,25 @@ target_link_libraries(lvicalib_io
   PUBLIC lvicalib_core
   PRIVATE lvicalib_ros ${OpenCV_LIBS} Threads::Threads)
 
+# lvicalib_sim: the simulator (the embedded default data set).
+add_library(lvicalib_sim
+  src/sim/scenario.cc
+  src/sim/rig_motion.cc
+  src/sim/scene.cc
+  src/sim/sensors.cc
+  src/sim/camera_renderer.cc
+  src/sim/scenario_files.cc
+  src/sim/simulator.cc)
+target_link_libraries(lvicalib_sim
+  PUBLIC lvicalib_core lvicalib_io
+  PRIVATE lvicalib_config yaml-cpp opencv_core opencv_imgproc Threads::Threads)
+
 # lvicalib_cli: the subcommands (flags live here only).
 add_library(lvicalib_cli
   src/cli/commands.cc
-  src/cli/info_command.cc)
-target_link_libraries(lvicalib_cli PUBLIC lvicalib_io lvicalib_config ${GFLAGS_LIBRARY})
+  src/cli/info_command.cc
+  src/cli/simulate_command.cc)
+target_link_libraries(lvicalib_cli PUBLIC lvicalib_io lvicalib_config lvicalib_sim ${GFLAGS_LIBRARY})
 
 add_executable(lvicalib src/cli/main.cc)
 target_link_libraries(lvicalib PRIVATE lvicalib_cli ${GFLAGS_LIBRARY})

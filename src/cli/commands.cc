@@ -16,6 +16,7 @@ DEFINE_bool(quiet, false, "No progress output (progress is also off when stderr 
 namespace lvicalib::cli {
 
 int RunInfo();
+int RunSimulate();
 
 const std::vector<Command>& Commands() {
   static const std::vector<Command> kCommands = {
@@ -25,6 +26,11 @@ const std::vector<Command>& Commands() {
        "[--lidar-time-field name:unit:base]",
        "info_command.cc",
        &RunInfo},
+      {"simulate",
+       "Simulate a scenario: a ROS1 bag, Kalibr configs, rig YAML and ground truth.",
+       "--scenario configs/sim/NAME.yaml --out DIR [--seed N] [--duration S] [--threads N]",
+       "simulate_command.cc",
+       &RunSimulate},
   };
   return kCommands;
 }

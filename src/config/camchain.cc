@@ -4,18 +4,6 @@
 
 namespace lvicalib {
 
-std::string DistortionModelName(DistortionModel model) {
-  switch (model) {
-    case DistortionModel::kNone:
-      return "none";
-    case DistortionModel::kRadTan:
-      return "radtan";
-    case DistortionModel::kEquidistant:
-      return "equidistant";
-  }
-  return "?";
-}
-
 namespace {
 
 Status LoadCamera(const internal::YamlField& cam, CameraConfig* out) {

@@ -9,26 +9,11 @@
 #include <string>
 #include <vector>
 
+#include "lvicalib/camera_model.h"
 #include "lvicalib/lie.h"
 #include "lvicalib/status.h"
 
 namespace lvicalib {
-
-enum class DistortionModel {
-  kNone,
-  kRadTan,       ///< k1, k2, p1, p2 (OpenCV's plumb bob with k3 = 0)
-  kEquidistant,  ///< k1..k4 (Kannala-Brandt, OpenCV fisheye)
-};
-std::string DistortionModelName(DistortionModel model);
-
-/// Pinhole intrinsics in pixels.
-struct PinholeIntrinsics {
-  double fu = 0, fv = 0;  ///< focal lengths, px
-  double cu = 0, cv = 0;  ///< principal point, px
-  DistortionModel distortion = DistortionModel::kNone;
-  std::array<double, 4> coeffs = {0, 0, 0, 0};
-  int width = 0, height = 0;  ///< px
-};
 
 struct CameraConfig {
   std::string name;      ///< "cam0"

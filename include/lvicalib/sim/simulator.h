@@ -1,0 +1,42 @@
+// `lvicalib simulate`: writes a recording of a scenario with everything a
+// calibration needs and its ground truth:
+//   DIR/data.bag          sensor_msgs/Imu, PointCloud2, Image or CompressedImage
+//   DIR/camchain.yaml     Kalibr format, intrinsics only (no T_cam_imu: no initial guess)
+//   DIR/imu.yaml          Kalibr format
+//   DIR/target.yaml       Kalibr checkerboard
+//   DIR/rig.yaml          the project's rig YAML (LiDAR topic, gravity)
+//   DIR/gt.yaml           true extrinsics, intrinsics, noise, biases, board, offsets
+//   DIR/gt_trajectory.csv true IMU pose, velocity and biases at every IMU sample
+// Files are written under temporary names and renamed at the end, so a
+// failed run leaves what was in DIR before intact.
+#pragma once
+
+#include <optional>
+#include <string>
+
+#include "lvicalib/sim/scenario.h"
+#include "lvicalib/status.h"
+
+namespace lvicalib::sim {
+
+struct SimulateOptions {
+  std::string out_dir;
+  std::optional<uint64_t> seed;        ///< overrides the scenario's
+  std::optional<double> duration_s;    ///< overrides the scenario's
+  int threads = 0;                     ///< 0: all cores
+  bool progress = true;
+};
+
+struct SimulateReport {
+  int64_t imu_samples = 0, scans = 0, images = 0;
+  int64_t bag_bytes = 0;
+  double wall_s = 0;
+};
+
+StatusOr<SimulateReport> Simulate(Scenario scenario, const SimulateOptions& options);
+
+/// Writes the Kalibr/rig/ground-truth files of a scenario into `dir` (part of
+/// Simulate; exposed for tests).
+Status WriteScenarioFiles(const Scenario& s, const std::string& dir, const std::string& suffix);
+
+}  // namespace lvicalib::sim

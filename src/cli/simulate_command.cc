@@ -1,0 +1,46 @@
+// lvicalib simulate: the embedded default data set, with ground truth.
+#include <cstdio>
+#include <iostream>
+
+#include <gflags/gflags.h>
+
+#include "lvicalib/logging.h"
+#include "lvicalib/sim/simulator.h"
+
+DEFINE_string(scenario, "configs/sim/paper_suite.yaml", "Scenario YAML (configs/sim/*.yaml).");
+DEFINE_string(out, "", "Output folder (created if missing).");
+DEFINE_int64(seed, -1, "Random seed (default: the scenario's).");
+DEFINE_double(duration, -1.0, "Duration in seconds (default: the scenario's).");
+DEFINE_int32(threads, 0, "Worker threads (0: all cores).");
+
+namespace lvicalib::cli {
+
+int RunSimulate() {
+  if (FLAGS_out.empty()) {
+    LOG(ERROR) << "lvicalib simulate: --out is required";
+    return 1;
+  }
+  auto scenario = sim::LoadScenario(FLAGS_scenario);
+  if (!scenario.ok()) {
+    LOG(ERROR) << scenario.status().message();
+    return 1;
+  }
+  sim::SimulateOptions options;
+  options.out_dir = FLAGS_out;
+  if (FLAGS_seed >= 0) options.seed = static_cast<uint64_t>(FLAGS_seed);
+  if (FLAGS_duration != -1.0) options.duration_s = FLAGS_duration;
+  options.threads = FLAGS_threads;
+  auto report = sim::Simulate(*scenario, options);
+  if (!report.ok()) {
+    LOG(ERROR) << report.status().message();
+    return 1;
+  }
+  std::printf("Wrote %s/data.bag: %lld IMU samples, %lld scans, %lld images, %.1f MB in %.1f s\n",
+              FLAGS_out.c_str(), static_cast<long long>(report->imu_samples),
+              static_cast<long long>(report->scans), static_cast<long long>(report->images),
+              report->bag_bytes / 1e6, report->wall_s);
+  std::printf("Ground truth: %s/gt.yaml, %s/gt_trajectory.csv\n", FLAGS_out.c_str(), FLAGS_out.c_str());
+  return 0;
+}
+
+}  // namespace lvicalib::cli
