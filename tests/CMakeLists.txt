@@ -28,3 +28,5 @@ lvicalib_test(real_clouds_test SOURCES io/real_clouds_test.cc io/test_bags.cc LI
 lvicalib_test(config_test SOURCES config/config_test.cc io/test_bags.cc LIBS lvicalib_config lvicalib_io)
 lvicalib_test(cli_test SOURCES cli/info_command_test.cc io/test_bags.cc LIBS lvicalib_io)
 add_dependencies(cli_test lvicalib)
+lvicalib_test(simulator_test SOURCES sim/simulator_test.cc io/test_bags.cc
+              LIBS lvicalib_sim lvicalib_io opencv_core opencv_calib3d)

@@ -1,7 +1,7 @@
 // Strapdown integration of IMU samples on SO(3) x R^3 (DESIGN.md section 2
 // IMU model: w_m = w + b_g + n_g, a_m = R_W_I^T (a_W - g_W) + b_a + n_a).
-// One step between two samples uses the mean of their bias-corrected
-// measurements (midpoint rule): second-order accurate in the step.
+// One step between two samples takes the rate and the acceleration in W as
+// linear between the samples.
 #pragma once
 
 #include "lvicalib/lie.h"
@@ -15,9 +15,11 @@ struct NavState {
 };
 
 /// Propagates `x` from sample a to sample b (dt = b.t_ns - a.t_ns).
-///   w = (w_a + w_b)/2 - b_g,  f = (a_a + a_b)/2 - b_a,
-///   R+ = R Exp(w dt),  a_W = R Exp(w dt / 2) f + g_W,
-///   p+ = p + v dt + a_W dt^2 / 2,  v+ = v + a_W dt.
+///   theta = (w_a + w_b) dt / 2 + (w_a x w_b) dt^2 / 12   (bias-corrected rates;
+///           the second term is Magnus' commutator for a linear rate),
+///   R+ = R Exp(theta),
+///   a0 = R (f_a - b_a) + g_W,  a1 = R+ (f_b - b_a) + g_W,
+///   v+ = v + (a0 + a1) dt / 2,  p+ = p + v dt + (2 a0 + a1) dt^2 / 6.
 NavState IntegrateImu(const NavState& x,
                       const ImuSample& a,
                       const ImuSample& b,
