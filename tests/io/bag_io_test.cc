@@ -1,5 +1,6 @@
 #include <cstdlib>
 #include <fstream>
+#include <map>
 
 #include <gtest/gtest.h>
 
@@ -316,6 +317,148 @@ TEST(BagReader, OpenRecordingDispatches) {
   auto empty = OpenRecording(dir);
   ASSERT_FALSE(empty.ok());
   EXPECT_NE(empty.status().message().find("not a recording folder"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace lvicalib
+
+namespace lvicalib {
+namespace {
+
+std::vector<uint8_t> ReadBytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  EXPECT_TRUE(in) << path << " is missing";
+  return std::vector<uint8_t>((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+TEST(BagReader, EveryImageEncodingRoundTripsThroughABag) {
+  // A byte pattern in every raw encoding, plus PNG and JPEG.
+  const int w = 24, rows = 16;
+  std::vector<ImageMessage> written;
+  for (const std::string& enc : SupportedImageEncodings()) {
+    ImageMessage m;
+    m.topic = "/cam/" + enc;
+    m.stamp_ns = testing::kT0 + 1000;
+    m.encoding = enc;
+    m.width = w;
+    m.height = rows;
+    const bool sixteen = enc.find("16") != std::string::npos;
+    const int ch = (enc == "bgr8" || enc == "rgb8" || enc == "8UC3") ? 3
+                   : (enc == "bgra8" || enc == "rgba8")              ? 4
+                                                                     : 1;
+    m.step = w * ch * (sixteen ? 2 : 1);
+    m.data.resize(m.step * rows);
+    for (size_t i = 0; i < m.data.size(); ++i) m.data[i] = static_cast<uint8_t>((i * 37 + 11) % 256);
+    written.push_back(m);
+  }
+  Image gray;
+  gray.width = w;
+  gray.height = rows;
+  gray.channels = 1;
+  gray.bytes_per_channel = 1;
+  gray.data.resize(w * rows);
+  for (int i = 0; i < w * rows; ++i) gray.data[i] = static_cast<uint8_t>(i % 256);
+  for (const bool png : {true, false}) {
+    ImageMessage m;
+    m.topic = png ? "/cam/png/compressed" : "/cam/jpeg/compressed";
+    m.stamp_ns = testing::kT0 + 1000;
+    m.compressed = true;
+    m.encoding = png ? "png" : "jpeg";
+    m.data = png ? *EncodePng(gray) : *EncodeJpeg(gray, 100);
+    written.push_back(m);
+  }
+  const std::string path = testing::TempDir("enc") + "/enc.bag";
+  {
+    auto wr = BagWriter::Create(path, BagCompression::kNone);
+    ASSERT_TRUE(wr.ok());
+    for (const auto& m : written) ASSERT_TRUE((*wr)->WriteImage(m).ok()) << m.topic;
+    ASSERT_TRUE((*wr)->Close().ok());
+  }
+  auto src = OpenBag(path);
+  ASSERT_TRUE(src.ok());
+  StreamRequest req;
+  for (const auto& m : written) req.camera_topics.push_back(m.topic);
+  std::map<std::string, ImageMessage> got;
+  StreamHandlers h;
+  h.on_image = [&](ImageMessage&& m) { got[m.topic] = std::move(m); };
+  ASSERT_TRUE((*src)->Read(req, h, nullptr).ok());
+  ASSERT_EQ(got.size(), written.size());
+  for (const auto& m : written) {
+    const ImageMessage& g = got[m.topic];
+    EXPECT_EQ(g.encoding, m.encoding);
+    EXPECT_EQ(g.data, m.data) << m.topic;  // payload bytes exactly
+    Image a, b;
+    ASSERT_TRUE(DecodeImage(m, ImageColor::kNative, &a).ok()) << m.topic;
+    ASSERT_TRUE(DecodeImage(g, ImageColor::kNative, &b).ok()) << m.topic;
+    EXPECT_EQ(a.data, b.data) << m.topic;
+    EXPECT_EQ(b.width, w);
+    EXPECT_EQ(b.height, rows);
+  }
+  Image png_back;
+  ASSERT_TRUE(DecodeImage(got["/cam/png/compressed"], ImageColor::kGray, &png_back).ok());
+  EXPECT_EQ(png_back.data, gray.data);
+}
+
+TEST(BagReader, RealImagesThroughCompressedAndRawMessages) {
+  const std::string real = std::string(LVICALIB_SHARED_DIR) + "/data/real/";
+  struct RealImage {
+    std::string file, format;
+    int width, height;
+  };
+  const RealImage images[] = {
+      {real + "heethesh_camera_chessboard/images/left-0000.png", "png", 964, 724},
+      {real + "opencv_stereo_chessboard/left01.jpg", "jpeg", 640, 480},
+  };
+  const std::string path = testing::TempDir("realimg") + "/real.bag";
+  std::vector<Image> decoded;
+  {
+    auto wr = BagWriter::Create(path, BagCompression::kLz4);
+    ASSERT_TRUE(wr.ok());
+    int64_t t = testing::kT0;
+    for (const auto& ri : images) {
+      ImageMessage m;
+      m.topic = "/real/compressed";
+      m.stamp_ns = t += 1000;
+      m.compressed = true;
+      m.encoding = ri.format;
+      m.data = ReadBytes(ri.file);
+      Image img;
+      ASSERT_TRUE(DecodeImage(m, ImageColor::kGray, &img).ok()) << ri.file;
+      ASSERT_EQ(img.width, ri.width) << ri.file;
+      ASSERT_EQ(img.height, ri.height) << ri.file;
+      ASSERT_TRUE((*wr)->WriteImage(m).ok());
+      // The same pixels as a raw mono8 message.
+      ImageMessage raw;
+      raw.topic = "/real/raw";
+      raw.stamp_ns = t;
+      raw.encoding = "mono8";
+      raw.width = img.width;
+      raw.height = img.height;
+      raw.step = img.width;
+      raw.data = img.data;
+      ASSERT_TRUE((*wr)->WriteImage(raw).ok());
+      decoded.push_back(img);
+    }
+    ASSERT_TRUE((*wr)->Close().ok());
+  }
+  auto src = OpenBag(path);
+  ASSERT_TRUE(src.ok());
+  StreamRequest req;
+  req.camera_topics = {"/real/compressed", "/real/raw"};
+  std::vector<Image> from_compressed, from_raw;
+  StreamHandlers h;
+  h.on_image = [&](ImageMessage&& m) {
+    Image img;
+    ASSERT_TRUE(DecodeImage(m, ImageColor::kGray, &img).ok());
+    (m.compressed ? from_compressed : from_raw).push_back(img);
+  };
+  ASSERT_TRUE((*src)->Read(req, h, nullptr).ok());
+  ASSERT_EQ(from_compressed.size(), 2u);
+  ASSERT_EQ(from_raw.size(), 2u);
+  for (int i = 0; i < 2; ++i) {
+    EXPECT_EQ(from_compressed[i].data, decoded[i].data);
+    EXPECT_EQ(from_raw[i].data, decoded[i].data);
+  }
 }
 
 }  // namespace

@@ -341,3 +341,24 @@ TEST(Simulate, BadScenarioAndOutputAreClearErrors) {
 
 }  // namespace
 }  // namespace lvicalib::sim
+
+namespace lvicalib::sim {
+namespace {
+
+TEST(Scenario, EveryShippedScenarioLoads) {
+  for (const char* name : {"paper_suite", "short_test", "vlp16", "low_excitation"}) {
+    auto s = LoadScenario(kConfigs + name + ".yaml");
+    ASSERT_TRUE(s.ok()) << s.status().message();
+    EXPECT_EQ(s->name, name);
+    // Non-trivial extrinsics: tens of degrees, 5-30 cm.
+    EXPECT_GT(LogQuat<double>(s->T_I_L().q).norm() * 180 / M_PI, 10.0) << name;
+    EXPECT_GT(LogQuat<double>(s->T_I_C().q).norm() * 180 / M_PI, 10.0) << name;
+    EXPECT_GT(s->T_I_L().t.norm(), 0.05);
+    EXPECT_LT(s->T_I_L().t.norm(), 0.30);
+    EXPECT_GT(s->T_I_C().t.norm(), 0.05);
+    EXPECT_LT(s->T_I_C().t.norm(), 0.30);
+  }
+}
+
+}  // namespace
+}  // namespace lvicalib::sim
