@@ -5,8 +5,11 @@
 # Usage: tools/demo.sh [OUT_DIR] [extra simulate flags, e.g. --duration 15]
 set -euo pipefail
 cd "$(dirname "$0")/.."
-OUT="${1:-out/paper_suite}"
-shift || true
+OUT="out/paper_suite"
+if [ $# -gt 0 ] && [ "${1#--}" = "$1" ]; then
+  OUT="$1"
+  shift
+fi
 
 bash tools/install_deps.sh
 BUILD_DIR="${LVICALIB_BUILD_DIR:-build}"
