@@ -88,6 +88,15 @@ target_link_libraries(lvicalib_io
   PUBLIC lvicalib_core
   PRIVATE lvicalib_ros ${OpenCV_LIBS} Threads::Threads)
 
+# lvicalib_frontend: board detection and PnP (camera); OpenCV kept private.
+add_library(lvicalib_frontend
+  src/frontend/camera/board_pose.cc
+  src/frontend/camera/board_detector.cc
+  src/frontend/camera/camera_frontend.cc)
+target_link_libraries(lvicalib_frontend
+  PUBLIC lvicalib_core lvicalib_io lvicalib_config
+  PRIVATE opencv_core opencv_imgproc opencv_calib3d Threads::Threads)
+
 # lvicalib_sim: the simulator (the embedded default data set).
 add_library(lvicalib_sim
   src/sim/scenario.cc

@@ -15,7 +15,7 @@ namespace lvicalib {
 
 enum class DistortionModel {
   kNone,
-  kRadTan,       ///< k1, k2, p1, p2
+  kRadTan,       ///< k1, k2, p1, p2 (+ optional k3, PinholeIntrinsics::radtan_k3)
   kEquidistant,  ///< k1, k2, k3, k4
 };
 std::string DistortionModelName(DistortionModel model);
@@ -26,6 +26,9 @@ struct PinholeIntrinsics {
   double cu = 0, cv = 0;  ///< principal point, px
   DistortionModel distortion = DistortionModel::kNone;
   std::array<double, 4> coeffs = {0, 0, 0, 0};
+  /// Sixth-order radial term of OpenCV's plumb bob (radtan only). Kalibr's
+  /// radtan has none (0); OpenCV calibrations may carry it.
+  double radtan_k3 = 0.0;
   int width = 0, height = 0;  ///< px
 };
 

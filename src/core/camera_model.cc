@@ -28,11 +28,12 @@ Eigen::Vector2d CameraModel::Distort(const Eigen::Vector2d& m, Eigen::Matrix2d* 
     case DistortionModel::kRadTan: {
       const double k1 = c[0], k2 = c[1], p1 = c[2], p2 = c[3];
       const double r2 = x * x + y * y;
-      const double radial = 1.0 + k1 * r2 + k2 * r2 * r2;
+      const double k3 = k_.radtan_k3;
+      const double radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3));
       const Eigen::Vector2d d(x * radial + 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x),
                               y * radial + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y);
       if (J) {
-        const double d_radial_d_r2 = k1 + 2.0 * k2 * r2;
+        const double d_radial_d_r2 = k1 + r2 * (2.0 * k2 + 3.0 * k3 * r2);
         (*J)(0, 0) = radial + 2.0 * x * x * d_radial_d_r2 + 2.0 * p1 * y + 6.0 * p2 * x;
         (*J)(0, 1) = 2.0 * x * y * d_radial_d_r2 + 2.0 * p1 * x + 2.0 * p2 * y;
         (*J)(1, 0) = 2.0 * x * y * d_radial_d_r2 + 2.0 * p1 * x + 2.0 * p2 * y;

@@ -1,0 +1,45 @@
+// The pose of a planar board from its corners in one image: a homography
+// initialisation on undistorted coordinates, refined by Levenberg-Marquardt
+// on the pixel reprojection error through the project's CameraModel (so the
+// same projection as the calibration's residuals, for every lens model).
+//
+// Residual per corner i: r_i = pi(R_C_B X_i + t_C_B) - z_i (2, px).
+// Perturbation (lie.h): R_C_B <- R_C_B Exp(dtheta), t_C_B <- t_C_B + dt, so
+//   d r_i / d dtheta = J_pi(p_i) (-R_C_B [X_i]x),   d r_i / d dt = J_pi(p_i).
+// Covariance of [dtheta; dt] = sigma^2 (J^T J)^-1 with sigma^2 estimated from
+// the residuals (sum r^2 / (2n - 6)).
+#pragma once
+
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "lvicalib/camera_model.h"
+#include "lvicalib/lie.h"
+#include "lvicalib/status.h"
+
+namespace lvicalib {
+
+struct BoardPose {
+  Pose T_C_B;
+  double rms_px = 0.0;  ///< RMS over the corners of the 2-D reprojection error |r_i|, px
+  Mat6 covariance = Mat6::Zero();
+  int iterations = 0;
+};
+
+/// Plane of the board z_B = 0 in C as n^T x + d = 0 with the unit normal
+/// pointing towards the camera, so d > 0 is the camera's distance to it
+/// (DESIGN.md section 2). The board's z axis points away from the camera.
+inline void BoardPlaneInCamera(const Pose& T_C_B, Vec3* n_C, double* d_C) {
+  const Vec3 z_B_in_C = T_C_B.R().col(2);
+  *n_C = -z_B_in_C;
+  *d_C = z_B_in_C.dot(T_C_B.t);
+}
+
+/// Needs >= 4 corners, not all collinear. Fails with a reason when the
+/// homography is degenerate or the board ends up behind the camera.
+StatusOr<BoardPose> SolveBoardPose(const CameraModel& camera,
+                                   const std::vector<Vec3>& X_B,
+                                   const std::vector<Eigen::Vector2d>& z_px);
+
+}  // namespace lvicalib

@@ -1,0 +1,338 @@
+#include "lvicalib/frontend/camera_frontend.h"
+
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <condition_variable>
+#include <cstdio>
+#include <deque>
+#include <fstream>
+#include <mutex>
+#include <sstream>
+#include <thread>
+
+#include "lvicalib/io/image_decode.h"
+#include "lvicalib/logging.h"
+#include "lvicalib/progress.h"
+
+namespace lvicalib {
+namespace {
+
+constexpr int kCacheVersion = 1;
+
+uint64_t Fnv(const std::string& s, uint64_t h = 1469598103934665603ull) {
+  for (unsigned char c : s) {
+    h ^= c;
+    h *= 1099511628211ull;
+  }
+  return h;
+}
+
+/// A bounded queue between the bag reader and the workers.
+template <typename T>
+class BoundedQueue {
+ public:
+  explicit BoundedQueue(size_t capacity) : capacity_(capacity) {}
+  void Push(T item) {
+    std::unique_lock<std::mutex> lock(mu_);
+    not_full_.wait(lock, [&] { return items_.size() < capacity_; });
+    items_.push_back(std::move(item));
+    not_empty_.notify_one();
+  }
+  bool Pop(T* item) {
+    std::unique_lock<std::mutex> lock(mu_);
+    not_empty_.wait(lock, [&] { return !items_.empty() || closed_; });
+    if (items_.empty()) return false;
+    *item = std::move(items_.front());
+    items_.pop_front();
+    not_full_.notify_one();
+    return true;
+  }
+  void Close() {
+    std::lock_guard<std::mutex> lock(mu_);
+    closed_ = true;
+    not_empty_.notify_all();
+  }
+
+ private:
+  size_t capacity_;
+  std::deque<T> items_;
+  bool closed_ = false;
+  std::mutex mu_;
+  std::condition_variable not_full_, not_empty_;
+};
+
+bool WriteCache(const std::string& path, const std::vector<CameraFrame>& frames) {
+  const std::string tmp = path + ".tmp" + std::to_string(getpid());
+  FILE* f = std::fopen(tmp.c_str(), "w");
+  if (!f) return false;
+  std::fprintf(f, "lvicalib-camera-cache %d %zu\n", kCacheVersion, frames.size());
+  for (const auto& fr : frames) {
+    const Pose& T = fr.board.T_C_B;
+    std::fprintf(f, "%lld %d %.17g %d %.17g %.17g %.17g %.17g %.17g %.17g %.17g %zu",
+                 static_cast<long long>(fr.stamp_ns), static_cast<int>(fr.verdict), fr.board.rms_px,
+                 fr.board.iterations, T.q.x(), T.q.y(), T.q.z(), T.q.w(), T.t.x(), T.t.y(), T.t.z(),
+                 fr.corners_px.size());
+    for (const auto& c : fr.corners_px) std::fprintf(f, " %.9g %.9g", c.x(), c.y());
+    for (int i = 0; i < 36; ++i) std::fprintf(f, " %.9g", fr.board.covariance.data()[i]);
+    std::fprintf(f, "\n");
+  }
+  const bool ok = std::fclose(f) == 0;
+  return ok && std::rename(tmp.c_str(), path.c_str()) == 0;
+}
+
+bool ReadCache(const std::string& path, std::vector<CameraFrame>* frames) {
+  std::ifstream in(path);
+  if (!in) return false;
+  std::string magic;
+  int version = 0;
+  size_t n = 0;
+  if (!(in >> magic >> version >> n) || magic != "lvicalib-camera-cache" || version != kCacheVersion) {
+    return false;
+  }
+  frames->clear();
+  for (size_t i = 0; i < n; ++i) {
+    CameraFrame fr;
+    long long stamp;
+    int verdict;
+    double q[4], t[3];
+    size_t nc;
+    if (!(in >> stamp >> verdict >> fr.board.rms_px >> fr.board.iterations >> q[0] >> q[1] >> q[2] >>
+          q[3] >> t[0] >> t[1] >> t[2] >> nc)) {
+      return false;
+    }
+    fr.stamp_ns = stamp;
+    fr.verdict = static_cast<FrameVerdict>(verdict);
+    fr.board.T_C_B = Pose(QuatFromXyzw(q[0], q[1], q[2], q[3]), Vec3(t[0], t[1], t[2]));
+    fr.corners_px.resize(nc);
+    for (auto& c : fr.corners_px) in >> c.x() >> c.y();
+    for (int k = 0; k < 36; ++k) in >> fr.board.covariance.data()[k];
+    if (!in) return false;
+    if (fr.verdict == FrameVerdict::kAccepted || fr.verdict == FrameVerdict::kReprojection) {
+      BoardPlaneInCamera(fr.board.T_C_B, &fr.n_C, &fr.d_C);
+    }
+    frames->push_back(std::move(fr));
+  }
+  return true;
+}
+
+}  // namespace
+
+std::string FrameVerdictName(FrameVerdict v) {
+  switch (v) {
+    case FrameVerdict::kAccepted:
+      return "accepted";
+    case FrameVerdict::kSubsampled:
+      return "subsampled";
+    case FrameVerdict::kDecodeFailed:
+      return "decode_failed";
+    case FrameVerdict::kNoBoard:
+      return "no_board";
+    case FrameVerdict::kOrderUnknown:
+      return "order_unknown";
+    case FrameVerdict::kPoseFailed:
+      return "pose_failed";
+    case FrameVerdict::kReprojection:
+      return "reprojection_gate";
+  }
+  return "?";
+}
+
+std::string CameraFrontendSummary::Describe() const {
+  std::ostringstream os;
+  os << frames << " frames";
+  for (int v = 0; v < 7; ++v) {
+    if (counts[v] > 0) os << ", " << FrameVerdictName(static_cast<FrameVerdict>(v)) << " " << counts[v];
+  }
+  char buf[128];
+  std::snprintf(buf, sizeof(buf), "; %.1f s wall, median %.1f ms per processed frame%s", wall_s,
+                median_frame_ms, from_cache ? " (from cache)" : "");
+  return os.str() + buf;
+}
+
+CameraFrontend::CameraFrontend(const CameraConfig& c, const CheckerboardTarget& t,
+                               const CameraFrontendOptions& o)
+    : config_(c), target_(t), options_(o), camera_(c.intrinsics), detector_(t, camera_, o.detector) {}
+
+StatusOr<CameraFrontend> CameraFrontend::Create(const CameraConfig& camera,
+                                                const CheckerboardTarget& target,
+                                                const CameraFrontendOptions& options,
+                                                bool allow_ambiguous_order) {
+  std::string why;
+  if (!allow_ambiguous_order && !BoardOrderIsUnambiguous(target, &why)) {
+    return Status::Error(target.path + ": " + why +
+                         ". The camera-IMU residuals need the same corner order in every frame.");
+  }
+  if (options.every_nth < 1) return Status::Error("every_nth should be >= 1");
+  if (options.max_rate_hz < 0) return Status::Error("max_rate_hz should be >= 0");
+  return CameraFrontend(camera, target, options);
+}
+
+CameraFrame CameraFrontend::ProcessFrame(const ImageMessage& msg) const {
+  CameraFrame out;
+  out.stamp_ns = msg.stamp_ns;
+  Image gray;
+  const Status st = DecodeImage(msg, ImageColor::kGray, &gray);
+  if (!st.ok()) {
+    out.verdict = FrameVerdict::kDecodeFailed;
+    out.error = st.message();
+    return out;
+  }
+  const BoardDetection det = detector_.Detect(gray);
+  switch (det.outcome) {
+    case DetectionOutcome::kNoBoard:
+      out.verdict = FrameVerdict::kNoBoard;
+      return out;
+    case DetectionOutcome::kOrderUnknown:
+      out.verdict = FrameVerdict::kOrderUnknown;
+      return out;
+    case DetectionOutcome::kPoseFailed:
+      out.verdict = FrameVerdict::kPoseFailed;
+      return out;
+    case DetectionOutcome::kDetected:
+      break;
+  }
+  std::vector<Vec3> X(det.corners_px.size());
+  for (size_t i = 0; i < X.size(); ++i) X[i] = target_.CornerInBoard(static_cast<int>(i));
+  auto pose = SolveBoardPose(camera_, X, det.corners_px);
+  if (!pose.ok()) {
+    out.verdict = FrameVerdict::kPoseFailed;
+    out.error = pose.status().message();
+    return out;
+  }
+  out.corners_px = det.corners_px;
+  out.board = *pose;
+  BoardPlaneInCamera(pose->T_C_B, &out.n_C, &out.d_C);
+  out.verdict = pose->rms_px <= options_.max_reproj_rms_px ? FrameVerdict::kAccepted
+                                                           : FrameVerdict::kReprojection;
+  return out;
+}
+
+std::string CameraFrontend::CacheKey(const SensorSource& source, const std::string& topic) const {
+  struct stat st;
+  std::ostringstream os;
+  char real[4096];
+  const char* abs = realpath(source.path().c_str(), real);
+  os << (abs ? abs : source.path().c_str());
+  if (stat(source.path().c_str(), &st) == 0) os << "|" << st.st_size << "|" << st.st_mtime;
+  const PinholeIntrinsics& k = config_.intrinsics;
+  char buf[512];
+  std::snprintf(buf, sizeof(buf), "|%s|%.17g,%.17g,%.17g,%.17g,%d,%.17g,%.17g,%.17g,%.17g,%.17g|%d,%d,%.17g,%.17g",
+                topic.c_str(), k.fu, k.fv, k.cu, k.cv, static_cast<int>(k.distortion), k.coeffs[0],
+                k.coeffs[1], k.coeffs[2], k.coeffs[3], k.radtan_k3, target_.cols, target_.rows,
+                target_.col_spacing_m, target_.row_spacing_m);
+  os << buf << "|" << static_cast<int>(options_.detector.method) << ","
+     << options_.detector.detection_max_width << "," << options_.every_nth << ","
+     << options_.max_rate_hz << "," << options_.max_reproj_rms_px << "|v" << kCacheVersion;
+  char hex[32];
+  std::snprintf(hex, sizeof(hex), "%016llx", static_cast<unsigned long long>(Fnv(os.str())));
+  return hex;
+}
+
+StatusOr<std::vector<CameraFrame>> CameraFrontend::ProcessRecording(
+    SensorSource& source, const std::string& topic, CameraFrontendSummary* summary) const {
+  const auto start = std::chrono::steady_clock::now();
+  CameraFrontendSummary local;
+  if (summary == nullptr) summary = &local;
+  *summary = CameraFrontendSummary{};
+
+  std::string cache_path;
+  if (!options_.cache_dir.empty()) {
+    mkdir(options_.cache_dir.c_str(), 0755);
+    cache_path = options_.cache_dir + "/camera_" + CacheKey(source, topic) + ".txt";
+    std::vector<CameraFrame> cached;
+    if (ReadCache(cache_path, &cached)) {
+      summary->from_cache = true;
+      summary->frames = static_cast<int64_t>(cached.size());
+      for (const auto& f : cached) ++summary->counts[static_cast<int>(f.verdict)];
+      summary->wall_s =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      LOG(INFO) << "camera front-end: " << cached.size() << " frames from the cache " << cache_path;
+      return cached;
+    }
+  }
+
+  int64_t total = 0;
+  for (const auto& t : source.Topics()) {
+    if (t.name == topic) total = t.message_count;
+  }
+  Progress progress("detecting the board", total, options_.progress && Progress::DefaultEnabled());
+
+  struct Job {
+    size_t index;
+    ImageMessage msg;
+  };
+  std::vector<CameraFrame> frames;
+  std::vector<double> times_ms;
+  std::mutex mu;
+  BoundedQueue<Job> queue(8);
+  const int threads = options_.threads > 0
+                          ? options_.threads
+                          : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  std::vector<std::thread> workers;
+  int64_t done = 0;
+  for (int t = 0; t < threads; ++t) {
+    workers.emplace_back([&]() {
+      Job job;
+      while (queue.Pop(&job)) {
+        const auto t0 = std::chrono::steady_clock::now();
+        CameraFrame f = ProcessFrame(job.msg);
+        const double ms =
+            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+        std::lock_guard<std::mutex> lock(mu);
+        frames[job.index] = std::move(f);
+        times_ms.push_back(ms);
+        progress.Update(++done);
+      }
+    });
+  }
+  StreamRequest req;
+  req.camera_topics = {topic};
+  int64_t seen = 0;
+  int64_t last_kept_ns = INT64_MIN;
+  const int64_t min_gap_ns =
+      options_.max_rate_hz > 0 ? static_cast<int64_t>(0.999e9 / options_.max_rate_hz) : 0;
+  StreamHandlers handlers;
+  handlers.on_image = [&](ImageMessage&& msg) {
+    const bool keep = (seen++ % options_.every_nth == 0) &&
+                      (last_kept_ns == INT64_MIN || msg.stamp_ns - last_kept_ns >= min_gap_ns);
+    size_t index;
+    {
+      std::lock_guard<std::mutex> lock(mu);
+      index = frames.size();
+      frames.emplace_back();
+      frames.back().stamp_ns = msg.stamp_ns;
+      frames.back().verdict = FrameVerdict::kSubsampled;
+      if (!keep) {
+        progress.Update(++done);
+        return;
+      }
+    }
+    last_kept_ns = msg.stamp_ns;
+    queue.Push(Job{index, std::move(msg)});
+  };
+  StreamReport report;
+  const Status st = source.Read(req, handlers, &report);
+  queue.Close();
+  for (auto& w : workers) w.join();
+  progress.Finish();
+  LVICALIB_RETURN_IF_ERROR(st);
+  if (const TopicReadStats* s = report.Find(topic)) {
+    summary->frames = s->messages;
+    summary->counts[static_cast<int>(FrameVerdict::kDecodeFailed)] += s->decode_failures;
+  }
+  for (const auto& f : frames) ++summary->counts[static_cast<int>(f.verdict)];
+  if (!times_ms.empty()) {
+    std::nth_element(times_ms.begin(), times_ms.begin() + times_ms.size() / 2, times_ms.end());
+    summary->median_frame_ms = times_ms[times_ms.size() / 2];
+  }
+  summary->wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (!cache_path.empty() && !WriteCache(cache_path, frames)) {
+    LOG(WARNING) << cache_path << ": could not write the detection cache";
+  }
+  return frames;
+}
+
+}  // namespace lvicalib

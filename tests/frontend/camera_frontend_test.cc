@@ -1,0 +1,357 @@
+// The camera front-end on simulated frames (against the truth), on real
+// images from ../shared/data/real, and on bad frames.
+#include <chrono>
+#include <cstdlib>
+#include <fstream>
+
+#include <gtest/gtest.h>
+#include <opencv2/core.hpp>
+
+#include "io/test_bags.h"
+#include "lvicalib/frontend/camera_frontend.h"
+#include "lvicalib/io/bag_writer.h"
+#include "lvicalib/io/image_decode.h"
+#include "lvicalib/sim/camera_renderer.h"
+#include "lvicalib/sim/sensors.h"
+#include "lvicalib/sim/simulator.h"
+
+namespace lvicalib {
+namespace {
+
+const std::string kConfigs = std::string(LVICALIB_SOURCE_DIR) + "/configs/sim/";
+const std::string kReal = std::string(LVICALIB_SHARED_DIR) + "/data/real/";
+
+CheckerboardTarget TargetOf(const sim::Scenario& s) {
+  CheckerboardTarget t;
+  t.cols = s.board.cols;
+  t.rows = s.board.rows;
+  t.col_spacing_m = t.row_spacing_m = s.board.spacing_m;
+  t.path = "sim";
+  return t;
+}
+
+CameraConfig CameraOf(const sim::Scenario& s) {
+  CameraConfig c;
+  c.name = "cam0";
+  c.rostopic = s.camera.topic;
+  c.intrinsics = s.camera.intrinsics;
+  return c;
+}
+
+ImageMessage AsMessage(const Image& img, int64_t stamp) {
+  ImageMessage m;
+  m.topic = "/cam";
+  m.stamp_ns = stamp;
+  m.encoding = "mono8";
+  m.width = img.width;
+  m.height = img.height;
+  m.step = img.width;
+  m.data = img.data;
+  return m;
+}
+
+struct Accuracy {
+  int frames = 0, detected = 0;
+  double corner_sq = 0;
+  int64_t corners = 0;
+  double pose_t = 0, pose_r = 0;
+  double ms = 0;
+};
+
+Accuracy Measure(const std::string& scenario, CornerMethod method, int step) {
+  auto s = sim::LoadScenario(kConfigs + scenario + ".yaml");
+  EXPECT_TRUE(s.ok());
+  const sim::Timeline tl(*s);
+  const sim::RigMotion motion(*s);
+  const sim::Scene scene(*s);
+  const sim::CameraRenderer renderer(*s, scene);
+  CameraFrontendOptions o;
+  o.detector.method = method;
+  auto fe = CameraFrontend::Create(CameraOf(*s), TargetOf(*s), o);
+  EXPECT_TRUE(fe.ok()) << fe.status().message();
+  Accuracy a;
+  for (int j = 0; j < tl.images; j += step) {
+    const Pose T_W_C = motion.At(tl.ImageTime(j)).T_W_I * s->T_I_C();
+    const Pose T_C_B = T_W_C.Inverse() * scene.T_W_B();
+    const Image img = renderer.Render(T_W_C, sim::FrameSeed(s->seed, 2, j));
+    ++a.frames;
+    const auto t0 = std::chrono::steady_clock::now();
+    const CameraFrame f = fe->ProcessFrame(AsMessage(img, j));
+    a.ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    if (f.verdict != FrameVerdict::kAccepted) continue;
+    ++a.detected;
+    for (size_t i = 0; i < f.corners_px.size(); ++i) {
+      Eigen::Vector2d uv;
+      fe->camera().Project(T_C_B * fe->target().CornerInBoard(static_cast<int>(i)), &uv);
+      a.corner_sq += (f.corners_px[i] - uv).squaredNorm();
+      ++a.corners;
+    }
+    a.pose_t += (f.board.T_C_B.t - T_C_B.t).norm();
+    a.pose_r += AngleBetween(f.board.T_C_B.q, T_C_B.q) * 180 / M_PI;
+  }
+  std::printf("%-12s %-8s frames %3d detected %3d  corner RMS %.4f px  pose %.3f mm %.4f deg  %.1f ms/frame\n",
+              scenario.c_str(), method == CornerMethod::kClassic ? "classic" : "SB", a.frames,
+              a.detected, std::sqrt(a.corner_sq / std::max<int64_t>(1, a.corners)),
+              1e3 * a.pose_t / std::max(1, a.detected), a.pose_r / std::max(1, a.detected),
+              a.ms / a.frames);
+  return a;
+}
+
+// Both OpenCV detectors, measured on the same frames (printed). Classic +
+// cornerSubPix is the default: as accurate as SB here (0.03 px on the default
+// suite) at 50x less time. Bounds: the aims on the default suite (board
+// at ~2.8 m, 1600x1200); the 640x480 VLP-16 variant has 2.4x fewer pixels per
+// metre, so its rotation bound is twice as wide.
+TEST(CameraFrontend, SimulatedFramesAgainstTheTruthBothMethods) {
+  struct Case {
+    std::string scenario;
+    CornerMethod method;
+    double corner_px, pose_m, pose_deg;
+  };
+  const Case cases[] = {
+      {"paper_suite", CornerMethod::kClassic, 0.1, 1e-3, 0.05},
+      {"vlp16", CornerMethod::kClassic, 0.1, 1e-3, 0.1},
+      {"paper_suite", CornerMethod::kSectorBased, 0.1, 1e-3, 0.05},
+      {"vlp16", CornerMethod::kSectorBased, 0.2, 2e-3, 0.2},
+  };
+  for (const Case& c : cases) {
+    const int step = (c.scenario == "paper_suite" ? 120 : 60) * (c.method == CornerMethod::kSectorBased ? 2 : 1);
+    const Accuracy a = Measure(c.scenario, c.method, step);
+    ASSERT_GT(a.detected, 0);
+    EXPECT_GE(static_cast<double>(a.detected) / a.frames, 0.8) << c.scenario;
+    EXPECT_LE(std::sqrt(a.corner_sq / a.corners), c.corner_px) << c.scenario;
+    EXPECT_LE(a.pose_t / a.detected, c.pose_m) << c.scenario;
+    EXPECT_LE(a.pose_r / a.detected, c.pose_deg) << c.scenario;
+  }
+}
+
+ImageMessage FileMessage(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  EXPECT_TRUE(in) << path << " is missing";
+  ImageMessage m;
+  m.topic = path;
+  m.compressed = true;
+  m.encoding = path.substr(path.size() - 3) == "png" ? "png" : "jpeg";
+  m.data.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  return m;
+}
+
+Pose FromRvecTvec(const double* r, const double* t) {
+  const Vec3 w(r[0], r[1], r[2]);
+  return Pose(ExpQuat<double>(w), Vec3(t[0], t[1], t[2]));
+}
+
+TEST(CameraFrontend, RealOpenCvStereoBoardsAndStoredPoses) {
+  const std::string dir = kReal + "opencv_stereo_chessboard/";
+  cv::FileStorage fs(dir + "left_intrinsics.yml", cv::FileStorage::READ);
+  ASSERT_TRUE(fs.isOpened());
+  cv::Mat K, D, E, per_view;
+  fs["per_view_reprojection_errors"] >> per_view;
+  fs["camera_matrix"] >> K;
+  fs["distortion_coefficients"] >> D;
+  fs["extrinsic_parameters"] >> E;
+  ASSERT_EQ(E.rows, 13);
+  CameraConfig cam;
+  cam.intrinsics = PinholeIntrinsics{K.at<double>(0, 0), K.at<double>(1, 1), K.at<double>(0, 2),
+                                     K.at<double>(1, 2), DistortionModel::kRadTan,
+                                     {D.at<double>(0), D.at<double>(1), D.at<double>(2), D.at<double>(3)},
+                                     640, 480};
+  cam.intrinsics.radtan_k3 = D.at<double>(4);
+  CheckerboardTarget target;
+  target.cols = 9;
+  target.rows = 6;
+  target.col_spacing_m = target.row_spacing_m = static_cast<double>(fs["square_size"]);
+  CameraFrontendOptions o;
+  o.max_reproj_rms_px = 2.0;
+  auto fe = CameraFrontend::Create(cam, target, o);
+  ASSERT_TRUE(fe.ok()) << fe.status().message();
+  // The 180-degree turn of the board frame, for comparing with OpenCV's order.
+  const Pose flip(ExpQuat<double>(Vec3(0, 0, M_PI)), Vec3(8 * target.col_spacing_m, 5 * target.row_spacing_m, 0));
+  int detected = 0, view = 0;
+  double max_t = 0, max_r = 0;
+  std::vector<double> errs_t, errs_r;
+  for (const char* side : {"left", "right"}) {
+    for (int i = 1; i <= 14; ++i) {
+      if (i == 10) continue;  // not in the data set
+      char name[32];
+      std::snprintf(name, sizeof(name), "%s%02d.jpg", side, i);
+      const CameraFrame f = fe->ProcessFrame(FileMessage(dir + name));
+      if (f.verdict == FrameVerdict::kAccepted) ++detected;
+      if (std::string(side) != "left") continue;
+      ASSERT_EQ(f.verdict, FrameVerdict::kAccepted) << name;
+      const double* row = E.ptr<double>(view++);
+      const Pose ref = FromRvecTvec(row, row + 3);
+      Pose mine = f.board.T_C_B;
+      if (AngleBetween((mine * flip).q, ref.q) < AngleBetween(mine.q, ref.q)) mine = mine * flip;
+      const double et = (mine.t - ref.t).norm(), er = AngleBetween(mine.q, ref.q) * 180 / M_PI;
+      const double ref_rms = per_view.at<float>(view - 1);
+      std::printf("  %s: %.2f mm %.3f deg (our RMS %.3f px, the stored calibration's %.3f px)\n", name,
+                  1e3 * et, er, f.board.rms_px, ref_rms);
+      errs_t.push_back(et);
+      errs_r.push_back(er);
+      // left02's stored pose came from corners with 1.18 px RMS (ours: 0.19 px):
+      // the reference itself is off there; the bound is for good references.
+      if (ref_rms < 0.5) {
+        max_t = std::max(max_t, et);
+        max_r = std::max(max_r, er);
+      }
+    }
+  }
+  std::nth_element(errs_t.begin(), errs_t.begin() + 6, errs_t.end());
+  std::nth_element(errs_r.begin(), errs_r.begin() + 6, errs_r.end());
+  std::printf("opencv stereo: %d of 26 detected; left poses vs the stored calibration: median %.3f mm "
+              "%.4f deg, max %.2f mm %.3f deg (views with a stored RMS < 0.5 px)\n",
+              detected, 1e3 * errs_t[6], errs_r[6], 1e3 * max_t, max_r);
+  EXPECT_EQ(detected, 26);
+  EXPECT_LT(errs_t[6], 0.05e-3);
+  EXPECT_LT(errs_r[6], 0.02);
+  EXPECT_LT(max_t, 0.5e-3);
+  EXPECT_LT(max_r, 0.3);
+}
+
+std::vector<std::string> DetectAll(const std::vector<std::string>& files, int cols, int rows,
+                                   int width, int height) {
+  CheckerboardTarget target;
+  target.cols = cols;
+  target.rows = rows;
+  target.col_spacing_m = target.row_spacing_m = 0.05;
+  // No reference intrinsics: a nominal pinhole (the order is OpenCV's anyway
+  // on these boards, whose cols + rows are even).
+  const CameraModel cam(PinholeIntrinsics{double(width), double(width), width / 2.0, height / 2.0,
+                                          DistortionModel::kNone, {0, 0, 0, 0}, width, height});
+  const BoardDetector detector(target, cam, BoardDetectorOptions{});
+  std::vector<std::string> missed;
+  for (const auto& f : files) {
+    Image gray;
+    EXPECT_TRUE(DecodeImage(FileMessage(f), ImageColor::kGray, &gray).ok()) << f;
+    const BoardDetection d = detector.Detect(gray);
+    if (d.outcome != DetectionOutcome::kDetected) missed.push_back(f.substr(f.rfind('/') + 1));
+    EXPECT_FALSE(d.order_resolved);
+  }
+  return missed;
+}
+
+TEST(CameraFrontend, RealWideAngleAndSmallBoards) {
+  std::vector<std::string> wide, small;
+  for (int i = 2; i <= 22; i += 2) wide.push_back(kReal + "opencalib_camera_intrinsic_chessboard/" + std::to_string(i) + ".png");
+  for (int i = 0; i <= 22; ++i) {
+    char name[64];
+    std::snprintf(name, sizeof(name), "heethesh_camera_chessboard/images/left-%04d.png", i);
+    small.push_back(kReal + name);
+  }
+  const auto wide_missed = DetectAll(wide, 17, 15, 1920, 1200);
+  const auto small_missed = DetectAll(small, 7, 5, 964, 724);
+  std::string w, s;
+  for (const auto& m : wide_missed) w += m + " ";
+  for (const auto& m : small_missed) s += m + " ";
+  std::printf("17x15 wide-angle: %zu of 11 detected (missed: %s); 7x5: %zu of 23 (missed: %s)\n",
+              wide.size() - wide_missed.size(), w.c_str(), small.size() - small_missed.size(), s.c_str());
+  EXPECT_TRUE(wide_missed.empty()) << w;
+  EXPECT_TRUE(small_missed.empty()) << s;
+}
+
+TEST(CameraFrontend, AmbiguousBoardsAreRefusedForCalibration) {
+  CheckerboardTarget t;
+  t.path = "target.yaml";
+  t.cols = 7;
+  t.rows = 5;
+  t.col_spacing_m = t.row_spacing_m = 0.05;
+  CameraConfig cam;
+  cam.intrinsics = PinholeIntrinsics{500, 500, 320, 240, DistortionModel::kNone, {0, 0, 0, 0}, 640, 480};
+  auto fe = CameraFrontend::Create(cam, t, CameraFrontendOptions{});
+  ASSERT_FALSE(fe.ok());
+  EXPECT_NE(fe.status().message().find("target.yaml: a board of 7x5 inner corners (cols + rows even)"),
+            std::string::npos)
+      << fe.status().message();
+  t.cols = t.rows = 6;
+  EXPECT_NE(CameraFrontend::Create(cam, t, CameraFrontendOptions{}).status().message().find("90 degrees"),
+            std::string::npos);
+}
+
+TEST(CameraFrontend, BadFramesAreCountedAndTheSequenceIsCached) {
+  auto s = sim::LoadScenario(kConfigs + "short_test.yaml");
+  ASSERT_TRUE(s.ok());
+  const sim::Timeline tl(*s);
+  const sim::RigMotion motion(*s);
+  const sim::Scene scene(*s);
+  const sim::CameraRenderer renderer(*s, scene);
+  const std::string dir = testing::TempDir("camfe");
+  const std::string bag = dir + "/frames.bag";
+  int good = 0;
+  {
+    auto w = BagWriter::Create(bag, BagCompression::kNone);
+    ASSERT_TRUE(w.ok());
+    for (int j = 0; j < 24; ++j) {
+      const Pose T_W_C = motion.At(tl.ImageTime(j * 5)).T_W_I * s->T_I_C();
+      Image img = renderer.Render(T_W_C, j);
+      const int kind = j % 6;
+      if (kind == 1) {
+        std::fill(img.data.begin(), img.data.end(), 110);  // no board
+      } else if (kind == 2) {
+        std::fill(img.data.begin(), img.data.end(), 255);  // overexposed
+      } else if (kind == 3) {
+        // Occlude the middle of the board with a 60 px gray square.
+        Eigen::Vector2d c;
+        const CameraModel cam(s->camera.intrinsics);
+        ASSERT_TRUE(cam.Project(T_W_C.Inverse() * scene.T_W_B() * Vec3(0.4, 0.28, 0), &c));
+        for (int r = std::max(0, int(c.y()) - 30); r < std::min(img.height, int(c.y()) + 30); ++r)
+          for (int q = std::max(0, int(c.x()) - 30); q < std::min(img.width, int(c.x()) + 30); ++q)
+            img.data[r * img.width + q] = 110;
+      } else {
+        ++good;
+      }
+      ImageMessage m = AsMessage(img, testing::kT0 + j * 33333333LL);
+      m.topic = "/camera/image_raw";
+      if (kind == 4) {
+        m.compressed = true;  // a corrupt compressed frame on its own topic
+        m.topic = "/camera/image_raw/compressed";
+      }
+      ASSERT_TRUE((*w)->WriteImage(m).ok());
+    }
+    ASSERT_TRUE((*w)->Close().ok());
+  }
+  CameraFrontendOptions o;
+  o.cache_dir = dir + "/cache";
+  o.progress = false;
+  auto fe = CameraFrontend::Create(CameraOf(*s), TargetOf(*s), o);
+  ASSERT_TRUE(fe.ok());
+  auto src = OpenBag(bag);
+  ASSERT_TRUE(src.ok());
+  CameraFrontendSummary first, second;
+  auto a = fe->ProcessRecording(**src, "/camera/image_raw", &first);
+  ASSERT_TRUE(a.ok()) << a.status().message();
+  std::printf("first run: %s\n", first.Describe().c_str());
+  EXPECT_FALSE(first.from_cache);
+  EXPECT_EQ(first.frames, 20);
+  EXPECT_EQ(first.Count(FrameVerdict::kNoBoard), 12);  // blank, overexposed, occluded
+  EXPECT_EQ(first.Count(FrameVerdict::kAccepted), good - 4);
+  auto b = fe->ProcessRecording(**src, "/camera/image_raw", &second);
+  ASSERT_TRUE(b.ok());
+  EXPECT_TRUE(second.from_cache);
+  ASSERT_EQ(a->size(), b->size());
+  for (size_t i = 0; i < a->size(); ++i) {
+    EXPECT_EQ((*a)[i].verdict, (*b)[i].verdict);
+    EXPECT_EQ((*a)[i].stamp_ns, (*b)[i].stamp_ns);
+    if ((*a)[i].verdict == FrameVerdict::kAccepted) {
+      EXPECT_LT(((*a)[i].board.T_C_B.t - (*b)[i].board.T_C_B.t).norm(), 1e-12);
+      EXPECT_LT(((*a)[i].corners_px[5] - (*b)[i].corners_px[5]).norm(), 1e-5);
+      EXPECT_NEAR((*a)[i].d_C, (*b)[i].d_C, 1e-9);
+    }
+  }
+  // The corrupt compressed frames: decode failures, not fatal.
+  CameraFrontendSummary third;
+  auto c = fe->ProcessRecording(**src, "/camera/image_raw/compressed", &third);
+  ASSERT_TRUE(c.ok());
+  EXPECT_EQ(third.Count(FrameVerdict::kDecodeFailed), 4);
+  // Subsampling: every 2nd frame.
+  CameraFrontendOptions half = o;
+  half.every_nth = 2;
+  half.cache_dir.clear();
+  auto fe2 = CameraFrontend::Create(CameraOf(*s), TargetOf(*s), half);
+  CameraFrontendSummary sub;
+  ASSERT_TRUE(fe2->ProcessRecording(**src, "/camera/image_raw", &sub).ok());
+  EXPECT_EQ(sub.Count(FrameVerdict::kSubsampled), 10);
+}
+
+}  // namespace
+}  // namespace lvicalib
