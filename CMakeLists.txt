@@ -23,6 +23,7 @@ add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Ceres 2.1 REQUIRED)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
+find_package(PCL 1.13 REQUIRED COMPONENTS common kdtree registration)
 find_package(yaml-cpp REQUIRED)
 find_package(GTest REQUIRED)
 find_package(benchmark QUIET)
@@ -88,14 +89,19 @@ target_link_libraries(lvicalib_io
   PUBLIC lvicalib_core
   PRIVATE lvicalib_ros ${OpenCV_LIBS} Threads::Threads)
 
-# lvicalib_frontend: board detection and PnP (camera); OpenCV kept private.
+# lvicalib_frontend: board detection and PnP (camera); deskew, scan matching
+# and board planes (LiDAR). OpenCV and PCL stay private.
 add_library(lvicalib_frontend
   src/frontend/camera/board_pose.cc
   src/frontend/camera/board_detector.cc
-  src/frontend/camera/camera_frontend.cc)
+  src/frontend/camera/camera_frontend.cc
+  src/frontend/lidar/scan_preprocess.cc
+  src/frontend/lidar/scan_matcher.cc)
 target_link_libraries(lvicalib_frontend
   PUBLIC lvicalib_core lvicalib_io lvicalib_config
-  PRIVATE opencv_core opencv_imgproc opencv_calib3d Threads::Threads)
+  PRIVATE opencv_core opencv_imgproc opencv_calib3d ${PCL_LIBRARIES} Threads::Threads)
+target_include_directories(lvicalib_frontend SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+target_compile_definitions(lvicalib_frontend PRIVATE ${PCL_DEFINITIONS})
 
 # lvicalib_sim: the simulator (the embedded default data set).
 add_library(lvicalib_sim

@@ -34,3 +34,5 @@ lvicalib_test(camera_model_test SOURCES core/camera_model_test.cc LIBS lvicalib_
 lvicalib_test(board_pose_test SOURCES frontend/board_pose_test.cc LIBS lvicalib_frontend)
 lvicalib_test(camera_frontend_test SOURCES frontend/camera_frontend_test.cc io/test_bags.cc
               LIBS lvicalib_frontend lvicalib_sim opencv_core)
+lvicalib_test(lidar_frontend_test SOURCES frontend/lidar_frontend_test.cc io/test_bags.cc
+              LIBS lvicalib_frontend lvicalib_sim)

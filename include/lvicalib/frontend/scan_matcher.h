@@ -1,0 +1,82 @@
+// Scan-to-map matching in the first scan's frame L1 (DESIGN.md section 7);
+// PCL's GICP and NDT are available behind this header for comparison. Each scan (already motion-compensated and
+// downsampled) is aligned to a voxelised map of the keyframes so far,
+// starting from a predicted T_L1_Lk (from a trajectory, else constant
+// velocity). A match is refused, not fed on, when it did not converge, its
+// fitness is poor, or it jumps away from the prediction.
+//
+// Information of a match: the point-to-plane Gauss-Newton Hessian at the
+// solution, in the tangent of T_L1_Lk (right perturbation, [rotation;
+// translation], lie.h): with residuals r_i = n_i^T (R p_i + t - q_i) to the
+// map's local planes, J_i = [-n_i^T R [p_i]x, n_i^T] and
+// information = sum J_i^T J_i / sigma^2, sigma^2 the mean r_i^2 (floored at
+// 1 cm^2). A loose, optimistic estimate: the residual correlations of a
+// structured scene are ignored.
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "lvicalib/frontend/scan_preprocess.h"
+
+namespace lvicalib {
+
+enum class MatcherKind {
+  /// The project's: Gauss-Newton on point-to-plane residuals against a map
+  /// of voxel planes (hash lookup, no kd-tree). The default: measured on the
+  /// simulator it is as accurate as PCL's GICP at a small fraction of the
+  /// time (see tests/frontend/lidar_frontend_test.cc).
+  kPointToPlane,
+  kGicp,  ///< pcl::GeneralizedIterativeClosestPoint
+  kNdt,   ///< pcl::NormalDistributionsTransform
+};
+std::string MatcherKindName(MatcherKind k);
+
+struct ScanMatcherOptions {
+  MatcherKind kind = MatcherKind::kPointToPlane;
+  double plane_cell_m = 0.3;           ///< voxel-plane map cell (point-to-plane)
+  double min_inlier_fraction = 0.5;    ///< point-to-plane: matched share of the scan
+  double map_voxel_m = 0.1;            ///< GICP / NDT map
+  double max_correspondence_m = 0.5;   ///< GICP
+  double ndt_resolution_m = 0.5;       ///< NDT cell size
+  int max_iterations = 40;
+  double keyframe_distance_m = 0.15;   ///< a scan becomes a keyframe past this motion
+  double keyframe_angle_deg = 5.0;
+  /// Point-to-plane: mean squared plane residual of the inliers; GICP/NDT:
+  /// PCL's fitness score (mean squared point distance).
+  double max_fitness_m2 = 0.0025;
+  double max_point_fitness_m2 = 0.05;  ///< GICP / NDT (sparse rings inflate it)
+  double max_jump_m = 0.3;             ///< from the prediction
+  double max_jump_deg = 10.0;
+};
+
+struct ScanMatch {
+  int64_t stamp_ns = 0;
+  Pose T_L1_Lk;
+  double fitness_m2 = 0.0;
+  bool converged = false;
+  bool accepted = false;
+  std::string reason;  ///< why a match was refused
+  Mat6 information = Mat6::Zero();
+  double residual_rms_m = 0.0;
+  double inlier_fraction = 0.0;
+};
+
+class ScanToMapMatcher {
+ public:
+  explicit ScanToMapMatcher(const ScanMatcherOptions& options);
+  ~ScanToMapMatcher();
+
+  /// The first call defines L1 (identity) and seeds the map. `predicted`
+  /// is T_L1_Lk from a trajectory if available.
+  ScanMatch Add(int64_t stamp_ns, const PointsL& points, const std::optional<Pose>& predicted);
+
+  size_t map_size() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace lvicalib

@@ -1,0 +1,41 @@
+// LiDAR scan preparation (DESIGN.md sections 4 and 7): motion compensation to
+// the scan's reference time, range limits, voxel downsampling and removal of
+// isolated points. Eigen only; no PCL.
+#pragma once
+
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "lvicalib/lie.h"
+#include "lvicalib/pose_trajectory.h"
+#include "lvicalib/sensor_data.h"
+#include "lvicalib/status.h"
+
+namespace lvicalib {
+
+using PointsL = std::vector<Eigen::Vector3f>;
+
+/// Moves every point of `scan` to the scan's reference time t_k:
+///   p_Lk = T_I_L^-1 T_W_I(t_k)^-1 T_W_I(t_p) T_I_L p_Lp,
+/// with T_W_I(t) from any trajectory (IMU propagation, EKF, batch, ground
+/// truth) and t_p = stamp + dt_ns. `dt_I_L_ns` maps the LiDAR clock to the
+/// trajectory's (t_I = t_L + dt_I_L). Afterwards every dt_ns is 0. Fails,
+/// leaving the scan untouched, when the trajectory does not cover the scan.
+Status DeskewScan(const PoseTrajectory& T_W_I, const Pose& T_I_L, LidarScan* scan,
+                  int64_t dt_I_L_ns = 0);
+
+struct ScanFilterOptions {
+  double min_range_m = 0.5;
+  double max_range_m = 150.0;
+  double voxel_m = 0.1;          ///< 0: no downsampling
+  int min_points_per_voxel = 1;  ///< voxels with fewer points are dropped (isolated returns)
+};
+
+/// Range limits, then one point (the centroid) per occupied voxel.
+PointsL FilterScan(const LidarScan& scan, const ScanFilterOptions& options);
+
+/// Voxel-grid centroids of arbitrary points.
+PointsL VoxelDownsample(const PointsL& points, double voxel_m, int min_points_per_voxel = 1);
+
+}  // namespace lvicalib

@@ -1,0 +1,96 @@
+#include "lvicalib/frontend/scan_preprocess.h"
+
+#include <cmath>
+#include <unordered_map>
+
+namespace lvicalib {
+
+Status DeskewScan(const PoseTrajectory& T_W_I, const Pose& T_I_L, LidarScan* scan,
+                  int64_t dt_I_L_ns) {
+  if (scan->points.empty()) return Status::Ok();
+  int32_t lo = scan->points.front().dt_ns, hi = lo;
+  for (const auto& p : scan->points) {
+    lo = std::min(lo, p.dt_ns);
+    hi = std::max(hi, p.dt_ns);
+  }
+  const int64_t t_k = scan->stamp_ns + dt_I_L_ns;
+  if (!T_W_I.Covers(t_k) || !T_W_I.Covers(t_k + lo) || !T_W_I.Covers(t_k + hi)) {
+    return Status::Error("scan at " + std::to_string(scan->stamp_ns) + " ns (" +
+                         std::to_string(lo * 1e-6) + " .. " + std::to_string(hi * 1e-6) +
+                         " ms) is not covered by the trajectory [" +
+                         (T_W_I.empty() ? std::string("empty")
+                                        : std::to_string(T_W_I.start_ns()) + ", " +
+                                              std::to_string(T_W_I.end_ns())) +
+                         "] ns");
+  }
+  const Pose T_L_I = T_I_L.Inverse();
+  const Pose T_Lk_W = T_L_I * T_W_I.At(t_k).Inverse();
+  // One relative pose per distinct firing time (a column of a spinning LiDAR).
+  std::unordered_map<int32_t, std::pair<Eigen::Matrix3f, Eigen::Vector3f>> cache;
+  cache.reserve(4096);
+  for (auto& p : scan->points) {
+    auto it = cache.find(p.dt_ns);
+    if (it == cache.end()) {
+      const Pose T_Lk_Lp = T_Lk_W * T_W_I.At(t_k + p.dt_ns) * T_I_L;
+      it = cache.emplace(p.dt_ns, std::make_pair(T_Lk_Lp.R().cast<float>(), T_Lk_Lp.t.cast<float>()))
+               .first;
+    }
+    p.p_L = it->second.first * p.p_L + it->second.second;
+    p.dt_ns = 0;
+  }
+  return Status::Ok();
+}
+
+namespace {
+
+struct VoxelKey {
+  int32_t x, y, z;
+  bool operator==(const VoxelKey& o) const { return x == o.x && y == o.y && z == o.z; }
+};
+struct VoxelHash {
+  size_t operator()(const VoxelKey& k) const {
+    return (static_cast<size_t>(k.x) * 73856093u) ^ (static_cast<size_t>(k.y) * 19349663u) ^
+           (static_cast<size_t>(k.z) * 83492791u);
+  }
+};
+
+}  // namespace
+
+PointsL VoxelDownsample(const PointsL& points, double voxel_m, int min_points) {
+  if (voxel_m <= 0) return points;
+  const float inv = static_cast<float>(1.0 / voxel_m);
+  std::unordered_map<VoxelKey, std::pair<Eigen::Vector3f, int>, VoxelHash> voxels;
+  voxels.reserve(points.size() / 2 + 16);
+  std::vector<VoxelKey> order;  // first-seen order keeps the output deterministic
+  order.reserve(points.size() / 2 + 16);
+  for (const auto& p : points) {
+    const VoxelKey k{static_cast<int32_t>(std::floor(p.x() * inv)),
+                     static_cast<int32_t>(std::floor(p.y() * inv)),
+                     static_cast<int32_t>(std::floor(p.z() * inv))};
+    auto [it, inserted] = voxels.try_emplace(k, Eigen::Vector3f::Zero(), 0);
+    if (inserted) order.push_back(k);
+    it->second.first += p;
+    ++it->second.second;
+  }
+  PointsL out;
+  out.reserve(order.size());
+  for (const auto& k : order) {
+    const auto& v = voxels[k];
+    if (v.second >= min_points) out.push_back(v.first / static_cast<float>(v.second));
+  }
+  return out;
+}
+
+PointsL FilterScan(const LidarScan& scan, const ScanFilterOptions& o) {
+  PointsL kept;
+  kept.reserve(scan.points.size());
+  const float r0 = static_cast<float>(o.min_range_m * o.min_range_m);
+  const float r1 = static_cast<float>(o.max_range_m * o.max_range_m);
+  for (const auto& p : scan.points) {
+    const float r2 = p.p_L.squaredNorm();
+    if (r2 >= r0 && r2 <= r1) kept.push_back(p.p_L);
+  }
+  return VoxelDownsample(kept, o.voxel_m, o.min_points_per_voxel);
+}
+
+}  // namespace lvicalib
