@@ -96,7 +96,8 @@ add_library(lvicalib_frontend
   src/frontend/camera/board_detector.cc
   src/frontend/camera/camera_frontend.cc
   src/frontend/lidar/scan_preprocess.cc
-  src/frontend/lidar/scan_matcher.cc)
+  src/frontend/lidar/scan_matcher.cc
+  src/frontend/lidar/board_plane.cc)
 target_link_libraries(lvicalib_frontend
   PUBLIC lvicalib_core lvicalib_io lvicalib_config
   PRIVATE opencv_core opencv_imgproc opencv_calib3d ${PCL_LIBRARIES} Threads::Threads)

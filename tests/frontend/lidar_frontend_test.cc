@@ -1,5 +1,6 @@
 // LiDAR front-end against the simulator's truth, and on real scans.
 #include <chrono>
+#include <cstring>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -106,6 +107,154 @@ TEST(ScanMatching, TrueTrajectoryBothMatchersAndTheEffectOfDeskewing) {
   EXPECT_GT(raw.median_r, 3 * p2p.median_r);
   EXPECT_GE(gicp.accepted, 1);
   EXPECT_GE(ndt.accepted, 1);
+}
+
+}  // namespace
+}  // namespace lvicalib
+
+#include "lvicalib/frontend/board_plane.h"
+#include "lvicalib/io/pcd_reader.h"
+
+#include <Eigen/Eigenvalues>
+
+namespace lvicalib {
+namespace {
+
+std::vector<Vec3> XyzOf(const RawCloud& c) {
+  int ox = -1, oy = -1, oz = -1;
+  for (const auto& f : c.layout.fields) {
+    if (f.name == "x") ox = f.offset;
+    if (f.name == "y") oy = f.offset;
+    if (f.name == "z") oz = f.offset;
+  }
+  std::vector<Vec3> out;
+  const size_t n = size_t(c.layout.width) * c.layout.height;
+  for (size_t i = 0; i < n; ++i) {
+    float x, y, z;
+    const uint8_t* p = c.data.data() + i * c.layout.point_step;
+    std::memcpy(&x, p + ox, 4);
+    std::memcpy(&y, p + oy, 4);
+    std::memcpy(&z, p + oz, 4);
+    if (std::isfinite(x) && std::isfinite(y) && std::isfinite(z) && (x != 0 || y != 0 || z != 0)) out.emplace_back(x, y, z);
+  }
+  return out;
+}
+
+/// A board centre frame at `c` with normal `n` (z) and x along `x_hint`, perturbed.
+Pose PerturbedPrediction(const Vec3& c, const Vec3& n, const Vec3& x_hint, std::mt19937& rng,
+                         double shift_m, double tilt_deg) {
+  const Vec3 x = (x_hint - x_hint.dot(n) * n).normalized();
+  Mat3 R;
+  R.col(0) = x;
+  R.col(1) = n.cross(x);
+  R.col(2) = n;
+  std::normal_distribution<double> g(0, 1);
+  const Vec3 axis = Vec3(g(rng), g(rng), g(rng)).normalized();
+  const Vec3 dir = Vec3(g(rng), g(rng), g(rng)).normalized();
+  return Pose(ExpSO3(axis * tilt_deg * M_PI / 180) * R, c + shift_m * dir);
+}
+
+TEST(BoardPlane, RealHitszScansMatchTheAuthorsPlanes) {
+  const std::string dir = std::string(LVICALIB_SHARED_DIR) + "/data/real/hitsz_vlp16_board/pointcloud/";
+  std::mt19937 rng(3);
+  double max_angle = 0, max_dist = 0;
+  for (int i = 0; i < 8; ++i) {
+    auto scan = ReadPcd(dir + std::to_string(i) + ".pcd");
+    auto plane = ReadPcd(dir + "plane" + std::to_string(i) + ".pcd");
+    ASSERT_TRUE(scan.ok()) << scan.status().message();
+    ASSERT_TRUE(plane.ok()) << plane.status().message();
+    const std::vector<Vec3> pts = XyzOf(*scan), ref = XyzOf(*plane);
+    Vec3 n_ref;
+    double d_ref, rms_ref;
+    FitPlane(ref, &n_ref, &d_ref, &rms_ref);
+    Vec3 c = Vec3::Zero();
+    for (const auto& p : ref) c += p;
+    c /= ref.size();
+    // The board's long (1.2 m) side: the authors' points' principal axis.
+    Mat3 cov = Mat3::Zero();
+    for (const auto& p : ref) cov += (p - c) * (p - c).transpose();
+    Eigen::SelfAdjointEigenSolver<Mat3> es(cov);
+    const Vec3 long_axis = es.eigenvectors().col(2);
+    // A prediction 10 cm and 5 degrees off, as a rough extrinsic would give.
+    BoardPrediction pred{PerturbedPrediction(c, -n_ref, long_axis.cross(n_ref), rng, 0.10, 5.0), 0.89, 1.2};
+    auto got = ExtractBoardPlane(pts, pred, BoardPlaneOptions{});
+    ASSERT_TRUE(got.ok()) << "scan " << i << ": " << got.status().message();
+    const double angle = std::acos(std::min(1.0, got->n_L.dot(n_ref))) * 180 / M_PI;
+    max_angle = std::max(max_angle, angle);
+    max_dist = std::max(max_dist, std::abs(got->d_L - d_ref));
+    std::printf("  hitsz scan %d: %zu inliers (authors: %zu), normal %.3f deg, distance %.1f mm off\n", i,
+                got->inliers.size(), ref.size(), angle, 1e3 * std::abs(got->d_L - d_ref));
+  }
+  EXPECT_LT(max_angle, 1.0);
+  EXPECT_LT(max_dist, 0.02);
+}
+
+TEST(BoardPlane, SimulatedBoardWithTheTrueTrajectory) {
+  const SimRun r = MakeRun("paper_suite");
+  const Pose T_I_L = r.s.T_I_L();
+  std::mt19937 rng(5);
+  std::vector<double> angles, dists;
+  int found = 0, tried = 0;
+  for (int k = 40; k < r.tl->scans; k += 45) {
+    sim::SimScan sim = sim::SimulateLidarScan(r.s, *r.tl, *r.motion, *r.scene, k);
+    ASSERT_TRUE(DeskewScan(r.truth, T_I_L, &sim.scan).ok());
+    std::vector<Vec3> pts;
+    for (const auto& p : sim.scan.points) pts.push_back(p.p_L.cast<double>());
+    const Pose T_W_L = r.truth.At(sim.scan.stamp_ns) * T_I_L;
+    const Pose T_L_B = T_W_L.Inverse() * r.scene->T_W_B();
+    const Vec3 centre_B(0.5 * (r.scene->board_x_min() + r.scene->board_x_max()),
+                        0.5 * (r.scene->board_y_min() + r.scene->board_y_max()), 0);
+    // True plane in L, normal towards the LiDAR.
+    Vec3 n_true = T_L_B.R().col(2);
+    double d_true = -n_true.dot(T_L_B.t);
+    if (d_true < 0) {
+      n_true = -n_true;
+      d_true = -d_true;
+    }
+    const Pose T_L_Bc_true = T_L_B * Pose(Quat::Identity(), centre_B);
+    BoardPrediction pred{PerturbedPrediction(T_L_Bc_true.t, T_L_Bc_true.R().col(2), T_L_Bc_true.R().col(0),
+                                             rng, 0.05, 3.0),
+                         r.scene->board_x_max() - r.scene->board_x_min(),
+                         r.scene->board_y_max() - r.scene->board_y_min()};
+    ++tried;
+    auto got = ExtractBoardPlane(pts, pred, BoardPlaneOptions{});
+    if (!got.ok()) {
+      std::printf("  scan %d: %s\n", k, got.status().message().c_str());
+      continue;
+    }
+    ++found;
+    angles.push_back(std::acos(std::min(1.0, got->n_L.dot(n_true))) * 180 / M_PI);
+    dists.push_back(std::abs(got->d_L - d_true));
+  }
+  ASSERT_GE(found, tried * 8 / 10);
+  std::nth_element(angles.begin(), angles.begin() + angles.size() / 2, angles.end());
+  std::nth_element(dists.begin(), dists.begin() + dists.size() / 2, dists.end());
+  std::printf("simulated board planes: %d of %d found, median normal error %.3f deg, distance %.2f mm\n",
+              found, tried, angles[angles.size() / 2], 1e3 * dists[dists.size() / 2]);
+  EXPECT_LE(angles[angles.size() / 2], 0.3);
+  EXPECT_LE(dists[dists.size() / 2], 3e-3);
+}
+
+TEST(BoardPlane, EmptyTinyAndOutOfRangeCloudsAreSkippedWithAReason) {
+  BoardPrediction pred{Pose(Quat::Identity(), Vec3(3, 0, 0)), 1.0, 0.8};
+  auto empty = ExtractBoardPlane({}, pred, BoardPlaneOptions{});
+  ASSERT_FALSE(empty.ok());
+  EXPECT_NE(empty.status().message().find("only 0 points near the predicted board"), std::string::npos);
+  std::vector<Vec3> far;
+  for (int i = 0; i < 500; ++i) far.emplace_back(30 + 0.01 * i, 0.002 * i, 0.5);
+  auto out = ExtractBoardPlane(far, pred, BoardPlaneOptions{});
+  ASSERT_FALSE(out.ok());
+  EXPECT_NE(out.status().message().find("near the predicted board"), std::string::npos);
+  // A wall much larger than the board in the region is refused by size.
+  std::vector<Vec3> wall;
+  for (int a = -40; a <= 40; ++a)
+    for (int b = -40; b <= 40; ++b) wall.emplace_back(3.0, 0.02 * a, 0.02 * b);
+  BoardPrediction facing{Pose(ExpQuat<double>(Vec3(0, M_PI / 2, 0)), Vec3(3, 0, 0)), 0.5, 0.4};
+  BoardPlaneOptions loose;
+  loose.margin_m = 0.6;
+  auto big = ExtractBoardPlane(wall, facing, loose);
+  ASSERT_FALSE(big.ok());
+  EXPECT_NE(big.status().message().find("larger than"), std::string::npos) << big.status().message();
 }
 
 }  // namespace

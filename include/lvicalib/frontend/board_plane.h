@@ -1,0 +1,55 @@
+// The board plane in a LiDAR scan (DESIGN.md section 7): the points near the
+// board's predicted pose (from the current extrinsic and the camera's board
+// pose at the nearest image), a RANSAC plane among them, a least-squares
+// refit on its inliers, and checks against the board's size and the
+// prediction. Output [n_L, d_L] with n_L^T x + d_L = 0, n_L towards the
+// LiDAR (d_L > 0 is the LiDAR's distance to the plane).
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "lvicalib/frontend/scan_preprocess.h"
+#include "lvicalib/lie.h"
+#include "lvicalib/status.h"
+
+namespace lvicalib {
+
+struct BoardPrediction {
+  /// Predicted pose in L of the board's centre frame: B's axes, origin at the
+  /// middle of the board's outline (so z = 0 is the board plane).
+  Pose T_L_Bc;
+  double width_m = 0;   ///< outer size of the board along B's x
+  double height_m = 0;  ///< and along B's y
+};
+
+struct BoardPlaneOptions {
+  double margin_m = 0.2;            ///< around the board, for the prediction's error
+  double band_m = 0.3;              ///< +- distance from the predicted plane
+  double ransac_threshold_m = 0.03;
+  int ransac_iterations = 300;
+  int min_inliers = 30;
+  double max_angle_deg = 20.0;      ///< fitted vs predicted normal
+  double max_size_excess_m = 0.15;  ///< inlier extent beyond the board's size
+  double min_coverage = 0.3;        ///< inlier extent / board size, along its longer side
+};
+
+struct LidarBoardPlane {
+  int64_t stamp_ns = 0;
+  Vec3 n_L = Vec3::Zero();
+  double d_L = 0.0;
+  std::vector<Vec3> inliers;
+  double rms_m = 0.0;  ///< inlier distance to the plane
+};
+
+/// Fails with the reason (too few points in the region, no plane, wrong
+/// size, tilted against the prediction): a scan without a usable board is
+/// skipped by the caller, not fatal.
+StatusOr<LidarBoardPlane> ExtractBoardPlane(const std::vector<Vec3>& points_L,
+                                            const BoardPrediction& prediction,
+                                            const BoardPlaneOptions& options);
+
+/// Least-squares plane through points, normal towards the origin.
+void FitPlane(const std::vector<Vec3>& points, Vec3* n, double* d, double* rms);
+
+}  // namespace lvicalib

@@ -1,0 +1,111 @@
+#include "lvicalib/frontend/board_plane.h"
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+#include <Eigen/Eigenvalues>
+
+namespace lvicalib {
+
+void FitPlane(const std::vector<Vec3>& pts, Vec3* n, double* d, double* rms) {
+  Vec3 mean = Vec3::Zero();
+  for (const auto& p : pts) mean += p;
+  mean /= std::max<size_t>(1, pts.size());
+  Mat3 cov = Mat3::Zero();
+  for (const auto& p : pts) cov += (p - mean) * (p - mean).transpose();
+  Eigen::SelfAdjointEigenSolver<Mat3> es(cov);
+  *n = es.eigenvectors().col(0);
+  *d = -n->dot(mean);
+  if (*d < 0) {
+    *n = -*n;
+    *d = -*d;
+  }
+  *rms = std::sqrt(std::max(0.0, es.eigenvalues()(0)) / std::max<size_t>(1, pts.size()));
+}
+
+StatusOr<LidarBoardPlane> ExtractBoardPlane(const std::vector<Vec3>& pts,
+                                            const BoardPrediction& pred,
+                                            const BoardPlaneOptions& o) {
+  const Pose T_B_L = pred.T_L_Bc.Inverse();
+  // The predicted rectangle (x along the board's width) with a margin, and
+  // a band around its plane.
+  const double hx = 0.5 * pred.width_m + o.margin_m, hy = 0.5 * pred.height_m + o.margin_m;
+  std::vector<Vec3> region;
+  for (const auto& p : pts) {
+    const Vec3 q = T_B_L * p;
+    if (std::abs(q.z()) <= o.band_m && std::abs(q.x()) <= hx && std::abs(q.y()) <= hy) {
+      region.push_back(p);
+    }
+  }
+  if (static_cast<int>(region.size()) < o.min_inliers) {
+    return Status::Error("only " + std::to_string(region.size()) +
+                         " points near the predicted board (need " + std::to_string(o.min_inliers) + ")");
+  }
+  // RANSAC, deterministic.
+  std::mt19937 rng(12345);
+  std::uniform_int_distribution<size_t> pick(0, region.size() - 1);
+  size_t best = 0;
+  Vec3 best_n = Vec3::UnitZ();
+  double best_d = 0;
+  for (int it = 0; it < o.ransac_iterations; ++it) {
+    const Vec3& a = region[pick(rng)];
+    const Vec3& b = region[pick(rng)];
+    const Vec3& c = region[pick(rng)];
+    Vec3 n = (b - a).cross(c - a);
+    if (n.norm() < 1e-6) continue;
+    n.normalize();
+    const double d = -n.dot(a);
+    size_t count = 0;
+    for (const auto& p : region) count += std::abs(n.dot(p) + d) < o.ransac_threshold_m;
+    if (count > best) {
+      best = count;
+      best_n = n;
+      best_d = d;
+    }
+  }
+  LidarBoardPlane out;
+  for (const auto& p : region) {
+    if (std::abs(best_n.dot(p) + best_d) < o.ransac_threshold_m) out.inliers.push_back(p);
+  }
+  if (static_cast<int>(out.inliers.size()) < o.min_inliers) {
+    return Status::Error("no plane with " + std::to_string(o.min_inliers) + " points near the predicted board (best " +
+                         std::to_string(out.inliers.size()) + ")");
+  }
+  FitPlane(out.inliers, &out.n_L, &out.d_L, &out.rms_m);
+  // Checks against the prediction and the board's size.
+  const Vec3 n_pred = pred.T_L_Bc.R().col(2);
+  const double angle = std::acos(std::min(1.0, std::abs(n_pred.dot(out.n_L)))) * 180 / M_PI;
+  if (angle > o.max_angle_deg) {
+    return Status::Error("plane tilted " + std::to_string(angle) + " deg from the predicted board");
+  }
+  Vec3 mean = Vec3::Zero();
+  for (const auto& p : out.inliers) mean += p;
+  mean /= out.inliers.size();
+  Mat3 cov = Mat3::Zero();
+  for (const auto& p : out.inliers) cov += (p - mean) * (p - mean).transpose();
+  Eigen::SelfAdjointEigenSolver<Mat3> es(cov);
+  // Extents along the two in-plane principal directions, between the 1% and
+  // 99% quantiles (a board stand or a hand reaching in adds a thin strip).
+  double ext[2];
+  std::vector<double> s(out.inliers.size());
+  for (int k = 0; k < 2; ++k) {
+    const Vec3 axis = es.eigenvectors().col(2 - k);
+    for (size_t i = 0; i < s.size(); ++i) s[i] = axis.dot(out.inliers[i] - mean);
+    std::sort(s.begin(), s.end());
+    ext[k] = s[s.size() * 99 / 100] - s[s.size() / 100];
+  }
+  const double big = std::max(pred.width_m, pred.height_m), small = std::min(pred.width_m, pred.height_m);
+  if (ext[0] > std::hypot(big, small) + o.max_size_excess_m || ext[1] > big + o.max_size_excess_m ||
+      ext[1] > std::hypot(big, small) + o.max_size_excess_m) {
+    return Status::Error("plane of " + std::to_string(ext[0]) + " x " + std::to_string(ext[1]) +
+                         " m is larger than the " + std::to_string(big) + " x " + std::to_string(small) +
+                         " m board");
+  }
+  if (ext[0] < o.min_coverage * big) {
+    return Status::Error("plane of " + std::to_string(ext[0]) + " m covers too little of the board");
+  }
+  return out;
+}
+
+}  // namespace lvicalib
