@@ -95,12 +95,13 @@ add_library(lvicalib_frontend
   src/frontend/camera/board_pose.cc
   src/frontend/camera/board_detector.cc
   src/frontend/camera/camera_frontend.cc
+  src/frontend/camera/overlay.cc
   src/frontend/lidar/scan_preprocess.cc
   src/frontend/lidar/scan_matcher.cc
   src/frontend/lidar/board_plane.cc)
 target_link_libraries(lvicalib_frontend
   PUBLIC lvicalib_core lvicalib_io lvicalib_config
-  PRIVATE opencv_core opencv_imgproc opencv_calib3d ${PCL_LIBRARIES} Threads::Threads)
+  PRIVATE opencv_core opencv_imgproc opencv_imgcodecs opencv_calib3d ${PCL_LIBRARIES} Threads::Threads)
 target_include_directories(lvicalib_frontend SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(lvicalib_frontend PRIVATE ${PCL_DEFINITIONS})
 
@@ -120,9 +121,12 @@ target_link_libraries(lvicalib_sim
 # lvicalib_cli: the subcommands (flags live here only).
 add_library(lvicalib_cli
   src/cli/commands.cc
+  src/cli/common_flags.cc
   src/cli/info_command.cc
-  src/cli/simulate_command.cc)
-target_link_libraries(lvicalib_cli PUBLIC lvicalib_io lvicalib_config lvicalib_sim ${GFLAGS_LIBRARY})
+  src/cli/simulate_command.cc
+  src/cli/detect_command.cc)
+target_link_libraries(lvicalib_cli
+  PUBLIC lvicalib_io lvicalib_config lvicalib_sim lvicalib_frontend ${GFLAGS_LIBRARY})
 
 add_executable(lvicalib src/cli/main.cc)
 target_link_libraries(lvicalib PRIVATE lvicalib_cli ${GFLAGS_LIBRARY})

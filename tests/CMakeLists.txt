@@ -36,3 +36,5 @@ lvicalib_test(camera_frontend_test SOURCES frontend/camera_frontend_test.cc io/t
               LIBS lvicalib_frontend lvicalib_sim opencv_core)
 lvicalib_test(lidar_frontend_test SOURCES frontend/lidar_frontend_test.cc io/test_bags.cc
               LIBS lvicalib_frontend lvicalib_sim)
+lvicalib_test(detect_command_test SOURCES cli/detect_command_test.cc io/test_bags.cc LIBS lvicalib_io)
+add_dependencies(detect_command_test lvicalib)

@@ -28,3 +28,21 @@ NavState IntegrateImu(const NavState& x,
                       const Vec3& b_a);
 
 }  // namespace lvicalib
+
+#include <vector>
+
+#include "lvicalib/pose_trajectory.h"
+
+namespace lvicalib {
+
+/// Orientation-only propagation from the gyro: R_W_I(t) with W = I at the
+/// first sample and zero translation (enough to remove the rotational part
+/// of a sweep's motion distortion before any extrinsic or gravity is known).
+/// Uses the same rotation step as IntegrateImu. Fails on fewer than 2 samples.
+StatusOr<PoseTrajectory> IntegrateGyro(const std::vector<ImuSample>& samples, const Vec3& b_g);
+
+/// Mean gyro rate over the still start (the first `window_s` seconds), as a
+/// gyro bias estimate; zero if the rig moves in that window.
+Vec3 GyroBiasFromStillStart(const std::vector<ImuSample>& samples, double window_s = 1.0);
+
+}  // namespace lvicalib

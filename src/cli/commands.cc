@@ -17,6 +17,7 @@ namespace lvicalib::cli {
 
 int RunInfo();
 int RunSimulate();
+int RunDetect();
 
 const std::vector<Command>& Commands() {
   static const std::vector<Command> kCommands = {
@@ -24,24 +25,26 @@ const std::vector<Command>& Commands() {
        "Summarise a recording for calibration: rates, gaps, stamps, time fields, warnings.",
        "--bag FILE|DIR [--cam camchain.yaml] [--imu imu.yaml] [--lidar-topic T] [--rig rig.yaml] "
        "[--lidar-time-field name:unit:base]",
-       "info_command.cc",
+       {"bag", "cam", "imu", "lidar_topic", "rig", "lidar_time_field"},
        &RunInfo},
       {"simulate",
        "Simulate a scenario: a ROS1 bag, Kalibr configs, rig YAML and ground truth.",
        "--scenario configs/sim/NAME.yaml --out DIR [--seed N] [--duration S] [--threads N]",
-       "simulate_command.cc",
+       {"scenario", "out", "seed", "duration", "threads"},
        &RunSimulate},
+      {"detect",
+       "Run the front-ends alone: board corners and poses per frame, LiDAR odometry.",
+       "--bag FILE|DIR --cam camchain.yaml --target target.yaml --out DIR [--lidar-topic T] "
+       "[--imu imu.yaml --rig rig.yaml] [--every-nth N] [--max-rate HZ] [--method classic|sb]",
+       {"bag", "cam", "target", "out", "lidar_topic", "imu", "rig", "every_nth", "max_rate",
+        "max_reproj_px", "method", "cache_dir", "overlays"},
+       &RunDetect},
   };
   return kCommands;
 }
 
 namespace {
 
-constexpr const char* kCommonFlagFile = "commands.cc";
-
-bool EndsWith(const std::string& s, const std::string& suffix) {
-  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
-}
 
 void PrintTopHelp() {
   std::cout << "lvicalib: joint extrinsic calibration of a LiDAR, an IMU and a camera.\n\n"
@@ -52,22 +55,21 @@ void PrintTopHelp() {
   std::cout << "\nRun 'lvicalib <command> --help' for a command's flags.\n";
 }
 
-void PrintFlags(const std::string& file) {
-  std::vector<gflags::CommandLineFlagInfo> flags;
-  gflags::GetAllFlags(&flags);
-  for (const auto& f : flags) {
-    if (!EndsWith(f.filename, file)) continue;
-    std::string def = f.type == "string" ? "\"" + f.default_value + "\"" : f.default_value;
-    std::string name = f.name;
-    std::replace(name.begin(), name.end(), '_', '-');
-    std::printf("  --%-22s %s (default: %s)\n", name.c_str(), f.description.c_str(), def.c_str());
-  }
+void PrintFlag(const gflags::CommandLineFlagInfo& f) {
+  const std::string def = f.type == "string" ? "\"" + f.default_value + "\"" : f.default_value;
+  std::string name = f.name;
+  std::replace(name.begin(), name.end(), '_', '-');
+  std::printf("  --%-22s %s (default: %s)\n", name.c_str(), f.description.c_str(), def.c_str());
 }
 
 void PrintCommandHelp(const Command& c) {
   std::cout << "Usage: lvicalib " << c.name << " " << c.usage << "\n\n" << c.summary << "\n\nFlags:\n";
-  PrintFlags(c.flag_file);
-  PrintFlags(kCommonFlagFile);
+  for (const auto& name : c.flags) {
+    gflags::CommandLineFlagInfo info;
+    if (gflags::GetCommandLineFlagInfo(name.c_str(), &info)) PrintFlag(info);
+  }
+  gflags::CommandLineFlagInfo quiet;
+  if (gflags::GetCommandLineFlagInfo("quiet", &quiet)) PrintFlag(quiet);
   std::cout << "  --v N / --logtostderr etc.: glog's flags\n";
 }
 
@@ -77,11 +79,13 @@ bool CheckFlagOwnership(const Command& c) {
   gflags::GetAllFlags(&flags);
   bool ok = true;
   for (const auto& f : flags) {
-    if (f.is_default || EndsWith(f.filename, c.flag_file) || EndsWith(f.filename, kCommonFlagFile) ||
-        f.filename.find("src/cli/") == std::string::npos) {
-      continue;  // glog/gflags' own flags are fine anywhere
+    if (f.is_default || f.filename.find("src/cli/") == std::string::npos || f.name == "quiet" ||
+        std::find(c.flags.begin(), c.flags.end(), f.name) != c.flags.end()) {
+      continue;  // glog's and gflags' own flags are fine anywhere
     }
-    std::cerr << "lvicalib " << c.name << ": --" << f.name << " is not a flag of '" << c.name
+    std::string name = f.name;
+    std::replace(name.begin(), name.end(), '_', '-');
+    std::cerr << "lvicalib " << c.name << ": --" << name << " is not a flag of '" << c.name
               << "' (see 'lvicalib " << c.name << " --help')\n";
     ok = false;
   }

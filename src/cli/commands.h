@@ -1,5 +1,7 @@
 // The lvicalib subcommands. Each lives in its own src/cli/<name>_command.cc,
-// defines its gflags there (and only there), and is listed in commands.cc.
+// defines its own gflags there (shared ones are in common_flags.cc), and is
+// listed in commands.cc with the flags it takes: a flag of another command
+// is refused, and --help lists exactly these.
 #pragma once
 
 #include <string>
@@ -11,7 +13,7 @@ struct Command {
   const char* name;
   const char* summary;
   const char* usage;      ///< one line of arguments
-  const char* flag_file;  ///< the source file whose flags belong to this command
+  std::vector<std::string> flags;  ///< the flags it takes (besides --quiet and glog's)
   int (*run)();           ///< after flags are parsed; returns the exit code
 };
 

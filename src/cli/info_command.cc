@@ -8,13 +8,9 @@
 #include "lvicalib/config/rig_config.h"
 #include "lvicalib/io/recording_summary.h"
 #include "lvicalib/io/sensor_source.h"
+#include "common_flags.h"
 #include "lvicalib/logging.h"
 
-DEFINE_string(bag, "", "Recording: a ROS1 .bag file or a folder (docs/folder_format.md).");
-DEFINE_string(cam, "", "Kalibr camchain.yaml: its cam0 rostopic is summarised and checked.");
-DEFINE_string(imu, "", "Kalibr imu.yaml: its rostopic and update_rate are checked.");
-DEFINE_string(lidar_topic, "", "PointCloud2 topic of the LiDAR (overrides the rig YAML).");
-DEFINE_string(rig, "", "Rig YAML: LiDAR topic and per-point time field.");
 DEFINE_string(lidar_time_field, "",
               "Per-point time as name:unit:base, e.g. t:ns:relative or timestamp:s:absolute "
               "(default: auto-detect; overrides the rig YAML).");

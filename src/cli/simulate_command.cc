@@ -4,14 +4,13 @@
 
 #include <gflags/gflags.h>
 
+#include "common_flags.h"
 #include "lvicalib/logging.h"
 #include "lvicalib/sim/simulator.h"
 
 DEFINE_string(scenario, "configs/sim/paper_suite.yaml", "Scenario YAML (configs/sim/*.yaml).");
-DEFINE_string(out, "", "Output folder (created if missing).");
 DEFINE_int64(seed, -1, "Random seed (default: the scenario's).");
 DEFINE_double(duration, -1.0, "Duration in seconds (default: the scenario's).");
-DEFINE_int32(threads, 0, "Worker threads (0: all cores).");
 
 namespace lvicalib::cli {
 

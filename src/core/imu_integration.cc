@@ -1,5 +1,7 @@
 #include "lvicalib/imu_integration.h"
 
+#include <cmath>
+
 namespace lvicalib {
 
 NavState IntegrateImu(const NavState& x,
@@ -22,6 +24,42 @@ NavState IntegrateImu(const NavState& x,
   out.T_W_I = Pose(q_b, x.T_W_I.t + x.v_W * dt + dt * dt / 6.0 * (2.0 * a_W_a + a_W_b));
   out.v_W = x.v_W + 0.5 * dt * (a_W_a + a_W_b);
   return out;
+}
+
+}  // namespace lvicalib
+
+namespace lvicalib {
+
+StatusOr<PoseTrajectory> IntegrateGyro(const std::vector<ImuSample>& s, const Vec3& b_g) {
+  if (s.size() < 2) return Status::Error("gyro integration needs at least 2 IMU samples");
+  std::vector<StampedPose> poses;
+  poses.reserve(s.size());
+  Quat q = Quat::Identity();
+  poses.push_back({s[0].t_ns, Pose()});
+  for (size_t k = 1; k < s.size(); ++k) {
+    const double dt = NsToSeconds(s[k].t_ns - s[k - 1].t_ns);
+    const Vec3 w_a = s[k - 1].omega_I - b_g, w_b = s[k].omega_I - b_g;
+    q = (q * ExpQuat<double>(Vec3(0.5 * dt * (w_a + w_b) + (dt * dt / 12.0) * w_a.cross(w_b))))
+            .normalized();
+    poses.push_back({s[k].t_ns, Pose(q, Vec3::Zero())});
+  }
+  return PoseTrajectory::Create(std::move(poses));
+}
+
+Vec3 GyroBiasFromStillStart(const std::vector<ImuSample>& s, double window_s) {
+  if (s.empty()) return Vec3::Zero();
+  Vec3 sum = Vec3::Zero(), sum2 = Vec3::Zero();
+  int n = 0;
+  for (const auto& m : s) {
+    if (NsToSeconds(m.t_ns - s.front().t_ns) > window_s) break;
+    sum += m.omega_I;
+    sum2 += m.omega_I.cwiseAbs2();
+    ++n;
+  }
+  if (n < 10) return Vec3::Zero();
+  const Vec3 mean = sum / n;
+  const double spread = std::sqrt(std::max(0.0, (sum2 / n - mean.cwiseAbs2()).sum()));
+  return spread < 0.03 ? mean : Vec3::Zero();  // still: the mean is the bias
 }
 
 }  // namespace lvicalib

@@ -1,0 +1,15 @@
+// Overlay images for people to check a detection: the frame with its corners
+// drawn (corner 0 ringed, the board's x and y axes as lines), green when the
+// frame was accepted, red otherwise.
+#pragma once
+
+#include <string>
+
+#include "lvicalib/frontend/camera_frontend.h"
+
+namespace lvicalib {
+
+Status WriteCornerOverlay(const ImageMessage& msg, const CameraFrame& frame,
+                          const CheckerboardTarget& target, const std::string& png_path);
+
+}  // namespace lvicalib

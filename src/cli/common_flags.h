@@ -1,0 +1,13 @@
+// Flags shared by several subcommands (defined once, in common_flags.cc).
+#pragma once
+
+#include <gflags/gflags.h>
+
+DECLARE_string(bag);
+DECLARE_string(cam);
+DECLARE_string(imu);
+DECLARE_string(target);
+DECLARE_string(rig);
+DECLARE_string(lidar_topic);
+DECLARE_string(out);
+DECLARE_int32(threads);

@@ -1,0 +1,238 @@
+// lvicalib detect: runs the front-ends alone, so users can see whether their
+// data is usable before calibrating.
+#include <cstdio>
+#include <cstdlib>
+#include <map>
+#include <set>
+
+#include <gflags/gflags.h>
+
+#include "lvicalib/config/camchain.h"
+#include "lvicalib/config/imu_config.h"
+#include "lvicalib/config/rig_config.h"
+#include "lvicalib/config/target_config.h"
+#include "lvicalib/frontend/camera_frontend.h"
+#include "lvicalib/frontend/overlay.h"
+#include "lvicalib/frontend/scan_matcher.h"
+#include "lvicalib/frontend/scan_preprocess.h"
+#include "lvicalib/imu_integration.h"
+#include "common_flags.h"
+#include "lvicalib/logging.h"
+#include "lvicalib/progress.h"
+
+DEFINE_int32(every_nth, 1, "Process every Nth camera frame.");
+DEFINE_double(max_rate, 0.0, "Process at most this many camera frames per second (0: all).");
+DEFINE_double(max_reproj_px, 1.0, "Reject frames whose reprojection RMS exceeds this (px).");
+DEFINE_string(method, "classic", "Corner detector: classic (default) or sb.");
+DEFINE_string(cache_dir, "", "Detection cache folder (default ~/.cache/lvicalib; 'none' disables).");
+DEFINE_int32(overlays, 4, "Number of overlay images to write.");
+
+namespace lvicalib::cli {
+namespace {
+
+int Fail(const Status& st) {
+  LOG(ERROR) << st.message();
+  return 1;
+}
+
+std::string CacheDir() {
+  if (FLAGS_cache_dir == "none") return "";
+  if (!FLAGS_cache_dir.empty()) return FLAGS_cache_dir;
+  const char* xdg = std::getenv("XDG_CACHE_HOME");
+  const char* home = std::getenv("HOME");
+  std::string base = xdg ? xdg : (home ? std::string(home) + "/.cache" : "/tmp");
+  std::system(("mkdir -p '" + base + "/lvicalib'").c_str());
+  return base + "/lvicalib";
+}
+
+Status WriteCameraOutputs(const std::vector<CameraFrame>& frames) {
+  const std::string corners_path = FLAGS_out + "/corners.csv", poses_path = FLAGS_out + "/board_poses.csv";
+  FILE* corners = std::fopen(corners_path.c_str(), "w");
+  FILE* poses = std::fopen(poses_path.c_str(), "w");
+  if (!corners || !poses) return Status::Error(FLAGS_out + ": cannot write corners.csv / board_poses.csv");
+  std::fprintf(corners, "stamp_ns,corner_id,u,v\n");
+  std::fprintf(poses, "stamp_ns,reproj_rms_px,tx,ty,tz,qx,qy,qz,qw\n");
+  for (const auto& f : frames) {
+    if (f.verdict != FrameVerdict::kAccepted) continue;
+    for (size_t i = 0; i < f.corners_px.size(); ++i) {
+      std::fprintf(corners, "%lld,%zu,%.4f,%.4f\n", static_cast<long long>(f.stamp_ns), i,
+                   f.corners_px[i].x(), f.corners_px[i].y());
+    }
+    const Pose& T = f.board.T_C_B;
+    std::fprintf(poses, "%lld,%.5f,%.9f,%.9f,%.9f,%.12f,%.12f,%.12f,%.12f\n",
+                 static_cast<long long>(f.stamp_ns), f.board.rms_px, T.t.x(), T.t.y(), T.t.z(), T.q.x(),
+                 T.q.y(), T.q.z(), T.q.w());
+  }
+  std::fclose(corners);
+  std::fclose(poses);
+  return Status::Ok();
+}
+
+Status WriteOverlays(SensorSource& source, const std::string& topic, const std::vector<CameraFrame>& frames,
+                     const CheckerboardTarget& target) {
+  std::map<int64_t, const CameraFrame*> wanted;
+  std::vector<const CameraFrame*> accepted, rejected;
+  for (const auto& f : frames) {
+    if (f.verdict == FrameVerdict::kAccepted) accepted.push_back(&f);
+    if (f.verdict == FrameVerdict::kNoBoard || f.verdict == FrameVerdict::kReprojection) rejected.push_back(&f);
+  }
+  const int n = std::max(0, FLAGS_overlays);
+  for (int i = 0; i < n && !accepted.empty(); ++i) {
+    const CameraFrame* f = accepted[accepted.size() * i / std::max(1, n)];
+    wanted[f->stamp_ns] = f;
+  }
+  if (n > 0 && !rejected.empty()) wanted[rejected.front()->stamp_ns] = rejected.front();
+  if (wanted.empty()) return Status::Ok();
+  StreamRequest req;
+  req.camera_topics = {topic};
+  Status status;
+  StreamHandlers h;
+  h.on_image = [&](ImageMessage&& m) {
+    auto it = wanted.find(m.stamp_ns);
+    if (it == wanted.end() || !status.ok()) return;
+    status = WriteCornerOverlay(m, *it->second, target,
+                                FLAGS_out + "/overlay_" + std::to_string(m.stamp_ns) + ".png");
+  };
+  LVICALIB_RETURN_IF_ERROR(source.Read(req, h, nullptr));
+  return status;
+}
+
+Status RunLidar(SensorSource& source) {
+  RigConfig rig;
+  if (!FLAGS_rig.empty()) {
+    auto r = LoadRigConfig(FLAGS_rig);
+    if (!r.ok()) return r.status();
+    rig = *r;
+  }
+  // Rotation-only deskew from the gyro when the IMU and a T_I_L prior are known.
+  std::optional<PoseTrajectory> gyro;
+  Pose T_I_L;
+  if (!FLAGS_imu.empty() && rig.prior_T_I_L) {
+    auto imu = LoadImuConfig(FLAGS_imu);
+    if (!imu.ok()) return imu.status();
+    std::vector<ImuSample> samples;
+    StreamRequest req;
+    req.imu_topic = imu->rostopic;
+    StreamHandlers h;
+    h.on_imu = [&](const ImuSample& s) { samples.push_back(s); };
+    LVICALIB_RETURN_IF_ERROR(source.Read(req, h, nullptr));
+    auto traj = IntegrateGyro(samples, GyroBiasFromStillStart(samples));
+    if (!traj.ok()) return traj.status().WithContext(FLAGS_bag + " '" + imu->rostopic + "'");
+    gyro = std::move(traj).value();
+    T_I_L = rig.prior_T_I_L->T_I_X;
+    LOG(INFO) << "LiDAR sweeps are deskewed by the gyro rotation (T_I_L from " << FLAGS_rig << ")";
+  } else {
+    LOG(WARNING) << "LiDAR sweeps are not deskewed (that needs --imu and a priors.T_I_L in --rig)";
+  }
+  int64_t total = 0;
+  for (const auto& t : source.Topics()) {
+    if (t.name == FLAGS_lidar_topic) total = t.message_count;
+  }
+  ScanFilterOptions filter;
+  filter.min_range_m = rig.lidar_min_range_m;
+  filter.max_range_m = rig.lidar_max_range_m;
+  ScanToMapMatcher matcher{ScanMatcherOptions{}};
+  const std::string path = FLAGS_out + "/lidar_odometry.csv";
+  FILE* out = std::fopen(path.c_str(), "w");
+  if (!out) return Status::Error(path + ": cannot write");
+  std::fprintf(out, "# T_L1_Lk: pose of scan k in the first scan's LiDAR frame; fitness: mean squared "
+                    "point-to-plane residual (m^2)\nstamp_ns,tx,ty,tz,qx,qy,qz,qw,fitness\n");
+  std::map<std::string, int64_t> refused;
+  int64_t scans = 0, matched = 0, deskew_failed = 0;
+  std::optional<Pose> first_R;  // gyro pose at the first scan
+  Progress progress("matching scans", total);
+  StreamRequest req;
+  req.lidar_topic = FLAGS_lidar_topic;
+  req.lidar_time = rig.lidar_time;
+  std::optional<Pose> last;
+  StreamHandlers h;
+  h.on_scan = [&](LidarScan&& scan) {
+    ++scans;
+    progress.Update(scans);
+    std::optional<Pose> predicted;
+    if (gyro) {
+      if (!DeskewScan(*gyro, T_I_L, &scan).ok()) {
+        ++deskew_failed;
+        return;
+      }
+      if (gyro->Covers(scan.stamp_ns)) {
+        const Pose R_k = gyro->At(scan.stamp_ns);
+        if (!first_R) first_R = R_k;
+        Pose rel = T_I_L.Inverse() * first_R->Inverse() * R_k * T_I_L;
+        if (last) rel.t = last->t;  // rotation from the gyro, position held
+        if (matched > 0) predicted = rel;
+      }
+    }
+    const ScanMatch m = matcher.Add(scan.stamp_ns, FilterScan(scan, filter), predicted);
+    if (!m.accepted) {
+      ++refused[m.reason.substr(0, m.reason.find_first_of("0123456789"))];
+      return;
+    }
+    ++matched;
+    last = m.T_L1_Lk;
+    const Pose& T = m.T_L1_Lk;
+    std::fprintf(out, "%lld,%.9f,%.9f,%.9f,%.12f,%.12f,%.12f,%.12f,%.3g\n", static_cast<long long>(m.stamp_ns),
+                 T.t.x(), T.t.y(), T.t.z(), T.q.x(), T.q.y(), T.q.z(), T.q.w(), m.fitness_m2);
+  };
+  StreamReport report;
+  const Status st = source.Read(req, h, &report);
+  progress.Finish();
+  std::fclose(out);
+  LVICALIB_RETURN_IF_ERROR(st);
+  std::printf("LiDAR '%s': %lld scans, %lld matched", FLAGS_lidar_topic.c_str(), static_cast<long long>(scans),
+              static_cast<long long>(matched));
+  for (const auto& [why, n] : refused) std::printf(", refused (%s...) %lld", why.c_str(), static_cast<long long>(n));
+  if (deskew_failed) std::printf(", outside the IMU stream %lld", static_cast<long long>(deskew_failed));
+  std::printf("; per-point time %s\n", report.lidar_time_used.Describe().c_str());
+  return Status::Ok();
+}
+
+}  // namespace
+
+int RunDetect() {
+  if (FLAGS_bag.empty() || FLAGS_cam.empty() || FLAGS_target.empty() || FLAGS_out.empty()) {
+    return Fail(Status::Error("lvicalib detect: --bag, --cam, --target and --out are required"));
+  }
+  auto chain = LoadCameraChain(FLAGS_cam);
+  if (!chain.ok()) return Fail(chain.status());
+  auto target = LoadTargetConfig(FLAGS_target);
+  if (!target.ok()) return Fail(target.status());
+  auto source = OpenRecording(FLAGS_bag);
+  if (!source.ok()) return Fail(source.status());
+  const CameraConfig& cam = chain->cameras.front();
+  auto topic = ResolveCameraTopic((*source)->Topics(), cam.rostopic);
+  if (!topic.ok()) return Fail(topic.status().WithContext(FLAGS_bag));
+  CameraFrontendOptions o;
+  o.every_nth = FLAGS_every_nth;
+  o.max_rate_hz = FLAGS_max_rate;
+  o.max_reproj_rms_px = FLAGS_max_reproj_px;
+  o.cache_dir = CacheDir();
+  if (FLAGS_method == "sb") {
+    o.detector.method = CornerMethod::kSectorBased;
+  } else if (FLAGS_method != "classic") {
+    return Fail(Status::Error("--method should be classic or sb, but is '" + FLAGS_method + "'"));
+  }
+  auto fe = CameraFrontend::Create(cam, *target, o);
+  if (!fe.ok()) return Fail(fe.status());
+  std::system(("mkdir -p '" + FLAGS_out + "'").c_str());
+  CameraFrontendSummary summary;
+  auto frames = fe->ProcessRecording(**source, *topic, &summary);
+  if (!frames.ok()) return Fail(frames.status());
+  Status st = WriteCameraOutputs(*frames);
+  if (!st.ok()) return Fail(st);
+  std::printf("camera '%s': %s\n", topic->c_str(), summary.Describe().c_str());
+  st = WriteOverlays(**source, *topic, *frames, *target);
+  if (!st.ok()) return Fail(st);
+  if (summary.Count(FrameVerdict::kAccepted) == 0) {
+    LOG(WARNING) << "no frame with an accepted board: the camera cannot be calibrated from this recording";
+  }
+  if (!FLAGS_lidar_topic.empty()) {
+    st = RunLidar(**source);
+    if (!st.ok()) return Fail(st);
+  }
+  std::printf("Wrote %s/corners.csv, board_poses.csv%s and overlay images\n", FLAGS_out.c_str(),
+              FLAGS_lidar_topic.empty() ? "" : ", lidar_odometry.csv");
+  return 0;
+}
+
+}  // namespace lvicalib::cli

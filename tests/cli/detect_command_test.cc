@@ -1,0 +1,108 @@
+// End-to-end: lvicalib simulate, then lvicalib detect on its output.
+#include <cstdio>
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "io/test_bags.h"
+
+namespace lvicalib {
+namespace {
+
+struct CliRun {
+  int exit_code;
+  std::string output;
+};
+
+CliRun RunCli(const std::string& args) {
+  const std::string cmd = std::string(LVICALIB_BINARY) + " " + args + " 2>&1";
+  FILE* pipe = popen(cmd.c_str(), "r");
+  CliRun r{-1, ""};
+  if (!pipe) return r;
+  char buf[4096];
+  while (size_t n = fread(buf, 1, sizeof(buf), pipe)) r.output.append(buf, n);
+  const int status = pclose(pipe);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+std::vector<std::string> Lines(const std::string& path) {
+  std::ifstream in(path);
+  std::vector<std::string> out;
+  for (std::string l; std::getline(in, l);) out.push_back(l);
+  return out;
+}
+
+TEST(DetectCommand, SimulateThenDetectWritesEveryOutput) {
+  const std::string dir = testing::TempDir("detect");
+  const std::string sim = dir + "/sim";
+  CliRun s = RunCli("simulate --scenario " + std::string(LVICALIB_SOURCE_DIR) +
+                    "/configs/sim/short_test.yaml --out " + sim + " --duration 5 --quiet");
+  ASSERT_EQ(s.exit_code, 0) << s.output;
+  // A rig with a rough T_I_L prior from the ground truth, for deskewing.
+  std::ifstream gt(sim + "/gt.yaml");
+  std::string line, rpy_xyz;
+  while (std::getline(gt, line))
+    if (line.rfind("rpy_xyz_I_L:", 0) == 0) rpy_xyz = line.substr(line.find('[') + 1);
+  double v[6];
+  ASSERT_EQ(std::sscanf(rpy_xyz.c_str(), "%lf, %lf, %lf, %lf, %lf, %lf", v, v + 1, v + 2, v + 3, v + 4, v + 5), 6);
+  {
+    std::ifstream rig(sim + "/rig.yaml");
+    std::ofstream out(sim + "/rig_prior.yaml");
+    out << rig.rdbuf() << "priors:\n  T_I_L:\n    rpy_deg: [" << v[0] + 0.5 << ", " << v[1] << ", " << v[2] - 0.5
+        << "]\n    xyz_m: [" << v[3] + 0.01 << ", " << v[4] << ", " << v[5] << "]\n"
+        << "    sigma_rpy_deg: [2, 2, 2]\n    sigma_xyz_m: [0.05, 0.05, 0.05]\n";
+  }
+  const std::string out = dir + "/out";
+  CliRun d = RunCli("detect --bag " + sim + "/data.bag --cam " + sim + "/camchain.yaml --target " + sim +
+                    "/target.yaml --out " + out + " --lidar-topic /os_cloud_node/points --imu " + sim +
+                    "/imu.yaml --rig " + sim + "/rig_prior.yaml --cache-dir " + dir + "/cache --quiet");
+  ASSERT_EQ(d.exit_code, 0) << d.output;
+  EXPECT_NE(d.output.find("75 frames, accepted 75"), std::string::npos) << d.output;
+  EXPECT_NE(d.output.find("49 scans, 49 matched"), std::string::npos) << d.output;
+  const auto corners = Lines(out + "/corners.csv");
+  ASSERT_FALSE(corners.empty());
+  EXPECT_EQ(corners[0], "stamp_ns,corner_id,u,v");
+  EXPECT_EQ(corners.size(), 1u + 75u * 88u);
+  const auto poses = Lines(out + "/board_poses.csv");
+  EXPECT_EQ(poses[0], "stamp_ns,reproj_rms_px,tx,ty,tz,qx,qy,qz,qw");
+  EXPECT_EQ(poses.size(), 76u);
+  const auto odom = Lines(out + "/lidar_odometry.csv");
+  EXPECT_EQ(odom[1], "stamp_ns,tx,ty,tz,qx,qy,qz,qw,fitness");
+  EXPECT_EQ(odom.size(), 2u + 49u);
+  std::ifstream overlay(out + "/overlay_" + poses[1].substr(0, poses[1].find(',')) + ".png");
+  EXPECT_TRUE(overlay.good());
+  // Second run: the detections come from the cache.
+  CliRun again = RunCli("detect --bag " + sim + "/data.bag --cam " + sim + "/camchain.yaml --target " + sim +
+                        "/target.yaml --out " + out + " --cache-dir " + dir + "/cache --quiet");
+  ASSERT_EQ(again.exit_code, 0) << again.output;
+  EXPECT_NE(again.output.find("(from cache)"), std::string::npos) << again.output;
+}
+
+TEST(DetectCommand, BadArgumentsAndAmbiguousBoards) {
+  const std::string dir = testing::TempDir("detect_bad");
+  CliRun none = RunCli("detect --bag x.bag");
+  EXPECT_EQ(none.exit_code, 1);
+  EXPECT_NE(none.output.find("--bag, --cam, --target and --out are required"), std::string::npos);
+  testing::WriteTestBag(dir + "/t.bag", testing::TestBagSpec{});
+  std::ofstream(dir + "/cam.yaml") << "cam0:\n  camera_model: pinhole\n  intrinsics: [30, 30, 20, 15]\n"
+                                      "  distortion_model: none\n  resolution: [40, 30]\n"
+                                      "  rostopic: /cam0/image_raw\n";
+  std::ofstream(dir + "/t7x5.yaml") << "target_type: checkerboard\ntargetCols: 7\ntargetRows: 5\n"
+                                       "rowSpacingMeters: 0.05\ncolSpacingMeters: 0.05\n";
+  CliRun amb = RunCli("detect --bag " + dir + "/t.bag --cam " + dir + "/cam.yaml --target " + dir +
+                      "/t7x5.yaml --out " + dir + "/o");
+  EXPECT_EQ(amb.exit_code, 1);
+  EXPECT_NE(amb.output.find("cols + rows even"), std::string::npos) << amb.output;
+  std::ofstream(dir + "/t7x6.yaml") << "target_type: checkerboard\ntargetCols: 7\ntargetRows: 6\n"
+                                       "rowSpacingMeters: 0.05\ncolSpacingMeters: 0.05\n";
+  // No board anywhere in the test images: not fatal, a warning.
+  CliRun noboard = RunCli("detect --bag " + dir + "/t.bag --cam " + dir + "/cam.yaml --target " + dir +
+                          "/t7x6.yaml --out " + dir + "/o --cache-dir none");
+  EXPECT_EQ(noboard.exit_code, 0) << noboard.output;
+  EXPECT_NE(noboard.output.find("no_board 20"), std::string::npos) << noboard.output;
+  EXPECT_NE(noboard.output.find("no frame with an accepted board"), std::string::npos) << noboard.output;
+}
+
+}  // namespace
+}  // namespace lvicalib
