@@ -11,6 +11,10 @@ lidar:
   time_field: auto
   min_range_m: 0.5
   max_range_m: 120.0
+# The board's outline in its frame B (origin at the first inner corner, x along
+# a row of corners, y along a column): [x_min, x_max, y_min, y_max] in metres.
+# For a checkerboard with square s and white border m: [-s-m, cols*s+m, -s-m, rows*s+m].
+board_extent_m: [-0.14, 0.94, -0.14, 0.70]
 gravity_m_s2: 9.81           # local gravity magnitude, m/s^2 (9.78 .. 9.83 on Earth)
 priors:                      # optional; omitted means no prior (initialised from the data)
   T_I_L:                     # pose of the LiDAR in the IMU frame: p_I = T_I_L * p_L

@@ -1,7 +1,9 @@
 // lvicalib detect: runs the front-ends alone, so users can see whether their
 // data is usable before calibrating.
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
+#include <deque>
 #include <map>
 #include <set>
 
@@ -12,6 +14,7 @@
 #include "lvicalib/config/rig_config.h"
 #include "lvicalib/config/target_config.h"
 #include "lvicalib/frontend/camera_frontend.h"
+#include "lvicalib/frontend/board_plane.h"
 #include "lvicalib/frontend/overlay.h"
 #include "lvicalib/frontend/scan_matcher.h"
 #include "lvicalib/frontend/scan_preprocess.h"
@@ -97,7 +100,7 @@ Status WriteOverlays(SensorSource& source, const std::string& topic, const std::
   return status;
 }
 
-Status RunLidar(SensorSource& source) {
+Status RunLidar(SensorSource& source, const std::vector<CameraFrame>& frames) {
   RigConfig rig;
   if (!FLAGS_rig.empty()) {
     auto r = LoadRigConfig(FLAGS_rig);
@@ -138,6 +141,26 @@ Status RunLidar(SensorSource& source) {
   std::fprintf(out, "# T_L1_Lk: pose of scan k in the first scan's LiDAR frame; fitness: mean squared "
                     "point-to-plane residual (m^2)\nstamp_ns,tx,ty,tz,qx,qy,qz,qw,fitness\n");
   std::map<std::string, int64_t> refused;
+  // Board planes, when the board can be predicted: both extrinsic priors and
+  // the board's outline are in the rig YAML.
+  const bool planes = rig.prior_T_I_L && rig.prior_T_I_C && rig.board_extent_m;
+  FILE* plane_out = nullptr;
+  std::vector<const CameraFrame*> accepted;
+  for (const auto& f : frames) {
+    if (f.verdict == FrameVerdict::kAccepted) accepted.push_back(&f);
+  }
+  BoardExtent extent;
+  if (planes) {
+    const auto& e = *rig.board_extent_m;
+    extent = BoardExtent{e[0], e[1], e[2], e[3]};
+    plane_out = std::fopen((FLAGS_out + "/board_planes.csv").c_str(), "w");
+    if (!plane_out) return Status::Error(FLAGS_out + "/board_planes.csv: cannot write");
+    std::fprintf(plane_out, "# board plane in the deskewed scan: n_L^T x + d_L = 0, n_L towards the LiDAR\n"
+                            "stamp_ns,image_stamp_ns,nx,ny,nz,d_m,inliers,rms_m\n");
+  } else {
+    LOG(INFO) << "no board planes: they need priors.T_I_L, priors.T_I_C and board_extent_m in the rig YAML";
+  }
+  int64_t plane_found = 0, plane_missed = 0, no_image = 0;
   int64_t scans = 0, matched = 0, deskew_failed = 0;
   std::optional<Pose> first_R;  // gyro pose at the first scan
   Progress progress("matching scans", total);
@@ -145,13 +168,24 @@ Status RunLidar(SensorSource& source) {
   req.lidar_topic = FLAGS_lidar_topic;
   req.lidar_time = rig.lidar_time;
   std::optional<Pose> last;
+  std::deque<std::pair<int64_t, Vec3>> history;  // IMU origin in L1 at recent matches
   StreamHandlers h;
   h.on_scan = [&](LidarScan&& scan) {
     ++scans;
     progress.Update(scans);
     std::optional<Pose> predicted;
     if (gyro) {
-      if (!DeskewScan(*gyro, T_I_L, &scan).ok()) {
+      // Translation over the sweep: the velocity of the IMU's origin
+      // (T_L1_Lk * T_L_I) in L1 over the last matches (a 0.4 s baseline keeps
+      // the match noise out of it), taken into the gyro's frame W through
+      // R_W_L1; the rotation's lever arm is in the gyro part.
+      Vec3 v_W = Vec3::Zero();
+      if (history.size() >= 2 && first_R && history.back().first > history.front().first) {
+        const Vec3 v_L1 = (history.back().second - history.front().second) /
+                          NsToSeconds(history.back().first - history.front().first);
+        v_W = (first_R->q * T_I_L.q) * v_L1;
+      }
+      if (!DeskewScan(*gyro, T_I_L, &scan, 0, v_W).ok()) {
         ++deskew_failed;
         return;
       }
@@ -163,6 +197,38 @@ Status RunLidar(SensorSource& source) {
         if (matched > 0) predicted = rel;
       }
     }
+    if (plane_out != nullptr) {
+      // The nearest accepted image within 50 ms.
+      auto it = std::lower_bound(accepted.begin(), accepted.end(), scan.stamp_ns,
+                                 [](const CameraFrame* f, int64_t t) { return f->stamp_ns < t; });
+      const CameraFrame* best = nullptr;
+      for (auto c : {it, it == accepted.begin() ? it : it - 1}) {
+        if (c == accepted.end()) continue;
+        if (!best || std::llabs((*c)->stamp_ns - scan.stamp_ns) < std::llabs(best->stamp_ns - scan.stamp_ns)) best = *c;
+      }
+      if (best == nullptr || std::llabs(best->stamp_ns - scan.stamp_ns) > 50000000) {
+        ++no_image;
+      } else {
+        Pose rel;  // rotation of I between the scan and the image, from the gyro
+        if (gyro && gyro->Covers(scan.stamp_ns) && gyro->Covers(best->stamp_ns)) {
+          rel = gyro->At(scan.stamp_ns).Inverse() * gyro->At(best->stamp_ns);
+        }
+        const Pose T_Lk_Cj = rig.prior_T_I_L->T_I_X.Inverse() * rel * rig.prior_T_I_C->T_I_X;
+        std::vector<Vec3> pts;
+        pts.reserve(scan.points.size());
+        for (const auto& p : scan.points) pts.push_back(p.p_L.cast<double>());
+        auto plane = ExtractBoardPlane(pts, PredictBoard(T_Lk_Cj, best->board.T_C_B, extent), BoardPlaneOptions{});
+        if (plane.ok()) {
+          ++plane_found;
+          std::fprintf(plane_out, "%lld,%lld,%.9f,%.9f,%.9f,%.6f,%zu,%.5f\n", static_cast<long long>(scan.stamp_ns),
+                       static_cast<long long>(best->stamp_ns), plane->n_L.x(), plane->n_L.y(), plane->n_L.z(),
+                       plane->d_L, plane->inliers.size(), plane->rms_m);
+        } else {
+          ++plane_missed;
+          LOG_FIRST_N(INFO, 3) << "scan " << scan.stamp_ns << ": no board plane: " << plane.status().message();
+        }
+      }
+    }
     const ScanMatch m = matcher.Add(scan.stamp_ns, FilterScan(scan, filter), predicted);
     if (!m.accepted) {
       ++refused[m.reason.substr(0, m.reason.find_first_of("0123456789"))];
@@ -170,6 +236,8 @@ Status RunLidar(SensorSource& source) {
     }
     ++matched;
     last = m.T_L1_Lk;
+    history.emplace_back(m.stamp_ns, (m.T_L1_Lk * T_I_L.Inverse()).t);
+    while (history.size() > 5) history.pop_front();
     const Pose& T = m.T_L1_Lk;
     std::fprintf(out, "%lld,%.9f,%.9f,%.9f,%.12f,%.12f,%.12f,%.12f,%.3g\n", static_cast<long long>(m.stamp_ns),
                  T.t.x(), T.t.y(), T.t.z(), T.q.x(), T.q.y(), T.q.z(), T.q.w(), m.fitness_m2);
@@ -178,12 +246,18 @@ Status RunLidar(SensorSource& source) {
   const Status st = source.Read(req, h, &report);
   progress.Finish();
   std::fclose(out);
+  if (plane_out) std::fclose(plane_out);
   LVICALIB_RETURN_IF_ERROR(st);
   std::printf("LiDAR '%s': %lld scans, %lld matched", FLAGS_lidar_topic.c_str(), static_cast<long long>(scans),
               static_cast<long long>(matched));
   for (const auto& [why, n] : refused) std::printf(", refused (%s...) %lld", why.c_str(), static_cast<long long>(n));
   if (deskew_failed) std::printf(", outside the IMU stream %lld", static_cast<long long>(deskew_failed));
   std::printf("; per-point time %s\n", report.lidar_time_used.Describe().c_str());
+  if (planes) {
+    std::printf("board planes: %lld found, %lld scans without a plane, %lld without an image within 50 ms\n",
+                static_cast<long long>(plane_found), static_cast<long long>(plane_missed),
+                static_cast<long long>(no_image));
+  }
   return Status::Ok();
 }
 
@@ -227,7 +301,7 @@ int RunDetect() {
     LOG(WARNING) << "no frame with an accepted board: the camera cannot be calibrated from this recording";
   }
   if (!FLAGS_lidar_topic.empty()) {
-    st = RunLidar(**source);
+    st = RunLidar(**source, *frames);
     if (!st.ok()) return Fail(st);
   }
   std::printf("Wrote %s/corners.csv, board_poses.csv%s and overlay images\n", FLAGS_out.c_str(),

@@ -126,7 +126,7 @@ StatusOr<RigConfig> LoadRigConfig(const std::string& path) {
   auto root = internal::YamlField::LoadFile(path);
   if (!root.ok()) return root.status();
   LVICALIB_RETURN_IF_ERROR(root->CheckKnownKeys(
-      {"camchain", "imu", "target", "lidar", "gravity_m_s2", "priors", "solver"}));
+      {"camchain", "imu", "target", "lidar", "gravity_m_s2", "priors", "solver", "board_extent_m"}));
   RigConfig rig;
   rig.path = path;
   for (auto [key, out] : {std::pair<const char*, std::string*>{"camchain", &rig.camchain_path},
@@ -159,6 +159,15 @@ StatusOr<RigConfig> LoadRigConfig(const std::string& path) {
       LVICALIB_RETURN_IF_ERROR(LoadPrior(*priors.Child("T_I_C"), &p));
       rig.prior_T_I_C = p;
     }
+  }
+  if (root->Has("board_extent_m")) {
+    std::vector<double> e;
+    LVICALIB_RETURN_IF_ERROR(root->GetKey("board_extent_m", &e, 4, "[x_min, x_max, y_min, y_max] in metres"));
+    if (!(e[1] > e[0] && e[3] > e[2]) || e[1] - e[0] > 5 || e[3] - e[2] > 5) {
+      return root->Child("board_extent_m")
+          ->Error("should be [x_min, x_max, y_min, y_max] with x_min < x_max, y_min < y_max, under 5 m");
+    }
+    rig.board_extent_m = std::array<double, 4>{e[0], e[1], e[2], e[3]};
   }
   if (root->Has("solver")) {
     LVICALIB_RETURN_IF_ERROR(LoadSolver(*root->Child("solver"), &rig.solver));

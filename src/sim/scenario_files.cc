@@ -91,6 +91,8 @@ Status WriteScenarioFiles(const Scenario& s, const std::string& dir, const std::
       << "camchain: camchain.yaml\nimu: imu.yaml\ntarget: target.yaml\nlidar:\n  topic: "
       << s.lidar.topic << "\n  time_field: auto\n  min_range_m: " << G(s.lidar.min_range_m)
       << "\n  max_range_m: " << G(s.lidar.max_range_m) << "\ngravity_m_s2: " << G(s.gravity_m_s2)
+      << "\n# the board's outline in B: [x_min, x_max, y_min, y_max], metres\nboard_extent_m: "
+      << List({scene.board_x_min(), scene.board_x_max(), scene.board_y_min(), scene.board_y_max()})
       << "\n";
   LVICALIB_RETURN_IF_ERROR(WriteFile(dir + "/rig.yaml" + suffix, rig.str()));
 

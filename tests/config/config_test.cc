@@ -252,6 +252,8 @@ TEST(RigConfig, TheShippedExampleLoads) {
   ASSERT_TRUE(rig.ok()) << rig.status().message();
   EXPECT_TRUE(rig->lidar_time.IsAuto());
   EXPECT_TRUE(rig->prior_T_I_L.has_value());
+  ASSERT_TRUE(rig->board_extent_m.has_value());
+  EXPECT_DOUBLE_EQ((*rig->board_extent_m)[1], 0.94);
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 // configs/rig.example.yaml for every key with its unit.
 #pragma once
 
+#include <array>
 #include <optional>
 #include <string>
 
@@ -41,6 +42,10 @@ struct RigConfig {
   /// Local gravity magnitude, m/s^2 (9.78 .. 9.83 on Earth).
   double gravity_m_s2 = 9.81;
   std::optional<ExtrinsicPrior> prior_T_I_L, prior_T_I_C;
+  /// The board's outline in its frame B (origin at the first inner corner),
+  /// [x_min, x_max, y_min, y_max] in metres: what the LiDAR sees of it. Not in
+  /// Kalibr's target yaml; needed for the camera-LiDAR residuals.
+  std::optional<std::array<double, 4>> board_extent_m;
   SolverConfig solver;
 };
 

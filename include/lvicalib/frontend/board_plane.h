@@ -42,6 +42,23 @@ struct LidarBoardPlane {
   double rms_m = 0.0;  ///< inlier distance to the plane
 };
 
+/// The board's outline in B: x in [x_min, x_max], y in [y_min, y_max].
+struct BoardExtent {
+  double x_min = 0, x_max = 0, y_min = 0, y_max = 0;
+  double width() const { return x_max - x_min; }
+  double height() const { return y_max - y_min; }
+};
+
+/// The board in scan k from the camera's board pose at image j:
+///   T_Lk_B = T_Lk_Cj * T_Cj_B, with
+///   T_Lk_Cj = T_I_L^-1 T_W_I(t_k)^-1 T_W_I(t_j) T_I_C (the caller composes
+///   it; without a trajectory, T_I_L^-1 T_I_C for the nearest image).
+inline BoardPrediction PredictBoard(const Pose& T_Lk_Cj, const Pose& T_Cj_B, const BoardExtent& e) {
+  const Pose T_Lk_B = T_Lk_Cj * T_Cj_B;
+  const Vec3 centre_B(0.5 * (e.x_min + e.x_max), 0.5 * (e.y_min + e.y_max), 0.0);
+  return BoardPrediction{T_Lk_B * Pose(Quat::Identity(), centre_B), e.width(), e.height()};
+}
+
 /// Fails with the reason (too few points in the region, no plane, wrong
 /// size, tilted against the prediction): a scan without a usable board is
 /// skipped by the caller, not fatal.

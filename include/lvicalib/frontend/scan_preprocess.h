@@ -20,10 +20,13 @@ using PointsL = std::vector<Eigen::Vector3f>;
 ///   p_Lk = T_I_L^-1 T_W_I(t_k)^-1 T_W_I(t_p) T_I_L p_Lp,
 /// with T_W_I(t) from any trajectory (IMU propagation, EKF, batch, ground
 /// truth) and t_p = stamp + dt_ns. `dt_I_L_ns` maps the LiDAR clock to the
-/// trajectory's (t_I = t_L + dt_I_L). Afterwards every dt_ns is 0. Fails,
-/// leaving the scan untouched, when the trajectory does not cover the scan.
+/// trajectory's (t_I = t_L + dt_I_L). `extra_v_W` is a velocity added to the
+/// trajectory's translation over the sweep, p_W_I(t) += extra_v_W (t - t_k),
+/// for orientation-only trajectories (gyro integration) with a velocity
+/// estimate from elsewhere. Afterwards every dt_ns is 0. Fails, leaving the
+/// scan untouched, when the trajectory does not cover the scan.
 Status DeskewScan(const PoseTrajectory& T_W_I, const Pose& T_I_L, LidarScan* scan,
-                  int64_t dt_I_L_ns = 0);
+                  int64_t dt_I_L_ns = 0, const Vec3& extra_v_W = Vec3::Zero());
 
 struct ScanFilterOptions {
   double min_range_m = 0.5;

@@ -6,7 +6,7 @@
 namespace lvicalib {
 
 Status DeskewScan(const PoseTrajectory& T_W_I, const Pose& T_I_L, LidarScan* scan,
-                  int64_t dt_I_L_ns) {
+                  int64_t dt_I_L_ns, const Vec3& extra_v_W) {
   if (scan->points.empty()) return Status::Ok();
   int32_t lo = scan->points.front().dt_ns, hi = lo;
   for (const auto& p : scan->points) {
@@ -31,7 +31,9 @@ Status DeskewScan(const PoseTrajectory& T_W_I, const Pose& T_I_L, LidarScan* sca
   for (auto& p : scan->points) {
     auto it = cache.find(p.dt_ns);
     if (it == cache.end()) {
-      const Pose T_Lk_Lp = T_Lk_W * T_W_I.At(t_k + p.dt_ns) * T_I_L;
+      Pose T_W_Ip = T_W_I.At(t_k + p.dt_ns);
+      T_W_Ip.t += extra_v_W * (p.dt_ns * 1e-9);
+      const Pose T_Lk_Lp = T_Lk_W * T_W_Ip * T_I_L;
       it = cache.emplace(p.dt_ns, std::make_pair(T_Lk_Lp.R().cast<float>(), T_Lk_Lp.t.cast<float>()))
                .first;
     }
