@@ -114,6 +114,7 @@ TEST(ScanMatching, TrueTrajectoryBothMatchersAndTheEffectOfDeskewing) {
 
 #include "lvicalib/frontend/board_plane.h"
 #include "lvicalib/io/pcd_reader.h"
+#include "lvicalib/io/pointcloud_decoder.h"
 
 #include <Eigen/Eigenvalues>
 
@@ -255,6 +256,89 @@ TEST(BoardPlane, EmptyTinyAndOutOfRangeCloudsAreSkippedWithAReason) {
   auto big = ExtractBoardPlane(wall, facing, loose);
   ASSERT_FALSE(big.ok());
   EXPECT_NE(big.status().message().find("larger than"), std::string::npos) << big.status().message();
+}
+
+}  // namespace
+}  // namespace lvicalib
+
+namespace lvicalib {
+namespace {
+
+/// A constant-rate trajectory of the LiDAR itself (T_I_L = I): yawing at
+/// 1 rad/s while moving at 1 m/s along x, sampled at 400 Hz.
+PoseTrajectory ConstantTwist(int64_t t0_ns, int64_t t1_ns) {
+  std::vector<StampedPose> poses;
+  for (int64_t t = t0_ns; t <= t1_ns + 2500000; t += 2500000) {
+    const double s = NsToSeconds(t - t0_ns);
+    poses.push_back({t, Pose(ExpQuat<double>(Vec3(0, 0, s)), Vec3(s, 0, 0))});
+  }
+  return *PoseTrajectory::Create(poses);
+}
+
+void CheckDeskewOfRealSweep(const std::string& pcd, int64_t stamp_ns, const std::string& time_field) {
+  auto raw = ReadPcd(pcd);
+  ASSERT_TRUE(raw.ok()) << raw.status().message();
+  auto scan = DecodeCloud(*raw, TimeFieldSpec{}, stamp_ns);
+  ASSERT_TRUE(scan.ok()) << scan.status().message();
+  ASSERT_GT(scan->points.size(), 1000u);
+  int32_t lo = INT32_MAX, hi = INT32_MIN;
+  for (const auto& p : scan->points) {
+    lo = std::min(lo, p.dt_ns);
+    hi = std::max(hi, p.dt_ns);
+  }
+  const LidarScan before = *scan;
+  // The trajectory starts before the sweep's earliest point.
+  const PoseTrajectory traj = ConstantTwist(stamp_ns + lo - 10000000, stamp_ns + hi + 10000000);
+  ASSERT_TRUE(DeskewScan(traj, Pose(), &*scan).ok());
+  const Pose T_W_Lk = traj.At(stamp_ns);
+  double max_err = 0, max_move = 0;
+  for (size_t i = 0; i < before.points.size(); ++i) {
+    const auto& p = before.points[i];
+    // Expected: T_Lk_Lp p with the analytic twist over the point's own dt.
+    const Pose T_W_Lp = traj.At(stamp_ns + p.dt_ns);
+    const Vec3 expected = (T_W_Lk.Inverse() * T_W_Lp) * p.p_L.cast<double>();
+    max_err = std::max(max_err, (scan->points[i].p_L.cast<double>() - expected).norm());
+    max_move = std::max(max_move, (scan->points[i].p_L - p.p_L).norm() * 1.0);
+    ASSERT_EQ(scan->points[i].dt_ns, 0);
+  }
+  std::printf("%s: %zu points, per-point times %.2f .. %.2f ms ('%s'); deskew moved points up to %.3f m, "
+              "%.1e m from the analytic motion\n",
+              pcd.substr(pcd.rfind('/') + 1).c_str(), before.points.size(), lo * 1e-6, hi * 1e-6,
+              time_field.c_str(), max_move, max_err);
+  EXPECT_LT(max_err, 1e-4);  // float32 points
+  EXPECT_GT(max_move, 1e-3);
+}
+
+TEST(Deskew, RealSweepsWithTheirOwnPerPointTimes) {
+  const std::string real = std::string(LVICALIB_SHARED_DIR) + "/data/real/";
+  // Nebula VLP-16: uint32 ns 'time_stamp' relative to the header stamp.
+  CheckDeskewOfRealSweep(real + "nebula_vlp16_scan/1673400472138016708.pcd", 1673400472138016708, "time_stamp");
+  // OpenCalib 64-beam: float64 absolute 'timestamp'; stamped at the sweep start.
+  const std::string sweep = real + "opencalib_lidar64_ins/top_center_lidar/2021-10-26-16-21-29-468.pcd";
+  auto raw = ReadPcd(sweep);
+  ASSERT_TRUE(raw.ok());
+  double t_min = 1e300;
+  uint32_t off = 0;
+  for (const auto& f : raw->layout.fields)
+    if (f.name == "timestamp") off = f.offset;
+  for (size_t i = 0; i < size_t(raw->layout.width) * raw->layout.height; ++i) {
+    double t;
+    std::memcpy(&t, raw->data.data() + i * raw->layout.point_step + off, 8);
+    t_min = std::min(t_min, t);
+  }
+  CheckDeskewOfRealSweep(sweep, static_cast<int64_t>(t_min * 1e6) * 1000, "timestamp");
+}
+
+TEST(Deskew, RefusesAScanOutsideTheTrajectory) {
+  LidarScan scan;
+  scan.stamp_ns = 10 * kNsPerSecond;
+  scan.points.resize(3);
+  scan.points[2].dt_ns = 50000000;
+  const PoseTrajectory traj = ConstantTwist(0, 10 * kNsPerSecond + 10000000);
+  const Status st = DeskewScan(traj, Pose(), &scan);
+  ASSERT_FALSE(st.ok());
+  EXPECT_NE(st.message().find("not covered by the trajectory"), std::string::npos);
+  EXPECT_EQ(scan.points[2].dt_ns, 50000000);  // untouched
 }
 
 }  // namespace
