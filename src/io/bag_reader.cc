@@ -52,20 +52,12 @@ class BagSource final : public SensorSource {
 
  private:
   std::string TypeOf(const std::string& topic) const {
-    for (const auto& t : topics_) {
-      if (t.name == topic) {
-        return t.type;
-      }
-    }
-    return "";
+    const TopicInfo* t = FindTopic(topics_, topic);
+    return t ? t->type : "";
   }
   int64_t CountOf(const std::string& topic) const {
-    for (const auto& t : topics_) {
-      if (t.name == topic) {
-        return t.message_count;
-      }
-    }
-    return 0;
+    const TopicInfo* t = FindTopic(topics_, topic);
+    return t ? t->message_count : 0;
   }
 
   std::string path_;

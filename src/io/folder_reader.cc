@@ -318,8 +318,8 @@ Status FolderSource::Read(const StreamRequest& request,
   *report = StreamReport{};
   internal::TopicGate gate(report);
   auto count_of = [&](const std::string& t) {
-    for (const auto& i : topics_) if (i.name == t) return i.message_count;
-    return int64_t{0};
+    const TopicInfo* info = FindTopic(topics_, t);
+    return info ? info->message_count : int64_t{0};
   };
 
   // IMU: streamed line by line.

@@ -42,48 +42,32 @@ inline T Load(const uint8_t* p, bool swap) {
   return v;
 }
 
-/// Reads any numeric field as double.
-inline double LoadAsDouble(const uint8_t* p, uint8_t type, bool swap) {
+/// Reads a field of any PointField type as Out (a float as double; an
+/// integer exactly as int64 for nanosecond times).
+template <typename Out>
+inline Out LoadAs(const uint8_t* p, uint8_t type, bool swap) {
   switch (static_cast<PointFieldType>(type)) {
     case PointFieldType::kInt8:
-      return static_cast<double>(static_cast<int8_t>(*p));
+      return static_cast<Out>(static_cast<int8_t>(*p));
     case PointFieldType::kUint8:
-      return static_cast<double>(*p);
+      return static_cast<Out>(*p);
     case PointFieldType::kInt16:
-      return Load<int16_t>(p, swap);
+      return static_cast<Out>(Load<int16_t>(p, swap));
     case PointFieldType::kUint16:
-      return Load<uint16_t>(p, swap);
+      return static_cast<Out>(Load<uint16_t>(p, swap));
     case PointFieldType::kInt32:
-      return Load<int32_t>(p, swap);
+      return static_cast<Out>(Load<int32_t>(p, swap));
     case PointFieldType::kUint32:
-      return Load<uint32_t>(p, swap);
+      return static_cast<Out>(Load<uint32_t>(p, swap));
     case PointFieldType::kFloat32:
-      return Load<float>(p, swap);
+      return static_cast<Out>(Load<float>(p, swap));
     case PointFieldType::kFloat64:
-      return Load<double>(p, swap);
+      return static_cast<Out>(Load<double>(p, swap));
   }
-  return 0.0;
+  return Out(0);
 }
-
-/// Reads an integer field as int64 exactly (for nanosecond times).
-inline int64_t LoadAsInt64(const uint8_t* p, uint8_t type, bool swap) {
-  switch (static_cast<PointFieldType>(type)) {
-    case PointFieldType::kInt8:
-      return static_cast<int8_t>(*p);
-    case PointFieldType::kUint8:
-      return *p;
-    case PointFieldType::kInt16:
-      return Load<int16_t>(p, swap);
-    case PointFieldType::kUint16:
-      return Load<uint16_t>(p, swap);
-    case PointFieldType::kInt32:
-      return Load<int32_t>(p, swap);
-    case PointFieldType::kUint32:
-      return Load<uint32_t>(p, swap);
-    default:
-      return 0;
-  }
-}
+inline double LoadAsDouble(const uint8_t* p, uint8_t type, bool swap) { return LoadAs<double>(p, type, swap); }
+inline int64_t LoadAsInt64(const uint8_t* p, uint8_t type, bool swap) { return LoadAs<int64_t>(p, type, swap); }
 
 bool IsFloatType(uint8_t type) {
   return type == static_cast<uint8_t>(PointFieldType::kFloat32) ||

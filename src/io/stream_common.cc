@@ -56,6 +56,13 @@ void TopicGate::Fail(size_t index, const std::string& message) {
 
 }  // namespace internal
 
+const TopicInfo* FindTopic(const std::vector<TopicInfo>& topics, const std::string& name) {
+  for (const auto& t : topics) {
+    if (t.name == name) return &t;
+  }
+  return nullptr;
+}
+
 Status CheckTopic(const std::vector<TopicInfo>& topics,
                   const std::string& source_path,
                   const std::string& topic,
@@ -86,12 +93,8 @@ Status CheckTopic(const std::vector<TopicInfo>& topics,
 StatusOr<std::string> ResolveCameraTopic(const std::vector<TopicInfo>& topics,
                                          const std::string& rostopic) {
   auto type_of = [&](const std::string& name) -> std::string {
-    for (const auto& t : topics) {
-      if (t.name == name) {
-        return t.type;
-      }
-    }
-    return "";
+    const TopicInfo* t = FindTopic(topics, name);
+    return t ? t->type : "";
   };
   const std::string type = type_of(rostopic);
   if (type == kImageType || type == kCompressedImageType) {

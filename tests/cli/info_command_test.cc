@@ -4,27 +4,14 @@
 
 #include <gtest/gtest.h>
 
+#include "cli/cli_runner.h"
 #include "io/test_bags.h"
 
 namespace lvicalib {
 namespace {
 
-struct CliRun {
-  int exit_code;
-  std::string output;  // stdout + stderr
-};
-
-CliRun RunCli(const std::string& args) {
-  const std::string cmd = std::string(LVICALIB_BINARY) + " " + args + " 2>&1";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  CliRun r{-1, ""};
-  if (!pipe) return r;
-  char buf[4096];
-  while (size_t n = fread(buf, 1, sizeof(buf), pipe)) r.output.append(buf, n);
-  const int status = pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using testing::CliRun;
+using testing::RunCli;
 
 TEST(InfoCommand, HelpListsCommandsAndFlags) {
   CliRun top = RunCli("--help");

@@ -86,6 +86,9 @@ class SensorSource {
                       StreamReport* report) = 0;
 };
 
+/// The topic named `name`, or nullptr.
+const TopicInfo* FindTopic(const std::vector<TopicInfo>& topics, const std::string& name);
+
 /// Opens a ROS1 bag file.
 StatusOr<std::unique_ptr<SensorSource>> OpenBag(const std::string& path);
 /// Opens a folder in the plain format of docs/folder_format.md.

@@ -1,0 +1,28 @@
+// Runs the real lvicalib binary for the end-to-end tests.
+#pragma once
+
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <string>
+
+namespace lvicalib::testing {
+
+struct CliRun {
+  int exit_code;
+  std::string output;  ///< stdout and stderr
+};
+
+inline CliRun RunCli(const std::string& args) {
+  const std::string cmd = std::string(LVICALIB_BINARY) + " " + args + " 2>&1";
+  FILE* pipe = popen(cmd.c_str(), "r");
+  CliRun r{-1, ""};
+  if (!pipe) return r;
+  char buf[4096];
+  while (size_t n = fread(buf, 1, sizeof(buf), pipe)) r.output.append(buf, n);
+  const int status = pclose(pipe);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+}  // namespace lvicalib::testing
