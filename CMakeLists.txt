@@ -65,6 +65,14 @@ add_library(lvicalib_core
 target_include_directories(lvicalib_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(lvicalib_core PUBLIC Eigen3::Eigen glog::glog)
 
+# lvicalib_residuals: the three residual families with analytic Jacobians,
+# shared by the EKF and the Ceres factors (DESIGN.md section 4).
+add_library(lvicalib_residuals
+  src/residuals/camera_imu_reprojection.cc
+  src/residuals/lidar_imu_pose.cc
+  src/residuals/camera_lidar_plane.cc)
+target_link_libraries(lvicalib_residuals PUBLIC lvicalib_core)
+
 # lvicalib_config: Kalibr-style and rig YAML files (yaml-cpp kept private).
 add_library(lvicalib_config
   src/config/yaml_fields.cc
