@@ -1,6 +1,7 @@
 // lvicalib detect: runs the front-ends alone, so users can see whether their
 // data is usable before calibrating.
 #include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <deque>
@@ -162,6 +163,7 @@ Status RunLidar(SensorSource& source, const std::vector<CameraFrame>& frames) {
   }
   int64_t plane_found = 0, plane_missed = 0, no_image = 0;
   int64_t scans = 0, matched = 0, deskew_failed = 0;
+  std::vector<double> match_ms;  // filter + match of one sweep
   std::optional<Pose> first_R;  // gyro pose at the first scan
   Progress progress("matching scans", total);
   StreamRequest req;
@@ -229,7 +231,9 @@ Status RunLidar(SensorSource& source, const std::vector<CameraFrame>& frames) {
         }
       }
     }
+    const auto t0 = std::chrono::steady_clock::now();
     const ScanMatch m = matcher.Add(scan.stamp_ns, FilterScan(scan, filter), predicted);
+    match_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
     if (!m.accepted) {
       ++refused[m.reason.substr(0, m.reason.find_first_of("0123456789"))];
       return;
@@ -252,7 +256,13 @@ Status RunLidar(SensorSource& source, const std::vector<CameraFrame>& frames) {
               static_cast<long long>(matched));
   for (const auto& [why, n] : refused) std::printf(", refused (%s...) %lld", why.c_str(), static_cast<long long>(n));
   if (deskew_failed) std::printf(", outside the IMU stream %lld", static_cast<long long>(deskew_failed));
-  std::printf("; per-point time %s\n", report.lidar_time_used.Describe().c_str());
+  double median_ms = 0;
+  if (!match_ms.empty()) {
+    std::nth_element(match_ms.begin(), match_ms.begin() + match_ms.size() / 2, match_ms.end());
+    median_ms = match_ms[match_ms.size() / 2];
+  }
+  std::printf("; median %.1f ms to filter and match a sweep; per-point time %s\n", median_ms,
+              report.lidar_time_used.Describe().c_str());
   if (planes) {
     std::printf("board planes: %lld found, %lld scans without a plane, %lld without an image within 50 ms\n",
                 static_cast<long long>(plane_found), static_cast<long long>(plane_missed),
