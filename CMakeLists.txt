@@ -73,6 +73,11 @@ add_library(lvicalib_residuals
   src/residuals/camera_lidar_plane.cc)
 target_link_libraries(lvicalib_residuals PUBLIC lvicalib_core)
 
+# lvicalib_ekf: the paper's error-state EKF (the filtered solution).
+add_library(lvicalib_ekf
+  src/ekf/imu_propagation.cc)
+target_link_libraries(lvicalib_ekf PUBLIC lvicalib_core lvicalib_residuals)
+
 # lvicalib_config: Kalibr-style and rig YAML files (yaml-cpp kept private).
 add_library(lvicalib_config
   src/config/yaml_fields.cc
