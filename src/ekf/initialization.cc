@@ -1,0 +1,96 @@
+#include "lvicalib/ekf/initialization.h"
+
+#include <cmath>
+
+#include <Eigen/SVD>
+
+namespace lvicalib {
+
+StatusOr<StillStart> EstimateStillStart(const std::vector<ImuSample>& s, double gravity) {
+  if (s.size() < 10) return Status::Error("too few IMU samples for a still start");
+  const int64_t t0 = s.front().t_ns;
+  // Grow the window in 0.25 s steps while each step is still.
+  size_t end = 0;
+  size_t i = 0;
+  while (i < s.size()) {
+    const int64_t w0 = s[i].t_ns;
+    Vec3 sw = Vec3::Zero(), sw2 = Vec3::Zero(), sa = Vec3::Zero(), sa2 = Vec3::Zero();
+    size_t j = i;
+    for (; j < s.size() && s[j].t_ns - w0 < 250000000; ++j) {
+      sw += s[j].omega_I;
+      sw2 += s[j].omega_I.cwiseAbs2();
+      sa += s[j].accel_I;
+      sa2 += s[j].accel_I.cwiseAbs2();
+    }
+    const double n = static_cast<double>(j - i);
+    if (n < 5 || j == s.size()) break;
+    const double gyro_sd = std::sqrt(std::max(0.0, (sw2 / n - (sw / n).cwiseAbs2()).sum()));
+    const double acc_sd = std::sqrt(std::max(0.0, (sa2 / n - (sa / n).cwiseAbs2()).sum()));
+    if (gyro_sd > 0.03 || acc_sd > 0.15) break;
+    end = j;
+    i = j;
+  }
+  StillStart out;
+  out.duration_s = end > 0 ? NsToSeconds(s[end - 1].t_ns - t0) : 0.0;
+  if (out.duration_s < 0.5) {
+    return Status::Error("no still start of at least 0.5 s (found " + std::to_string(out.duration_s) +
+                         " s): gravity cannot be initialised from the IMU alone");
+  }
+  Vec3 a = Vec3::Zero(), w = Vec3::Zero();
+  for (size_t k = 0; k < end; ++k) {
+    a += s[k].accel_I;
+    w += s[k].omega_I;
+  }
+  a /= end;
+  w /= end;
+  out.b_g = w;
+  // At rest the specific force is -g: g_I = -a (rescaled to the local magnitude).
+  out.g_I = -a.normalized() * gravity;
+  // R_W_I with z_W up: R_W_I^T (0,0,-g) = g_I, i.e. R_W_I (-g_I / g) = e_z.
+  out.q_W_I = Quat::FromTwoVectors(-out.g_I.normalized(), Vec3::UnitZ());
+  return out;
+}
+
+StatusOr<HandEyeResult> HandEyeRotation(const std::vector<RelativeRotationPair>& pairs,
+                                        double min_angle_deg) {
+  Mat3 H = Mat3::Zero();
+  int used = 0;
+  const double min_angle = min_angle_deg * M_PI / 180.0;
+  for (const auto& p : pairs) {
+    const Vec3 a = LogQuat<double>(p.q_Ia_Ib), b = LogQuat<double>(p.q_Xa_Xb);
+    if (a.norm() < min_angle || b.norm() < min_angle) continue;
+    H += b * a.transpose();
+    ++used;
+  }
+  if (used < 3) {
+    return Status::Error("hand-eye rotation: only " + std::to_string(used) + " relative rotations of at least " +
+                         std::to_string(min_angle_deg) + " degrees (need 3): the rig barely rotates");
+  }
+  Eigen::JacobiSVD<Mat3> svd(H, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Mat3 R = svd.matrixV() * svd.matrixU().transpose();
+  if (R.determinant() < 0) {
+    Mat3 V = svd.matrixV();
+    V.col(2) = -V.col(2);
+    R = V * svd.matrixU().transpose();
+  }
+  HandEyeResult out;
+  out.q_I_X = Quat(R).normalized();
+  out.singular_values = svd.singularValues();
+  out.pairs = used;
+  double sum = 0;
+  for (const auto& p : pairs) {
+    const Vec3 a = LogQuat<double>(p.q_Ia_Ib), b = LogQuat<double>(p.q_Xa_Xb);
+    if (a.norm() < min_angle || b.norm() < min_angle) continue;
+    sum += (a - R * b).squaredNorm();
+  }
+  out.rms_deg = std::sqrt(sum / used) * 180 / M_PI;
+  const double ratio = out.singular_values(1) / std::max(out.singular_values(0), 1e-30);
+  if (ratio < 1e-2) {
+    return Status::Error("hand-eye rotation is degenerate: the relative rotations span fewer than two axes "
+                         "(second/first singular value " + std::to_string(ratio) +
+                         "); rotate the rig about at least two axes");
+  }
+  return out;
+}
+
+}  // namespace lvicalib
