@@ -28,6 +28,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <Eigen/SVD>
 
 namespace lvicalib {
 
@@ -231,6 +232,16 @@ inline Vec3 RpyFromRotation(const Mat3& R) {
   const double pitch = std::asin(std::clamp(sp, -1.0, 1.0));
   const double yaw = std::atan2(R(1, 0), R(0, 0));
   return Vec3(roll, pitch, yaw);
+}
+
+/// The rotation nearest to M in the Frobenius norm, U V^T of M's SVD with
+/// the sign fixed so that det = +1. With M = sum_i a_i b_i^T it is Kabsch's
+/// solution of min sum |a_i - R b_i|^2.
+inline Mat3 NearestRotation(const Mat3& M) {
+  Eigen::JacobiSVD<Mat3> svd(M, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Mat3 U = svd.matrixU();
+  if ((U * svd.matrixV().transpose()).determinant() < 0) U.col(2) = -U.col(2);
+  return U * svd.matrixV().transpose();
 }
 
 /// Interpolation on SO(3) x R^3: alpha = 0 gives a, alpha = 1 gives b;

@@ -59,23 +59,17 @@ StatusOr<HandEyeResult> HandEyeRotation(const std::vector<RelativeRotationPair>&
   for (const auto& p : pairs) {
     const Vec3 a = LogQuat<double>(p.q_Ia_Ib), b = LogQuat<double>(p.q_Xa_Xb);
     if (a.norm() < min_angle || b.norm() < min_angle) continue;
-    H += b * a.transpose();
+    H += a * b.transpose();
     ++used;
   }
   if (used < 3) {
     return Status::Error("hand-eye rotation: only " + std::to_string(used) + " relative rotations of at least " +
                          std::to_string(min_angle_deg) + " degrees (need 3): the rig barely rotates");
   }
-  Eigen::JacobiSVD<Mat3> svd(H, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  Mat3 R = svd.matrixV() * svd.matrixU().transpose();
-  if (R.determinant() < 0) {
-    Mat3 V = svd.matrixV();
-    V.col(2) = -V.col(2);
-    R = V * svd.matrixU().transpose();
-  }
+  const Mat3 R = NearestRotation(H);
   HandEyeResult out;
   out.q_I_X = Quat(R).normalized();
-  out.singular_values = svd.singularValues();
+  out.singular_values = Eigen::JacobiSVD<Mat3>(H).singularValues();
   out.pairs = used;
   double sum = 0;
   for (const auto& p : pairs) {

@@ -220,5 +220,21 @@ TEST(Lie, InterpolationIsConstantRate) {
   EXPECT_LT(AngleBetween(InterpolateAt(0, a, 1000, b, 1000).q, b.q), 1e-14);
 }
 
+TEST(Lie, NearestRotationIsKabsch) {
+  std::mt19937 rng(10);
+  std::normal_distribution<double> n(0, 1);
+  const Mat3 R = ExpSO3(Vec3(0.3, -1.2, 2.0));
+  Mat3 H = Mat3::Zero();
+  for (int i = 0; i < 20; ++i) {
+    const Vec3 b(n(rng), n(rng), n(rng));
+    H += (R * b + 0.01 * Vec3(n(rng), n(rng), n(rng))) * b.transpose();
+  }
+  EXPECT_LT(RotationError(NearestRotation(H), R), 0.01);
+  // A reflection is turned into the closest proper rotation.
+  const Mat3 mirror = Vec3(1, 1, -1).asDiagonal();
+  EXPECT_NEAR(NearestRotation(mirror).determinant(), 1.0, 1e-12);
+  EXPECT_LT((NearestRotation(R) - R).norm(), 1e-12);
+}
+
 }  // namespace
 }  // namespace lvicalib

@@ -71,14 +71,8 @@ TEST(CameraLidarPlaneReal, AcfrBoardsReproduceThePublishedExtrinsic) {
   // the distances (linear least squares), then Gauss-Newton on the residual
   // with T_W_Ii = T_W_Ij = T_I_C = identity, so T_I_L is T_C_L.
   Mat3 H = Mat3::Zero();
-  for (int s = 0; s < 40; ++s) H += lidar[s].n * cam[s].n.transpose();
-  Eigen::JacobiSVD<Mat3> svd(H, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  Mat3 R = svd.matrixV() * svd.matrixU().transpose();
-  if (R.determinant() < 0) {
-    Mat3 V = svd.matrixV();
-    V.col(2) = -V.col(2);
-    R = V * svd.matrixU().transpose();
-  }
+  for (int s = 0; s < 40; ++s) H += cam[s].n * lidar[s].n.transpose();
+  const Mat3 R = NearestRotation(H);  // n_C = R n_L
   Eigen::MatrixXd A(40, 3);
   Eigen::VectorXd b(40);
   for (int s = 0; s < 40; ++s) {

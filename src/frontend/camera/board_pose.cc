@@ -69,14 +69,7 @@ StatusOr<BoardPose> SolveBoardPose(const CameraModel& cam, const std::vector<Vec
   R0.col(0) = lambda * H.col(0);
   R0.col(1) = lambda * H.col(1);
   R0.col(2) = R0.col(0).cross(R0.col(1));
-  Eigen::JacobiSVD<Eigen::Matrix3d> rs(R0, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  Eigen::Matrix3d R = rs.matrixU() * rs.matrixV().transpose();
-  if (R.determinant() < 0) {
-    Eigen::Matrix3d U = rs.matrixU();
-    U.col(2) = -U.col(2);
-    R = U * rs.matrixV().transpose();
-  }
-  Pose T(R, lambda * H.col(2));
+  Pose T(NearestRotation(R0), lambda * H.col(2));
 
   // Levenberg-Marquardt on the pixel error.
   double cost;

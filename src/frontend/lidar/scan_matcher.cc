@@ -310,25 +310,22 @@ ScanMatch ScanToMapMatcher::Add(int64_t stamp_ns, const PointsL& points,
   } else if (m.last_pose) {
     guess = *m.last_pose;
   }
-  Cloud::Ptr src;
-  Cloud aligned;
   Eigen::Matrix4f result;
+  // PCL's registrations share one interface.
+  auto run_pcl = [&](auto& registration) {
+    Cloud aligned;
+    registration.setInputSource(ToCloud(points));
+    registration.align(aligned, ToMatrix(guess));
+    out.converged = registration.hasConverged();
+    out.fitness_m2 = registration.getFitnessScore(m.o.max_correspondence_m);
+    return registration.getFinalTransformation();
+  };
   if (m.o.kind == MatcherKind::kPointToPlane) {
     result = ToMatrix(m.AlignPointToPlane(points, guess, &out));
   } else if (m.o.kind == MatcherKind::kGicp) {
-    src = ToCloud(points);
-    m.gicp->setInputSource(src);
-    m.gicp->align(aligned, ToMatrix(guess));
-    out.converged = m.gicp->hasConverged();
-    out.fitness_m2 = m.gicp->getFitnessScore(m.o.max_correspondence_m);
-    result = m.gicp->getFinalTransformation();
+    result = run_pcl(*m.gicp);
   } else {
-    src = ToCloud(points);
-    m.ndt->setInputSource(src);
-    m.ndt->align(aligned, ToMatrix(guess));
-    out.converged = m.ndt->hasConverged();
-    out.fitness_m2 = m.ndt->getFitnessScore(m.o.max_correspondence_m);
-    result = m.ndt->getFinalTransformation();
+    result = run_pcl(*m.ndt);
   }
   out.T_L1_Lk = FromMatrix(result);
   const Vec6 jump = Minus(out.T_L1_Lk, guess);
