@@ -343,3 +343,50 @@ TEST(Deskew, RefusesAScanOutsideTheTrajectory) {
 
 }  // namespace
 }  // namespace lvicalib
+
+namespace lvicalib {
+namespace {
+
+TEST(ScanFilter, RangeVoxelAndIsolatedPointRemoval) {
+  LidarScan scan;
+  // A 2 x 2 m wall at x = 3 m sampled every 2 cm, plus 50 isolated returns in
+  // the air and points too close and too far.
+  for (int a = 0; a < 100; ++a)
+    for (int b = 0; b < 100; ++b) {
+      LidarPoint p;
+      p.p_L = Eigen::Vector3f(3.0f, -1.0f + 0.02f * a, -1.0f + 0.02f * b);
+      scan.points.push_back(p);
+    }
+  std::mt19937 rng(4);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  for (int i = 0; i < 50; ++i) {
+    LidarPoint p;
+    p.p_L = Eigen::Vector3f(1.5f + 0.5f * u(rng), 1.5f * u(rng), 1.5f * u(rng)) * (1.0f + 0.3f * i / 50.0f);
+    scan.points.push_back(p);
+  }
+  LidarPoint close, far;
+  close.p_L = Eigen::Vector3f(0.1f, 0, 0);
+  far.p_L = Eigen::Vector3f(500, 0, 0);
+  scan.points.push_back(close);
+  scan.points.push_back(far);
+  ScanFilterOptions o;
+  const PointsL out = FilterScan(scan, o);
+  int wall = 0, air = 0;
+  for (const auto& p : out) {
+    EXPECT_GT(p.norm(), o.min_range_m);
+    EXPECT_LT(p.norm(), o.max_range_m);
+    (std::abs(p.x() - 3.0f) < 0.06f ? wall : air)++;
+  }
+  // The wall downsampled to ~10 cm (20 x 20 voxels, edges included), the
+  // isolated returns gone.
+  EXPECT_GE(wall, 380);
+  EXPECT_LE(wall, 441);
+  EXPECT_LE(air, 2);
+  o.min_neighbours = 0;
+  int air_kept = 0;
+  for (const auto& p : FilterScan(scan, o)) air_kept += std::abs(p.x() - 3.0f) >= 0.06f;
+  EXPECT_GE(air_kept, 45);
+}
+
+}  // namespace
+}  // namespace lvicalib

@@ -32,11 +32,21 @@ struct ScanFilterOptions {
   double min_range_m = 0.5;
   double max_range_m = 150.0;
   double voxel_m = 0.1;          ///< 0: no downsampling
-  int min_points_per_voxel = 1;  ///< voxels with fewer points are dropped (isolated returns)
+  int min_points_per_voxel = 1;  ///< voxels with fewer points are dropped
+  /// Outlier removal: a downsampled point is kept only if at least this many
+  /// other occupied voxels touch its voxel (of the 26 around it). Isolated
+  /// returns (dust, rain, multipath, mixed pixels in the air) have none;
+  /// a surface sampled at the voxel size has 4 or more. 0: off.
+  int min_neighbours = 2;
 };
 
-/// Range limits, then one point (the centroid) per occupied voxel.
+/// Range limits, one point (the centroid) per occupied voxel, then removal
+/// of isolated voxels.
 PointsL FilterScan(const LidarScan& scan, const ScanFilterOptions& options);
+
+/// Drops points whose voxel (of size voxel_m) has fewer than min_neighbours
+/// occupied neighbours among the 26 around it.
+PointsL RemoveIsolatedPoints(const PointsL& points, double voxel_m, int min_neighbours);
 
 /// Voxel-grid centroids of arbitrary points.
 PointsL VoxelDownsample(const PointsL& points, double voxel_m, int min_points_per_voxel = 1);

@@ -83,6 +83,32 @@ PointsL VoxelDownsample(const PointsL& points, double voxel_m, int min_points) {
   return out;
 }
 
+PointsL RemoveIsolatedPoints(const PointsL& points, double voxel_m, int min_neighbours) {
+  if (voxel_m <= 0 || min_neighbours <= 0) return points;
+  const float inv = static_cast<float>(1.0 / voxel_m);
+  auto key = [&](const Eigen::Vector3f& p) {
+    return VoxelKey{static_cast<int32_t>(std::floor(p.x() * inv)), static_cast<int32_t>(std::floor(p.y() * inv)),
+                    static_cast<int32_t>(std::floor(p.z() * inv))};
+  };
+  std::unordered_map<VoxelKey, int, VoxelHash> occupied;
+  occupied.reserve(points.size() * 2);
+  for (const auto& p : points) ++occupied[key(p)];
+  PointsL out;
+  out.reserve(points.size());
+  for (const auto& p : points) {
+    const VoxelKey k = key(p);
+    int n = 0;
+    for (int dx = -1; dx <= 1 && n < min_neighbours; ++dx)
+      for (int dy = -1; dy <= 1 && n < min_neighbours; ++dy)
+        for (int dz = -1; dz <= 1 && n < min_neighbours; ++dz) {
+          if (dx == 0 && dy == 0 && dz == 0) continue;
+          n += occupied.count(VoxelKey{k.x + dx, k.y + dy, k.z + dz}) > 0;
+        }
+    if (n >= min_neighbours) out.push_back(p);
+  }
+  return out;
+}
+
 PointsL FilterScan(const LidarScan& scan, const ScanFilterOptions& o) {
   PointsL kept;
   kept.reserve(scan.points.size());
@@ -92,7 +118,8 @@ PointsL FilterScan(const LidarScan& scan, const ScanFilterOptions& o) {
     const float r2 = p.p_L.squaredNorm();
     if (r2 >= r0 && r2 <= r1) kept.push_back(p.p_L);
   }
-  return VoxelDownsample(kept, o.voxel_m, o.min_points_per_voxel);
+  return RemoveIsolatedPoints(VoxelDownsample(kept, o.voxel_m, o.min_points_per_voxel), o.voxel_m,
+                              o.min_neighbours);
 }
 
 }  // namespace lvicalib
