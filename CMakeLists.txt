@@ -85,7 +85,8 @@ add_library(lvicalib_config
   src/config/camchain.cc
   src/config/imu_config.cc
   src/config/target_config.cc
-  src/config/rig_config.cc)
+  src/config/rig_config.cc
+  src/config/ground_truth.cc)
 target_link_libraries(lvicalib_config PUBLIC lvicalib_core PRIVATE yaml-cpp)
 
 # lvicalib_io: ROS1 bags, folders, PointCloud2 and image decoding.

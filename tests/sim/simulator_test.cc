@@ -7,6 +7,11 @@
 #include <opencv2/core.hpp>
 
 #include "io/test_bags.h"
+#include "lvicalib/config/camchain.h"
+#include "lvicalib/config/ground_truth.h"
+#include "lvicalib/config/imu_config.h"
+#include "lvicalib/config/rig_config.h"
+#include "lvicalib/config/target_config.h"
 #include "lvicalib/imu_integration.h"
 #include "lvicalib/io/sensor_source.h"
 #include "lvicalib/sim/camera_renderer.h"
@@ -290,11 +295,31 @@ TEST_F(SimulatedBag, ReadBackByTheProjectReaderWithItsConfigs) {
   EXPECT_EQ(images, 60);
   EXPECT_EQ(report.lidar_time_used.name, "t");
   EXPECT_EQ(last_imu, 1700000000LL * kNsPerSecond + 4 * kNsPerSecond);
-  // The written configs load and name the bag's topics.
-  std::ifstream gt(d + "/gt.yaml");
-  std::string text((std::istreambuf_iterator<char>(gt)), std::istreambuf_iterator<char>());
-  EXPECT_NE(text.find("T_I_L:"), std::string::npos);
-  EXPECT_NE(text.find("rpy_xyz_I_C:"), std::string::npos);
+  // The written configs load, name the bag's topics, and the ground truth
+  // reads back to the scenario's values.
+  auto gt = LoadGroundTruth(d + "/gt.yaml");
+  ASSERT_TRUE(gt.ok()) << gt.status().message();
+  EXPECT_LT(ErrorOf(gt->T_I_L, s.T_I_L()).rotation_deg, 1e-9);
+  EXPECT_LT(ErrorOf(gt->T_I_C, s.T_I_C()).translation_m, 1e-12);
+  EXPECT_LT((gt->T_W_B.t - Scene(s).T_W_B().t).norm(), 1e-12);
+  EXPECT_EQ(gt->initial_accel_bias, s.imu.initial_accel_bias);
+  EXPECT_EQ(gt->gravity_W, Vec3(0, 0, -s.gravity_m_s2));
+  auto chain = LoadCameraChain(d + "/camchain.yaml");
+  ASSERT_TRUE(chain.ok()) << chain.status().message();
+  EXPECT_EQ(chain->cameras[0].rostopic, s.camera.topic);
+  EXPECT_FALSE(chain->cameras[0].T_C_I.has_value());  // no initial guess
+  EXPECT_DOUBLE_EQ(chain->cameras[0].intrinsics.fu, s.camera.intrinsics.fu);
+  auto imu_cfg = LoadImuConfig(d + "/imu.yaml");
+  ASSERT_TRUE(imu_cfg.ok()) << imu_cfg.status().message();
+  EXPECT_DOUBLE_EQ(imu_cfg->gyroscope_noise_density, s.imu.gyroscope_noise_density);
+  auto target = LoadTargetConfig(d + "/target.yaml");
+  ASSERT_TRUE(target.ok()) << target.status().message();
+  EXPECT_EQ(target->cols, s.board.cols);
+  auto rig = LoadRigConfig(d + "/rig.yaml");
+  ASSERT_TRUE(rig.ok()) << rig.status().message();
+  EXPECT_EQ(rig->lidar_topic, s.lidar.topic);
+  ASSERT_TRUE(rig->board_extent_m.has_value());
+  EXPECT_NEAR((*rig->board_extent_m)[1], Scene(s).board_x_max(), 1e-12);
 }
 
 TEST_F(SimulatedBag, ReadBackByPythonRosbag) {
