@@ -38,17 +38,7 @@ CameraConfig CameraOf(const sim::Scenario& s) {
   return c;
 }
 
-ImageMessage AsMessage(const Image& img, int64_t stamp) {
-  ImageMessage m;
-  m.topic = "/cam";
-  m.stamp_ns = stamp;
-  m.encoding = "mono8";
-  m.width = img.width;
-  m.height = img.height;
-  m.step = img.width;
-  m.data = img.data;
-  return m;
-}
+ImageMessage AsMessage(const Image& img, int64_t stamp) { return testing::Mono8Message(img, "/cam", stamp); }
 
 struct Accuracy {
   int frames = 0, detected = 0;

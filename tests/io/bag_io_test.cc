@@ -428,15 +428,7 @@ TEST(BagReader, RealImagesThroughCompressedAndRawMessages) {
       ASSERT_EQ(img.height, ri.height) << ri.file;
       ASSERT_TRUE((*wr)->WriteImage(m).ok());
       // The same pixels as a raw mono8 message.
-      ImageMessage raw;
-      raw.topic = "/real/raw";
-      raw.stamp_ns = t;
-      raw.encoding = "mono8";
-      raw.width = img.width;
-      raw.height = img.height;
-      raw.step = img.width;
-      raw.data = img.data;
-      ASSERT_TRUE((*wr)->WriteImage(raw).ok());
+      ASSERT_TRUE((*wr)->WriteImage(testing::Mono8Message(img, "/real/raw", t)).ok());
       decoded.push_back(img);
     }
     ASSERT_TRUE((*wr)->Close().ok());

@@ -61,6 +61,18 @@ Image TestImage(int j) {
   return img;
 }
 
+ImageMessage Mono8Message(const Image& img, const std::string& topic, int64_t stamp_ns) {
+  ImageMessage m;
+  m.topic = topic;
+  m.stamp_ns = stamp_ns;
+  m.encoding = "mono8";
+  m.width = img.width;
+  m.height = img.height;
+  m.step = img.width;
+  m.data = img.data;
+  return m;
+}
+
 void WriteTestBag(const std::string& path, const TestBagSpec& spec) {
   auto writer = BagWriter::Create(path, spec.compression);
   ASSERT_TRUE(writer.ok()) << writer.status().message();
@@ -92,12 +104,8 @@ void WriteTestBag(const std::string& path, const TestBagSpec& spec) {
         ASSERT_TRUE(png.ok());
         m.data = *png;
       } else {
-        m.topic = "/cam0/image_raw";
-        m.encoding = "mono8";
-        m.width = img.width;
-        m.height = img.height;
-        m.step = img.width;
-        m.data = img.data;
+        m = Mono8Message(img, "/cam0/image_raw", tj);
+        m.frame_id = "cam0";
       }
       ASSERT_TRUE((*writer)->WriteImage(m).ok());
     }

@@ -22,6 +22,9 @@ LidarScan TestScan(int k);
 /// Gray 40 x 30 image j at 20 Hz.
 Image TestImage(int j);
 
+/// A raw mono8 sensor_msgs/Image message of an 8-bit gray image.
+ImageMessage Mono8Message(const Image& img, const std::string& topic, int64_t stamp_ns);
+
 struct TestBagSpec {
   int imu_samples = 400;
   int scans = 10;
