@@ -1,0 +1,94 @@
+#include "lvicalib/ekf/camera_imu_ekf.h"
+
+#include <cmath>
+
+#include <Eigen/Dense>
+
+#include "lvicalib/residuals/camera_imu_reprojection.h"
+
+namespace lvicalib {
+
+double ChiSquareQuantile(int dof, double p) {
+  // Normal quantile by Acklam-like rational approximation (|error| < 1e-3 is
+  // enough for a gate), then Wilson-Hilferty.
+  const double t = std::sqrt(-2.0 * std::log(1.0 - p));
+  const double z = t - (2.515517 + 0.802853 * t + 0.010328 * t * t) /
+                           (1.0 + 1.432788 * t + 0.189269 * t * t + 0.001308 * t * t * t);
+  const double k = static_cast<double>(dof);
+  const double a = 2.0 / (9.0 * k);
+  return k * std::pow(1.0 - a + z * std::sqrt(a), 3);
+}
+
+CameraImuEkf::CameraImuEkf(const ImuState& imu, const Vec3& g_W, const Pose& T_I_C, const MatX& P0,
+                           const ImuNoise& noise, const Options& options)
+    : imu_(imu), u_(g_W.normalized()), g_norm_(g_W.norm()), T_I_C_(T_I_C), P_(P0), noise_(noise),
+      options_(options) {}
+
+Eigen::Matrix<double, 3, 2> CameraImuEkf::GravityBasis() const {
+  Vec3 a = std::abs(u_.x()) < 0.9 ? Vec3::UnitX() : Vec3::UnitY();
+  Vec3 b1 = (a - a.dot(u_) * u_).normalized();
+  Vec3 b2 = u_.cross(b1);
+  Eigen::Matrix<double, 3, 2> B;
+  B << b1, b2;
+  return B;
+}
+
+void CameraImuEkf::Propagate(const ImuSample& a, const ImuSample& b) {
+  Mat15 Phi15, Q15;
+  const double dt = NsToSeconds(b.t_ns - a.t_ns);
+  PropagateImu(a, b, g_W(), noise_, &imu_, &Phi15, &Q15);
+  MatX Phi = MatX::Identity();
+  Phi.topLeftCorner<15, 15>() = Phi15;
+  const Eigen::Matrix<double, 3, 2> gB = g_norm_ * GravityBasis();
+  Phi.block<3, 2>(3, 15) = 0.5 * dt * dt * gB;  // dp
+  Phi.block<3, 2>(6, 15) = dt * gB;             // dv
+  MatX Q = MatX::Zero();
+  Q.topLeftCorner<15, 15>() = Q15;
+  P_ = Phi * P_ * Phi.transpose() + Q;
+  P_ = 0.5 * (P_ + P_.transpose());
+}
+
+bool CameraImuEkf::UpdateCorners(const CameraModel& camera, const std::vector<Vec3>& X_W,
+                                 const std::vector<Eigen::Vector2d>& z) {
+  const int n = static_cast<int>(X_W.size());
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(2 * n, kDim);
+  Eigen::VectorXd y(2 * n);
+  int rows = 0;
+  for (int i = 0; i < n; ++i) {
+    Eigen::Vector2d r;
+    ReprojectionJacobians J;
+    if (!CameraImuReprojectionResidual(camera, X_W[i], z[i], imu_.nav.T_W_I, T_I_C_, &r, &J)) continue;
+    H.block<2, 6>(rows, 0) = J.d_r_d_T_W_I;
+    H.block<2, 6>(rows, 17) = J.d_r_d_T_I_C;
+    y.segment<2>(rows) = -r;
+    rows += 2;
+  }
+  if (rows < 8) return false;
+  H.conservativeResize(rows, Eigen::NoChange);
+  y.conservativeResize(rows);
+  const double s2 = options_.pixel_sigma * options_.pixel_sigma;
+  Eigen::MatrixXd S = H * P_ * H.transpose();
+  S.diagonal().array() += s2;
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(S);
+  const double chi2 = y.dot(ldlt.solve(y));
+  if (chi2 > ChiSquareQuantile(rows, options_.gate_probability)) {
+    ++rejected_;
+    return false;
+  }
+  const Eigen::MatrixXd K = P_ * H.transpose() * ldlt.solve(Eigen::MatrixXd::Identity(rows, rows));
+  const Eigen::Matrix<double, kDim, 1> dx = K * y;
+  const MatX IKH = MatX::Identity() - K * H;
+  P_ = IKH * P_ * IKH.transpose() + s2 * K * K.transpose();
+  P_ = 0.5 * (P_ + P_.transpose());
+  // Inject the error state.
+  imu_.nav.T_W_I = Plus(imu_.nav.T_W_I, dx.segment<6>(0));
+  imu_.nav.v_W += dx.segment<3>(6);
+  imu_.b_g += dx.segment<3>(9);
+  imu_.b_a += dx.segment<3>(12);
+  u_ = (u_ + GravityBasis() * dx.segment<2>(15)).normalized();
+  T_I_C_ = Plus(T_I_C_, dx.segment<6>(17));
+  ++updates_;
+  return true;
+}
+
+}  // namespace lvicalib

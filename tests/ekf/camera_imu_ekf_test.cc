@@ -1,0 +1,93 @@
+// The camera-IMU EKF on the simulator's short suite with exact corner
+// measurements plus pixel noise (DESIGN.md section 8's fast mode): it must
+// converge from the hand-eye rotation and a zero translation to the true
+// T_I_C, with the truth inside its 3-sigma bounds.
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "lvicalib/ekf/camera_imu_ekf.h"
+#include "lvicalib/ekf/initialization.h"
+#include "lvicalib/sim/sensors.h"
+
+namespace lvicalib {
+namespace {
+
+TEST(CameraImuEkf, ConvergesToTheTrueExtrinsicFromNoGuess) {
+  auto s = sim::LoadScenario(std::string(LVICALIB_SOURCE_DIR) + "/configs/sim/short_test.yaml");
+  ASSERT_TRUE(s.ok());
+  const sim::Timeline tl(*s);
+  const sim::RigMotion motion(*s);
+  const sim::Scene scene(*s);
+  const CameraModel cam(s->camera.intrinsics);
+  const Pose T_B_W = scene.T_W_B().Inverse();  // the filter's W is the board frame B
+  const Pose T_I_C_true = s->T_I_C();
+  std::vector<Vec3> X_B;
+  for (int r = 0; r < s->board.rows; ++r)
+    for (int c = 0; c < s->board.cols; ++c) X_B.emplace_back(c * s->board.spacing_m, r * s->board.spacing_m, 0);
+
+  sim::ImuSimulator imu_sim(*s, tl, motion);
+  std::vector<ImuSample> imu;
+  std::vector<sim::RigState> truth;
+  for (int k = 0; k < tl.imu_samples; ++k) {
+    sim::RigState x;
+    imu.push_back(imu_sim.Next(&x));
+    truth.push_back(x);
+  }
+  auto still = EstimateStillStart(imu, s->gravity_m_s2);
+  ASSERT_TRUE(still.ok());
+
+  // Initial guess: rotation 0.5 degree off (hand-eye does 0.05), translation zero.
+  const Pose T_I_C0(T_I_C_true.q * ExpQuat<double>(Vec3(0.005, -0.006, 0.004)), Vec3::Zero());
+  // The first board pose (still start): the IMU pose from it and the guess.
+  const Pose T_B_C0 = T_B_W * truth[0].T_W_I * T_I_C_true;
+  ImuState x0;
+  x0.nav.T_W_I = T_B_C0 * T_I_C0.Inverse();
+  x0.b_g = still->b_g;
+  const Vec3 g_B = x0.nav.T_W_I.q * still->g_I;
+  CameraImuEkf::MatX P0 = CameraImuEkf::MatX::Zero();
+  const double deg = M_PI / 180;
+  P0.diagonal() << Vec3::Constant(std::pow(2 * deg, 2)), Vec3::Constant(0.3 * 0.3), Vec3::Constant(1e-4),
+      Vec3::Constant(1e-6), Vec3::Constant(0.04), Eigen::Vector2d::Constant(std::pow(2 * deg, 2)),
+      Vec3::Constant(std::pow(2 * deg, 2)), Vec3::Constant(0.3 * 0.3);
+  const ImuNoise noise{s->imu.gyroscope_noise_density, s->imu.gyroscope_random_walk,
+                       s->imu.accelerometer_noise_density, s->imu.accelerometer_random_walk};
+  CameraImuEkf ekf(x0, g_B, T_I_C0, P0, noise, CameraImuEkf::Options{});
+
+  std::mt19937 rng(3);
+  std::normal_distribution<double> px(0, 0.3);
+  int j = 0;
+  for (int k = 0; k + 1 < tl.imu_samples; ++k) {
+    ekf.Propagate(imu[k], imu[k + 1]);
+    // Images fall between IMU samples; update at the sample nearest each one.
+    while (j < tl.images && tl.ImageTime(j) <= tl.ImuTime(k + 1) + 1e-9) {
+      const Pose T_C_B = (T_B_W * truth[k + 1].T_W_I * T_I_C_true).Inverse();
+      std::vector<Eigen::Vector2d> z;
+      std::vector<Vec3> X;
+      for (const auto& p : X_B) {
+        Eigen::Vector2d uv;
+        if (!cam.Project(T_C_B * p, &uv)) continue;
+        if (uv.x() < 0 || uv.y() < 0 || uv.x() > cam.intrinsics().width || uv.y() > cam.intrinsics().height) continue;
+        z.push_back(uv + Eigen::Vector2d(px(rng), px(rng)));
+        X.push_back(p);
+      }
+      if (!z.empty()) ekf.UpdateCorners(cam, X, z);
+      ++j;
+    }
+  }
+  const double rot_deg = AngleBetween(ekf.T_I_C().q, T_I_C_true.q) * 180 / M_PI;
+  const double trans_mm = (ekf.T_I_C().t - T_I_C_true.t).norm() * 1e3;
+  const Vec6 e = Minus(T_I_C_true, ekf.T_I_C());
+  const Vec6 sigma = ekf.P().block<6, 6>(17, 17).diagonal().cwiseSqrt();
+  std::printf("camera-IMU EKF, 12 s: %d updates, %d gated; T_I_C error %.4f deg, %.2f mm; "
+              "3-sigma %.4f deg, %.2f mm (largest)\n",
+              ekf.updates(), ekf.rejected(), rot_deg, trans_mm, 3 * sigma.head<3>().maxCoeff() / deg,
+              3e3 * sigma.tail<3>().maxCoeff());
+  EXPECT_LT(rot_deg, 0.1);
+  EXPECT_LT(trans_mm, 5.0);
+  for (int i = 0; i < 6; ++i) EXPECT_LT(std::abs(e(i)), 3 * sigma(i)) << "direction " << i;
+  EXPECT_GT(ekf.updates(), tl.images * 9 / 10);
+}
+
+}  // namespace
+}  // namespace lvicalib
