@@ -5,6 +5,7 @@
 #include <Eigen/Dense>
 
 #include "lvicalib/residuals/camera_imu_reprojection.h"
+#include "lvicalib/residuals/lidar_imu_pose.h"
 
 namespace lvicalib {
 
@@ -19,10 +20,13 @@ double ChiSquareQuantile(int dof, double p) {
   return k * std::pow(1.0 - a + z * std::sqrt(a), 3);
 }
 
-CameraImuEkf::CameraImuEkf(const ImuState& imu, const Vec3& g_W, const Pose& T_I_C, const MatX& P0,
-                           const ImuNoise& noise, const Options& options)
-    : imu_(imu), u_(g_W.normalized()), g_norm_(g_W.norm()), T_I_C_(T_I_C), P_(P0), noise_(noise),
-      options_(options) {}
+CameraImuEkf::CameraImuEkf(const ImuState& imu, const Vec3& g_W, const Pose& T_I_C, const Pose& T_I_L,
+                           const MatX& P0, const ImuNoise& noise, const Options& options)
+    : imu_(imu), u_(g_W.normalized()), g_norm_(g_W.norm()), T_I_C_(T_I_C), T_I_L_(T_I_L), P_(P0),
+      noise_(noise), options_(options) {
+  P_.block<6, kDim>(kClone, 0).setZero();
+  P_.block<kDim, 6>(0, kClone).setZero();
+}
 
 Eigen::Matrix<double, 3, 2> CameraImuEkf::GravityBasis() const {
   Vec3 a = std::abs(u_.x()) < 0.9 ? Vec3::UnitX() : Vec3::UnitY();
@@ -40,8 +44,8 @@ void CameraImuEkf::Propagate(const ImuSample& a, const ImuSample& b) {
   MatX Phi = MatX::Identity();
   Phi.topLeftCorner<15, 15>() = Phi15;
   const Eigen::Matrix<double, 3, 2> gB = g_norm_ * GravityBasis();
-  Phi.block<3, 2>(3, 15) = 0.5 * dt * dt * gB;  // dp
-  Phi.block<3, 2>(6, 15) = dt * gB;             // dv
+  Phi.block<3, 2>(3, kG) = 0.5 * dt * dt * gB;  // dp
+  Phi.block<3, 2>(6, kG) = dt * gB;             // dv
   MatX Q = MatX::Zero();
   Q.topLeftCorner<15, 15>() = Q15;
   P_ = Phi * P_ * Phi.transpose() + Q;
@@ -59,7 +63,7 @@ bool CameraImuEkf::UpdateCorners(const CameraModel& camera, const std::vector<Ve
     ReprojectionJacobians J;
     if (!CameraImuReprojectionResidual(camera, X_W[i], z[i], imu_.nav.T_W_I, T_I_C_, &r, &J)) continue;
     H.block<2, 6>(rows, 0) = J.d_r_d_T_W_I;
-    H.block<2, 6>(rows, 17) = J.d_r_d_T_I_C;
+    H.block<2, 6>(rows, kC) = J.d_r_d_T_I_C;
     y.segment<2>(rows) = -r;
     rows += 2;
   }
@@ -67,8 +71,14 @@ bool CameraImuEkf::UpdateCorners(const CameraModel& camera, const std::vector<Ve
   H.conservativeResize(rows, Eigen::NoChange);
   y.conservativeResize(rows);
   const double s2 = options_.pixel_sigma * options_.pixel_sigma;
-  Eigen::MatrixXd S = H * P_ * H.transpose();
-  S.diagonal().array() += s2;
+  if (!Update(H, y, s2 * Eigen::MatrixXd::Identity(rows, rows))) return false;
+  ++updates_;
+  return true;
+}
+
+bool CameraImuEkf::Update(const Eigen::MatrixXd& H, const Eigen::VectorXd& y, const Eigen::MatrixXd& R) {
+  const int rows = static_cast<int>(y.size());
+  Eigen::MatrixXd S = H * P_ * H.transpose() + R;
   const Eigen::LDLT<Eigen::MatrixXd> ldlt(S);
   const double chi2 = y.dot(ldlt.solve(y));
   if (chi2 > ChiSquareQuantile(rows, options_.gate_probability)) {
@@ -78,16 +88,41 @@ bool CameraImuEkf::UpdateCorners(const CameraModel& camera, const std::vector<Ve
   const Eigen::MatrixXd K = P_ * H.transpose() * ldlt.solve(Eigen::MatrixXd::Identity(rows, rows));
   const Eigen::Matrix<double, kDim, 1> dx = K * y;
   const MatX IKH = MatX::Identity() - K * H;
-  P_ = IKH * P_ * IKH.transpose() + s2 * K * K.transpose();
+  P_ = IKH * P_ * IKH.transpose() + K * R * K.transpose();
   P_ = 0.5 * (P_ + P_.transpose());
   // Inject the error state.
   imu_.nav.T_W_I = Plus(imu_.nav.T_W_I, dx.segment<6>(0));
   imu_.nav.v_W += dx.segment<3>(6);
   imu_.b_g += dx.segment<3>(9);
   imu_.b_a += dx.segment<3>(12);
-  u_ = (u_ + GravityBasis() * dx.segment<2>(15)).normalized();
-  T_I_C_ = Plus(T_I_C_, dx.segment<6>(17));
-  ++updates_;
+  u_ = (u_ + GravityBasis() * dx.segment<2>(kG)).normalized();
+  T_I_C_ = Plus(T_I_C_, dx.segment<6>(kC));
+  T_I_L_ = Plus(T_I_L_, dx.segment<6>(kL));
+  if (cloned_) T_W_I1_ = Plus(T_W_I1_, dx.segment<6>(kClone));
+  return true;
+}
+
+bool CameraImuEkf::UpdateScanPose(const Pose& z, const Mat6& covariance) {
+  if (!cloned_) {
+    // Clone the current pose: the clone's error equals the pose's error.
+    cloned_ = true;
+    T_W_I1_ = imu_.nav.T_W_I;
+    P_.block<6, kDim>(kClone, 0) = P_.block<6, kDim>(0, 0);
+    P_.block<kDim, 6>(0, kClone) = P_.block<kDim, 6>(0, 0);
+    P_.block<6, 6>(kClone, kClone) = P_.block<6, 6>(0, 0);
+    return true;
+  }
+  LidarImuPoseJacobians J;
+  const Vec6 r = LidarImuPoseResidual(z, T_W_I1_, imu_.nav.T_W_I, T_I_L_, &J);
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(6, kDim);
+  H.block<6, 6>(0, kClone) = J.d_r_d_T_W_I1;
+  H.block<6, 6>(0, 0) = J.d_r_d_T_W_Ik;
+  H.block<6, 6>(0, kL) = J.d_r_d_T_I_L;
+  // The measurement's own noise, mapped by d r / d z = -Jr^-1(r_R) on the rotation.
+  Mat6 Jz = -Mat6::Identity();
+  Jz.topLeftCorner<3, 3>() = -RightJacobianInverseSO3(r.head<3>());
+  if (!Update(H, -r, Jz * covariance * Jz.transpose())) return false;
+  ++scan_updates_;
   return true;
 }
 

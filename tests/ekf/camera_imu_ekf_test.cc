@@ -13,7 +13,7 @@
 namespace lvicalib {
 namespace {
 
-TEST(CameraImuEkf, ConvergesToTheTrueExtrinsicFromNoGuess) {
+void RunFilter(bool use_lidar) {
   auto s = sim::LoadScenario(std::string(LVICALIB_SOURCE_DIR) + "/configs/sim/short_test.yaml");
   ASSERT_TRUE(s.ok());
   const sim::Timeline tl(*s);
@@ -52,13 +52,31 @@ TEST(CameraImuEkf, ConvergesToTheTrueExtrinsicFromNoGuess) {
       Vec3::Constant(std::pow(2 * deg, 2)), Vec3::Constant(0.3 * 0.3);
   const ImuNoise noise{s->imu.gyroscope_noise_density, s->imu.gyroscope_random_walk,
                        s->imu.accelerometer_noise_density, s->imu.accelerometer_random_walk};
-  CameraImuEkf ekf(x0, g_B, T_I_C0, P0, noise, CameraImuEkf::Options{});
+  const Pose T_I_L_true = s->T_I_L();
+  const Pose T_I_L0(T_I_L_true.q * ExpQuat<double>(Vec3(-0.006, 0.004, 0.005)), Vec3::Zero());
+  P0.block<6, 6>(CameraImuEkf::kL, CameraImuEkf::kL).diagonal() << Vec3::Constant(std::pow(2 * deg, 2)),
+      Vec3::Constant(0.3 * 0.3);
+  CameraImuEkf ekf(x0, g_B, T_I_C0, T_I_L0, P0, noise, CameraImuEkf::Options{});
+  // Scan matching: the true T_L1_Lk with 2 mm / 0.02 degree noise.
+  Mat6 scan_cov = Mat6::Zero();
+  scan_cov.diagonal() << Vec3::Constant(std::pow(0.02 * deg, 2)), Vec3::Constant(0.002 * 0.002);
+  std::normal_distribution<double> unit(0, 1);
+  int scan = 0;
+  Pose T_W_L1;
 
   std::mt19937 rng(3);
   std::normal_distribution<double> px(0, 0.3);
   int j = 0;
   for (int k = 0; k + 1 < tl.imu_samples; ++k) {
     ekf.Propagate(imu[k], imu[k + 1]);
+    if (use_lidar && scan < tl.scans && std::abs(tl.ScanStart(scan) - tl.ImuTime(k + 1)) < 1e-9) {
+      const Pose T_W_Lk = truth[k + 1].T_W_I * T_I_L_true;
+      if (scan == 0) T_W_L1 = T_W_Lk;
+      Vec6 n;
+      for (int i = 0; i < 6; ++i) n(i) = unit(rng) * std::sqrt(scan_cov(i, i));
+      ekf.UpdateScanPose(Plus(T_W_L1.Inverse() * T_W_Lk, n), scan_cov);
+      ++scan;
+    }
     // Images fall between IMU samples; update at the sample nearest each one.
     while (j < tl.images && tl.ImageTime(j) <= tl.ImuTime(k + 1) + 1e-9) {
       const Pose T_C_B = (T_B_W * truth[k + 1].T_W_I * T_I_C_true).Inverse();
@@ -87,7 +105,23 @@ TEST(CameraImuEkf, ConvergesToTheTrueExtrinsicFromNoGuess) {
   EXPECT_LT(trans_mm, 5.0);
   for (int i = 0; i < 6; ++i) EXPECT_LT(std::abs(e(i)), 3 * sigma(i)) << "direction " << i;
   EXPECT_GT(ekf.updates(), tl.images * 9 / 10);
+  if (use_lidar) {
+    const double l_rot = AngleBetween(ekf.T_I_L().q, T_I_L_true.q) * 180 / M_PI;
+    const double l_mm = (ekf.T_I_L().t - T_I_L_true.t).norm() * 1e3;
+    const Vec6 el = Minus(T_I_L_true, ekf.T_I_L());
+    const Vec6 sl = ekf.P().block<6, 6>(CameraImuEkf::kL, CameraImuEkf::kL).diagonal().cwiseSqrt();
+    std::printf("  with LiDAR-IMU: %d scan updates; T_I_L error %.4f deg, %.2f mm; 3-sigma %.4f deg, %.2f mm\n",
+                ekf.scan_updates(), l_rot, l_mm, 3 * sl.head<3>().maxCoeff() / deg, 3e3 * sl.tail<3>().maxCoeff());
+    EXPECT_LT(l_rot, 0.1);
+    EXPECT_LT(l_mm, 10.0);
+    for (int i = 0; i < 6; ++i) EXPECT_LT(std::abs(el(i)), 3 * sl(i)) << "T_I_L direction " << i;
+    EXPECT_GT(ekf.scan_updates(), tl.scans * 9 / 10);
+  }
 }
+
+TEST(CameraImuEkf, CameraImuModeConvergesFromNoTranslationGuess) { RunFilter(false); }
+
+TEST(CameraImuEkf, CameraAndLidarFamiliesConvergeForBothExtrinsics) { RunFilter(true); }
 
 }  // namespace
 }  // namespace lvicalib

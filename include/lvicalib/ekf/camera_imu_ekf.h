@@ -1,10 +1,13 @@
-// The error-state EKF in camera-IMU mode (DESIGN.md section 5, the paper's
-// individual camera-IMU baseline): IMU pose, velocity, biases, gravity
-// direction and T_I_C, updated with the board corners of each image. The
-// joint filter adds T_I_L, the first-scan clone and the other two families.
+// The error-state EKF (DESIGN.md section 5): IMU pose, velocity, biases,
+// gravity direction, T_I_C and T_I_L, and the stochastic clone of T_W_I at
+// the first LiDAR scan (kept to the end). Updates: the board corners of each
+// image (camera-IMU family) and the scan-matching pose of each scan against
+// the first (LiDAR-IMU family); the camera-LiDAR family (with clones of scan
+// poses waiting for their image) is still to come.
 //
-// Error state (23), right rotation perturbations (lie.h):
-//   [dtheta_W_I, dp_W_I, dv_W, db_g, db_a] (15) | dg (2) | dT_I_C (6)
+// Error state (35), right rotation perturbations (lie.h):
+//   [dtheta_W_I, dp_W_I, dv_W, db_g, db_a] (15) | dg (2) | dT_I_C (6) |
+//   dT_I_L (6) | dT_W_I1 (6, the clone; zero until the first scan)
 // Gravity: g_W = |g| u, u on the unit sphere, u <- normalize(u + B dg) with
 // B an orthonormal basis of the plane orthogonal to u. It enters the IMU
 // error dynamics as dv' = ... + |g| B dg.
@@ -24,7 +27,8 @@ namespace lvicalib {
 
 class CameraImuEkf {
  public:
-  static constexpr int kDim = 23;
+  static constexpr int kDim = 35;
+  static constexpr int kG = 15, kC = 17, kL = 23, kClone = 29;
   using MatX = Eigen::Matrix<double, kDim, kDim>;
 
   struct Options {
@@ -32,20 +36,28 @@ class CameraImuEkf {
     double gate_probability = 0.999;
   };
 
-  CameraImuEkf(const ImuState& imu, const Vec3& g_W, const Pose& T_I_C, const MatX& P0,
-               const ImuNoise& noise, const Options& options);
+  /// P0 covers the first 29 states; the clone's block is filled at the first scan.
+  CameraImuEkf(const ImuState& imu, const Vec3& g_W, const Pose& T_I_C, const Pose& T_I_L,
+               const MatX& P0, const ImuNoise& noise, const Options& options);
 
   void Propagate(const ImuSample& a, const ImuSample& b);
   /// One image's corners (ids into X_W). Returns false when gated out.
   bool UpdateCorners(const CameraModel& camera, const std::vector<Vec3>& X_W,
                      const std::vector<Eigen::Vector2d>& z_px);
 
+  /// A scan at the current IMU time: the first one clones T_W_I (the
+  /// reference of L1); later ones update with z = T_L1_Lk and its covariance
+  /// (6x6, [rotation; translation]). Returns false when gated out.
+  bool UpdateScanPose(const Pose& z_T_L1_Lk, const Mat6& covariance);
+
   const ImuState& imu() const { return imu_; }
+  const Pose& T_I_L() const { return T_I_L_; }
   const Pose& T_I_C() const { return T_I_C_; }
   Vec3 g_W() const { return g_norm_ * u_; }
   const MatX& P() const { return P_; }
   int updates() const { return updates_; }
   int rejected() const { return rejected_; }
+  int scan_updates() const { return scan_updates_; }
 
  private:
   Eigen::Matrix<double, 3, 2> GravityBasis() const;
@@ -53,11 +65,14 @@ class CameraImuEkf {
   ImuState imu_;
   Vec3 u_;
   double g_norm_;
-  Pose T_I_C_;
+  Pose T_I_C_, T_I_L_;
+  bool cloned_ = false;
+  Pose T_W_I1_;
   MatX P_;
+  bool Update(const Eigen::MatrixXd& H, const Eigen::VectorXd& y, const Eigen::MatrixXd& R);
   ImuNoise noise_;
   Options options_;
-  int updates_ = 0, rejected_ = 0;
+  int updates_ = 0, rejected_ = 0, scan_updates_ = 0;
 };
 
 /// Chi-square quantile for `dof` degrees of freedom (Wilson-Hilferty).
