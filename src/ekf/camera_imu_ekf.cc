@@ -24,8 +24,49 @@ CameraImuEkf::CameraImuEkf(const ImuState& imu, const Vec3& g_W, const Pose& T_I
                            const MatX& P0, const ImuNoise& noise, const Options& options)
     : imu_(imu), u_(g_W.normalized()), g_norm_(g_W.norm()), T_I_C_(T_I_C), T_I_L_(T_I_L), P_(P0),
       noise_(noise), options_(options) {
-  P_.block<6, kDim>(kClone, 0).setZero();
-  P_.block<kDim, 6>(0, kClone).setZero();
+  P_.block<12, kDim>(kClone, 0).setZero();
+  P_.block<kDim, 12>(0, kClone).setZero();
+}
+
+void CameraImuEkf::DropScanClone() {
+  scan_held_ = false;
+  P_.block<6, kDim>(kScan, 0).setZero();
+  P_.block<kDim, 6>(0, kScan).setZero();
+}
+
+void CameraImuEkf::HoldScanPlane(const PlaneObservation& plane_L, double sigma_angle, double sigma_d) {
+  DropScanClone();
+  scan_held_ = true;
+  T_W_Ii_ = imu_.nav.T_W_I;
+  P_.block<6, kDim>(kScan, 0) = P_.block<6, kDim>(0, 0);
+  P_.block<kDim, 6>(0, kScan) = P_.block<kDim, 6>(0, 0);
+  P_.block<6, 6>(kScan, kScan) = P_.block<6, 6>(0, 0);
+  plane_L_ = plane_L;
+  plane_L_sigma_angle_ = sigma_angle;
+  plane_L_sigma_d_ = sigma_d;
+}
+
+bool CameraImuEkf::UpdatePlanePair(const PlaneObservation& plane_C, double sigma_angle, double sigma_d) {
+  if (!scan_held_) return false;
+  CameraLidarPlaneJacobians J;
+  const Vec4 r = CameraLidarPlaneResidual(plane_L_, plane_C, T_W_Ii_, imu_.nav.T_W_I, T_I_L_, T_I_C_, &J);
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(4, kDim);
+  H.block<4, 6>(0, kScan) = J.d_r_d_T_W_Ii;
+  H.block<4, 6>(0, 0) = J.d_r_d_T_W_Ij;
+  H.block<4, 6>(0, kL) = J.d_r_d_T_I_L;
+  H.block<4, 6>(0, kC) = J.d_r_d_T_I_C;
+  // Plane noise: normals isotropic in angle, distances in metres.
+  Eigen::Matrix<double, 8, 8> Rm = Eigen::Matrix<double, 8, 8>::Zero();
+  Rm.block<3, 3>(0, 0) = Mat3::Identity() * plane_L_sigma_angle_ * plane_L_sigma_angle_;
+  Rm(3, 3) = plane_L_sigma_d_ * plane_L_sigma_d_;
+  Rm.block<3, 3>(4, 4) = Mat3::Identity() * sigma_angle * sigma_angle;
+  Rm(7, 7) = sigma_d * sigma_d;
+  Eigen::MatrixXd R = J.d_r_d_planes * Rm * J.d_r_d_planes.transpose();
+  R.diagonal().array() += 1e-12;  // the unit-norm directions carry no noise
+  const bool ok = Update(H, -r, R);
+  DropScanClone();
+  if (ok) ++plane_updates_;
+  return ok;
 }
 
 Eigen::Matrix<double, 3, 2> CameraImuEkf::GravityBasis() const {
@@ -99,6 +140,7 @@ bool CameraImuEkf::Update(const Eigen::MatrixXd& H, const Eigen::VectorXd& y, co
   T_I_C_ = Plus(T_I_C_, dx.segment<6>(kC));
   T_I_L_ = Plus(T_I_L_, dx.segment<6>(kL));
   if (cloned_) T_W_I1_ = Plus(T_W_I1_, dx.segment<6>(kClone));
+  if (scan_held_) T_W_Ii_ = Plus(T_W_Ii_, dx.segment<6>(kScan));
   return true;
 }
 

@@ -13,7 +13,7 @@
 namespace lvicalib {
 namespace {
 
-void RunFilter(bool use_lidar) {
+void RunFilter(bool use_lidar, bool use_planes = false) {
   auto s = sim::LoadScenario(std::string(LVICALIB_SOURCE_DIR) + "/configs/sim/short_test.yaml");
   ASSERT_TRUE(s.ok());
   const sim::Timeline tl(*s);
@@ -75,6 +75,15 @@ void RunFilter(bool use_lidar) {
       Vec6 n;
       for (int i = 0; i < 6; ++i) n(i) = unit(rng) * std::sqrt(scan_cov(i, i));
       ekf.UpdateScanPose(Plus(T_W_L1.Inverse() * T_W_Lk, n), scan_cov);
+      if (use_planes) {
+        // The board plane in L_k (normal towards the LiDAR), 0.1 degree / 3 mm noise.
+        const Pose T_L_B = (T_B_W * T_W_Lk).Inverse();
+        PlaneObservation pl{T_L_B.R().col(2), -T_L_B.R().col(2).dot(T_L_B.t)};
+        if (pl.d < 0) pl = PlaneObservation{-pl.n, -pl.d};
+        pl.n = (pl.n + 0.1 * deg * Vec3(unit(rng), unit(rng), unit(rng))).normalized();
+        pl.d += 0.003 * unit(rng);
+        ekf.HoldScanPlane(pl, 0.1 * deg, 0.003);
+      }
       ++scan;
     }
     // Images fall between IMU samples; update at the sample nearest each one.
@@ -90,6 +99,12 @@ void RunFilter(bool use_lidar) {
         X.push_back(p);
       }
       if (!z.empty()) ekf.UpdateCorners(cam, X, z);
+      if (use_planes) {
+        PlaneObservation pc{-T_C_B.R().col(2), T_C_B.R().col(2).dot(T_C_B.t)};
+        pc.n = (pc.n + 0.05 * deg * Vec3(unit(rng), unit(rng), unit(rng))).normalized();
+        pc.d += 0.001 * unit(rng);
+        ekf.UpdatePlanePair(pc, 0.05 * deg, 0.001);
+      }
       ++j;
     }
   }
@@ -116,12 +131,18 @@ void RunFilter(bool use_lidar) {
     EXPECT_LT(l_mm, 10.0);
     for (int i = 0; i < 6; ++i) EXPECT_LT(std::abs(el(i)), 3 * sl(i)) << "T_I_L direction " << i;
     EXPECT_GT(ekf.scan_updates(), tl.scans * 9 / 10);
+    if (use_planes) {
+      std::printf("  with camera-LiDAR planes: %d plane updates\n", ekf.plane_updates());
+      EXPECT_GT(ekf.plane_updates(), tl.scans * 8 / 10);
+    }
   }
 }
 
 TEST(CameraImuEkf, CameraImuModeConvergesFromNoTranslationGuess) { RunFilter(false); }
 
 TEST(CameraImuEkf, CameraAndLidarFamiliesConvergeForBothExtrinsics) { RunFilter(true); }
+
+TEST(CameraImuEkf, JointWithTheCameraLidarPlanes) { RunFilter(true, true); }
 
 }  // namespace
 }  // namespace lvicalib

@@ -1,13 +1,14 @@
 // The error-state EKF (DESIGN.md section 5): IMU pose, velocity, biases,
 // gravity direction, T_I_C and T_I_L, and the stochastic clone of T_W_I at
 // the first LiDAR scan (kept to the end). Updates: the board corners of each
-// image (camera-IMU family) and the scan-matching pose of each scan against
-// the first (LiDAR-IMU family); the camera-LiDAR family (with clones of scan
-// poses waiting for their image) is still to come.
+// image (camera-IMU family), the scan-matching pose of each scan against the
+// first (LiDAR-IMU family), and the board plane of a scan against the board
+// plane of the next image (camera-LiDAR family, the paper's eq. 1): the scan's
+// pose waits in a second clone for its image and is dropped after it.
 //
-// Error state (35), right rotation perturbations (lie.h):
+// Error state (41), right rotation perturbations (lie.h):
 //   [dtheta_W_I, dp_W_I, dv_W, db_g, db_a] (15) | dg (2) | dT_I_C (6) |
-//   dT_I_L (6) | dT_W_I1 (6, the clone; zero until the first scan)
+//   dT_I_L (6) | dT_W_I1 (6, first-scan clone) | dT_W_Ii (6, pending scan clone)
 // Gravity: g_W = |g| u, u on the unit sphere, u <- normalize(u + B dg) with
 // B an orthonormal basis of the plane orthogonal to u. It enters the IMU
 // error dynamics as dv' = ... + |g| B dg.
@@ -22,13 +23,14 @@
 
 #include "lvicalib/camera_model.h"
 #include "lvicalib/ekf/imu_propagation.h"
+#include "lvicalib/residuals/camera_lidar_plane.h"
 
 namespace lvicalib {
 
 class CameraImuEkf {
  public:
-  static constexpr int kDim = 35;
-  static constexpr int kG = 15, kC = 17, kL = 23, kClone = 29;
+  static constexpr int kDim = 41;
+  static constexpr int kG = 15, kC = 17, kL = 23, kClone = 29, kScan = 35;
   using MatX = Eigen::Matrix<double, kDim, kDim>;
 
   struct Options {
@@ -50,6 +52,13 @@ class CameraImuEkf {
   /// (6x6, [rotation; translation]). Returns false when gated out.
   bool UpdateScanPose(const Pose& z_T_L1_Lk, const Mat6& covariance);
 
+  /// The LiDAR's board plane in a scan at the current IMU time: clones the
+  /// pose, replacing any plane still waiting for its image.
+  void HoldScanPlane(const PlaneObservation& plane_L, double sigma_angle_rad, double sigma_d_m);
+  /// The camera's board plane in the image at the current IMU time: updates
+  /// with the waiting scan plane (if any), then drops the scan clone.
+  bool UpdatePlanePair(const PlaneObservation& plane_C, double sigma_angle_rad, double sigma_d_m);
+
   const ImuState& imu() const { return imu_; }
   const Pose& T_I_L() const { return T_I_L_; }
   const Pose& T_I_C() const { return T_I_C_; }
@@ -58,6 +67,7 @@ class CameraImuEkf {
   int updates() const { return updates_; }
   int rejected() const { return rejected_; }
   int scan_updates() const { return scan_updates_; }
+  int plane_updates() const { return plane_updates_; }
 
  private:
   Eigen::Matrix<double, 3, 2> GravityBasis() const;
@@ -72,7 +82,12 @@ class CameraImuEkf {
   bool Update(const Eigen::MatrixXd& H, const Eigen::VectorXd& y, const Eigen::MatrixXd& R);
   ImuNoise noise_;
   Options options_;
-  int updates_ = 0, rejected_ = 0, scan_updates_ = 0;
+  int updates_ = 0, rejected_ = 0, scan_updates_ = 0, plane_updates_ = 0;
+  bool scan_held_ = false;
+  Pose T_W_Ii_;
+  PlaneObservation plane_L_;
+  double plane_L_sigma_angle_ = 0, plane_L_sigma_d_ = 0;
+  void DropScanClone();
 };
 
 /// Chi-square quantile for `dof` degrees of freedom (Wilson-Hilferty).
