@@ -77,7 +77,7 @@ target_link_libraries(lvicalib_residuals PUBLIC lvicalib_core)
 add_library(lvicalib_ekf
   src/ekf/imu_propagation.cc
   src/ekf/initialization.cc
-  src/ekf/camera_imu_ekf.cc)
+  src/ekf/extrinsic_ekf.cc)
 target_link_libraries(lvicalib_ekf PUBLIC lvicalib_core lvicalib_residuals)
 
 # lvicalib_config: Kalibr-style and rig YAML files (yaml-cpp kept private).

@@ -39,4 +39,4 @@ lvicalib_test(lidar_frontend_test SOURCES frontend/lidar_frontend_test.cc io/tes
 lvicalib_test(detect_command_test SOURCES cli/detect_command_test.cc io/test_bags.cc LIBS lvicalib_io)
 add_dependencies(detect_command_test lvicalib)
 lvicalib_test(residuals_test SOURCES residuals/residuals_test.cc residuals/acfr_plane_test.cc LIBS lvicalib_residuals)
-lvicalib_test(ekf_test SOURCES ekf/imu_propagation_test.cc ekf/initialization_test.cc ekf/camera_imu_ekf_test.cc LIBS lvicalib_ekf lvicalib_sim)
+lvicalib_test(ekf_test SOURCES ekf/imu_propagation_test.cc ekf/initialization_test.cc ekf/extrinsic_ekf_test.cc LIBS lvicalib_ekf lvicalib_sim)

@@ -1,4 +1,4 @@
-#include "lvicalib/ekf/camera_imu_ekf.h"
+#include "lvicalib/ekf/extrinsic_ekf.h"
 
 #include <cmath>
 
@@ -20,7 +20,7 @@ double ChiSquareQuantile(int dof, double p) {
   return k * std::pow(1.0 - a + z * std::sqrt(a), 3);
 }
 
-CameraImuEkf::CameraImuEkf(const ImuState& imu, const Vec3& g_W, const Pose& T_I_C, const Pose& T_I_L,
+ExtrinsicEkf::ExtrinsicEkf(const ImuState& imu, const Vec3& g_W, const Pose& T_I_C, const Pose& T_I_L,
                            const MatX& P0, const ImuNoise& noise, const Options& options)
     : imu_(imu), u_(g_W.normalized()), g_norm_(g_W.norm()), T_I_C_(T_I_C), T_I_L_(T_I_L), P_(P0),
       noise_(noise), options_(options) {
@@ -28,13 +28,13 @@ CameraImuEkf::CameraImuEkf(const ImuState& imu, const Vec3& g_W, const Pose& T_I
   P_.block<kDim, 12>(0, kClone).setZero();
 }
 
-void CameraImuEkf::DropScanClone() {
+void ExtrinsicEkf::DropScanClone() {
   scan_held_ = false;
   P_.block<6, kDim>(kScan, 0).setZero();
   P_.block<kDim, 6>(0, kScan).setZero();
 }
 
-void CameraImuEkf::HoldScanPlane(const PlaneObservation& plane_L, double sigma_angle, double sigma_d) {
+void ExtrinsicEkf::HoldScanPlane(const PlaneObservation& plane_L, double sigma_angle, double sigma_d) {
   DropScanClone();
   scan_held_ = true;
   T_W_Ii_ = imu_.nav.T_W_I;
@@ -46,7 +46,7 @@ void CameraImuEkf::HoldScanPlane(const PlaneObservation& plane_L, double sigma_a
   plane_L_sigma_d_ = sigma_d;
 }
 
-bool CameraImuEkf::UpdatePlanePair(const PlaneObservation& plane_C, double sigma_angle, double sigma_d) {
+bool ExtrinsicEkf::UpdatePlanePair(const PlaneObservation& plane_C, double sigma_angle, double sigma_d) {
   if (!scan_held_) return false;
   CameraLidarPlaneJacobians J;
   const Vec4 r = CameraLidarPlaneResidual(plane_L_, plane_C, T_W_Ii_, imu_.nav.T_W_I, T_I_L_, T_I_C_, &J);
@@ -69,7 +69,7 @@ bool CameraImuEkf::UpdatePlanePair(const PlaneObservation& plane_C, double sigma
   return ok;
 }
 
-Eigen::Matrix<double, 3, 2> CameraImuEkf::GravityBasis() const {
+Eigen::Matrix<double, 3, 2> ExtrinsicEkf::GravityBasis() const {
   Vec3 a = std::abs(u_.x()) < 0.9 ? Vec3::UnitX() : Vec3::UnitY();
   Vec3 b1 = (a - a.dot(u_) * u_).normalized();
   Vec3 b2 = u_.cross(b1);
@@ -78,7 +78,7 @@ Eigen::Matrix<double, 3, 2> CameraImuEkf::GravityBasis() const {
   return B;
 }
 
-void CameraImuEkf::Propagate(const ImuSample& a, const ImuSample& b) {
+void ExtrinsicEkf::Propagate(const ImuSample& a, const ImuSample& b) {
   Mat15 Phi15, Q15;
   const double dt = NsToSeconds(b.t_ns - a.t_ns);
   PropagateImu(a, b, g_W(), noise_, &imu_, &Phi15, &Q15);
@@ -93,7 +93,7 @@ void CameraImuEkf::Propagate(const ImuSample& a, const ImuSample& b) {
   P_ = 0.5 * (P_ + P_.transpose());
 }
 
-bool CameraImuEkf::UpdateCorners(const CameraModel& camera, const std::vector<Vec3>& X_W,
+bool ExtrinsicEkf::UpdateCorners(const CameraModel& camera, const std::vector<Vec3>& X_W,
                                  const std::vector<Eigen::Vector2d>& z) {
   const int n = static_cast<int>(X_W.size());
   Eigen::MatrixXd H = Eigen::MatrixXd::Zero(2 * n, kDim);
@@ -117,7 +117,7 @@ bool CameraImuEkf::UpdateCorners(const CameraModel& camera, const std::vector<Ve
   return true;
 }
 
-bool CameraImuEkf::Update(const Eigen::MatrixXd& H, const Eigen::VectorXd& y, const Eigen::MatrixXd& R) {
+bool ExtrinsicEkf::Update(const Eigen::MatrixXd& H, const Eigen::VectorXd& y, const Eigen::MatrixXd& R) {
   const int rows = static_cast<int>(y.size());
   Eigen::MatrixXd S = H * P_ * H.transpose() + R;
   const Eigen::LDLT<Eigen::MatrixXd> ldlt(S);
@@ -144,7 +144,7 @@ bool CameraImuEkf::Update(const Eigen::MatrixXd& H, const Eigen::VectorXd& y, co
   return true;
 }
 
-bool CameraImuEkf::UpdateScanPose(const Pose& z, const Mat6& covariance) {
+bool ExtrinsicEkf::UpdateScanPose(const Pose& z, const Mat6& covariance) {
   if (!cloned_) {
     // Clone the current pose: the clone's error equals the pose's error.
     cloned_ = true;

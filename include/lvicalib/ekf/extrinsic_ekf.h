@@ -27,7 +27,7 @@
 
 namespace lvicalib {
 
-class CameraImuEkf {
+class ExtrinsicEkf {
  public:
   static constexpr int kDim = 41;
   static constexpr int kG = 15, kC = 17, kL = 23, kClone = 29, kScan = 35;
@@ -39,7 +39,7 @@ class CameraImuEkf {
   };
 
   /// P0 covers the first 29 states; the clone's block is filled at the first scan.
-  CameraImuEkf(const ImuState& imu, const Vec3& g_W, const Pose& T_I_C, const Pose& T_I_L,
+  ExtrinsicEkf(const ImuState& imu, const Vec3& g_W, const Pose& T_I_C, const Pose& T_I_L,
                const MatX& P0, const ImuNoise& noise, const Options& options);
 
   void Propagate(const ImuSample& a, const ImuSample& b);

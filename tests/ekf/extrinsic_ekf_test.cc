@@ -6,7 +6,7 @@
 
 #include <gtest/gtest.h>
 
-#include "lvicalib/ekf/camera_imu_ekf.h"
+#include "lvicalib/ekf/extrinsic_ekf.h"
 #include "lvicalib/ekf/initialization.h"
 #include "lvicalib/sim/sensors.h"
 
@@ -45,7 +45,7 @@ void RunFilter(bool use_lidar, bool use_planes = false) {
   x0.nav.T_W_I = T_B_C0 * T_I_C0.Inverse();
   x0.b_g = still->b_g;
   const Vec3 g_B = x0.nav.T_W_I.q * still->g_I;
-  CameraImuEkf::MatX P0 = CameraImuEkf::MatX::Zero();
+  ExtrinsicEkf::MatX P0 = ExtrinsicEkf::MatX::Zero();
   const double deg = M_PI / 180;
   P0.diagonal() << Vec3::Constant(std::pow(2 * deg, 2)), Vec3::Constant(0.3 * 0.3), Vec3::Constant(1e-4),
       Vec3::Constant(1e-6), Vec3::Constant(0.04), Eigen::Vector2d::Constant(std::pow(2 * deg, 2)),
@@ -54,9 +54,9 @@ void RunFilter(bool use_lidar, bool use_planes = false) {
                        s->imu.accelerometer_noise_density, s->imu.accelerometer_random_walk};
   const Pose T_I_L_true = s->T_I_L();
   const Pose T_I_L0(T_I_L_true.q * ExpQuat<double>(Vec3(-0.006, 0.004, 0.005)), Vec3::Zero());
-  P0.block<6, 6>(CameraImuEkf::kL, CameraImuEkf::kL).diagonal() << Vec3::Constant(std::pow(2 * deg, 2)),
+  P0.block<6, 6>(ExtrinsicEkf::kL, ExtrinsicEkf::kL).diagonal() << Vec3::Constant(std::pow(2 * deg, 2)),
       Vec3::Constant(0.3 * 0.3);
-  CameraImuEkf ekf(x0, g_B, T_I_C0, T_I_L0, P0, noise, CameraImuEkf::Options{});
+  ExtrinsicEkf ekf(x0, g_B, T_I_C0, T_I_L0, P0, noise, ExtrinsicEkf::Options{});
   // Scan matching: the true T_L1_Lk with 2 mm / 0.02 degree noise.
   Mat6 scan_cov = Mat6::Zero();
   scan_cov.diagonal() << Vec3::Constant(std::pow(0.02 * deg, 2)), Vec3::Constant(0.002 * 0.002);
@@ -124,7 +124,7 @@ void RunFilter(bool use_lidar, bool use_planes = false) {
     const double l_rot = AngleBetween(ekf.T_I_L().q, T_I_L_true.q) * 180 / M_PI;
     const double l_mm = (ekf.T_I_L().t - T_I_L_true.t).norm() * 1e3;
     const Vec6 el = Minus(T_I_L_true, ekf.T_I_L());
-    const Vec6 sl = ekf.P().block<6, 6>(CameraImuEkf::kL, CameraImuEkf::kL).diagonal().cwiseSqrt();
+    const Vec6 sl = ekf.P().block<6, 6>(ExtrinsicEkf::kL, ExtrinsicEkf::kL).diagonal().cwiseSqrt();
     std::printf("  with LiDAR-IMU: %d scan updates; T_I_L error %.4f deg, %.2f mm; 3-sigma %.4f deg, %.2f mm\n",
                 ekf.scan_updates(), l_rot, l_mm, 3 * sl.head<3>().maxCoeff() / deg, 3e3 * sl.tail<3>().maxCoeff());
     EXPECT_LT(l_rot, 0.1);
@@ -138,11 +138,11 @@ void RunFilter(bool use_lidar, bool use_planes = false) {
   }
 }
 
-TEST(CameraImuEkf, CameraImuModeConvergesFromNoTranslationGuess) { RunFilter(false); }
+TEST(ExtrinsicEkf, CameraImuModeConvergesFromNoTranslationGuess) { RunFilter(false); }
 
-TEST(CameraImuEkf, CameraAndLidarFamiliesConvergeForBothExtrinsics) { RunFilter(true); }
+TEST(ExtrinsicEkf, CameraAndLidarFamiliesConvergeForBothExtrinsics) { RunFilter(true); }
 
-TEST(CameraImuEkf, JointWithTheCameraLidarPlanes) { RunFilter(true, true); }
+TEST(ExtrinsicEkf, JointWithTheCameraLidarPlanes) { RunFilter(true, true); }
 
 }  // namespace
 }  // namespace lvicalib
