@@ -140,9 +140,10 @@ add_library(lvicalib_cli
   src/cli/common_flags.cc
   src/cli/info_command.cc
   src/cli/simulate_command.cc
-  src/cli/detect_command.cc)
+  src/cli/detect_command.cc
+  src/cli/calibrate_command.cc)
 target_link_libraries(lvicalib_cli
-  PUBLIC lvicalib_io lvicalib_config lvicalib_sim lvicalib_frontend ${GFLAGS_LIBRARY})
+  PUBLIC lvicalib_io lvicalib_config lvicalib_sim lvicalib_frontend lvicalib_ekf ${GFLAGS_LIBRARY})
 
 add_executable(lvicalib src/cli/main.cc)
 target_link_libraries(lvicalib PRIVATE lvicalib_cli ${GFLAGS_LIBRARY})

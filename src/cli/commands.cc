@@ -18,6 +18,7 @@ namespace lvicalib::cli {
 int RunInfo();
 int RunSimulate();
 int RunDetect();
+int RunCalibrate();
 
 const std::vector<Command>& Commands() {
   static const std::vector<Command> kCommands = {
@@ -39,6 +40,12 @@ const std::vector<Command>& Commands() {
        {"bag", "cam", "target", "out", "lidar_topic", "imu", "rig", "every_nth", "max_rate",
         "max_reproj_px", "method", "cache_dir", "overlays"},
        &RunDetect},
+      {"calibrate",
+       "Calibrate the extrinsics (filtered solution; this version: camera-IMU mode).",
+       "--bag FILE|DIR --cam camchain.yaml --imu imu.yaml --target target.yaml --out DIR [--rig rig.yaml] "
+       "[--mode camera-imu] [--ground-truth gt.yaml] [--camera-rate HZ]",
+       {"bag", "cam", "imu", "target", "rig", "out", "mode", "ground_truth", "camera_rate", "calib_cache_dir"},
+       &RunCalibrate},
   };
   return kCommands;
 }
