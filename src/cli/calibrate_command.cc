@@ -23,7 +23,6 @@
 DEFINE_string(mode, "camera-imu", "Calibration mode: camera-imu (joint and lidar-imu: next step).");
 DEFINE_string(ground_truth, "", "gt.yaml of a simulated recording: adds error rows.");
 DEFINE_double(camera_rate, 10.0, "Camera frames per second used (0: all).");
-DEFINE_string(calib_cache_dir, "", "Detection cache folder (default ~/.cache/lvicalib; 'none' disables).");
 
 namespace lvicalib::cli {
 namespace {
@@ -80,12 +79,7 @@ int RunCalibrate() {
   // Front-end.
   CameraFrontendOptions o;
   o.max_rate_hz = FLAGS_camera_rate;
-  if (FLAGS_calib_cache_dir != "none") {
-    const char* home = std::getenv("HOME");
-    o.cache_dir = !FLAGS_calib_cache_dir.empty() ? FLAGS_calib_cache_dir
-                                                 : std::string(home ? home : "/tmp") + "/.cache/lvicalib";
-    std::system(("mkdir -p '" + o.cache_dir + "'").c_str());
-  }
+  o.cache_dir = DetectionCacheDir();
   auto fe = CameraFrontend::Create(cam, *target, o);
   if (!fe.ok()) return Fail(fe.status());
   CameraFrontendSummary summary;

@@ -44,7 +44,7 @@ const std::vector<Command>& Commands() {
        "Calibrate the extrinsics (filtered solution; this version: camera-IMU mode).",
        "--bag FILE|DIR --cam camchain.yaml --imu imu.yaml --target target.yaml --out DIR [--rig rig.yaml] "
        "[--mode camera-imu] [--ground-truth gt.yaml] [--camera-rate HZ]",
-       {"bag", "cam", "imu", "target", "rig", "out", "mode", "ground_truth", "camera_rate", "calib_cache_dir"},
+       {"bag", "cam", "imu", "target", "rig", "out", "mode", "ground_truth", "camera_rate", "cache_dir"},
        &RunCalibrate},
   };
   return kCommands;

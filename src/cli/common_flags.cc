@@ -1,5 +1,7 @@
 #include "common_flags.h"
 
+#include <cstdlib>
+
 DEFINE_string(bag, "", "Recording: a ROS1 .bag file or a folder (docs/folder_format.md).");
 DEFINE_string(cam, "", "Kalibr camchain.yaml (cam0 is used).");
 DEFINE_string(imu, "", "Kalibr imu.yaml.");
@@ -8,3 +10,18 @@ DEFINE_string(rig, "", "Rig YAML (configs/rig.example.yaml): LiDAR topic, time f
 DEFINE_string(lidar_topic, "", "PointCloud2 topic of the LiDAR (overrides the rig YAML).");
 DEFINE_string(out, "", "Output folder (created if missing).");
 DEFINE_int32(threads, 0, "Worker threads (0: all cores).");
+DEFINE_string(cache_dir, "", "Detection cache folder (default ~/.cache/lvicalib; 'none' disables).");
+
+namespace lvicalib::cli {
+
+std::string DetectionCacheDir() {
+  if (FLAGS_cache_dir == "none") return "";
+  if (!FLAGS_cache_dir.empty()) return FLAGS_cache_dir;
+  const char* xdg = std::getenv("XDG_CACHE_HOME");
+  const char* home = std::getenv("HOME");
+  const std::string base = xdg ? xdg : (home ? std::string(home) + "/.cache" : "/tmp");
+  std::system(("mkdir -p '" + base + "/lvicalib'").c_str());
+  return base + "/lvicalib";
+}
+
+}  // namespace lvicalib::cli

@@ -28,7 +28,6 @@ DEFINE_int32(every_nth, 1, "Process every Nth camera frame.");
 DEFINE_double(max_rate, 0.0, "Process at most this many camera frames per second (0: all).");
 DEFINE_double(max_reproj_px, 1.0, "Reject frames whose reprojection RMS exceeds this (px).");
 DEFINE_string(method, "classic", "Corner detector: classic (default) or sb.");
-DEFINE_string(cache_dir, "", "Detection cache folder (default ~/.cache/lvicalib; 'none' disables).");
 DEFINE_int32(overlays, 4, "Number of overlay images to write.");
 
 namespace lvicalib::cli {
@@ -37,16 +36,6 @@ namespace {
 int Fail(const Status& st) {
   LOG(ERROR) << st.message();
   return 1;
-}
-
-std::string CacheDir() {
-  if (FLAGS_cache_dir == "none") return "";
-  if (!FLAGS_cache_dir.empty()) return FLAGS_cache_dir;
-  const char* xdg = std::getenv("XDG_CACHE_HOME");
-  const char* home = std::getenv("HOME");
-  std::string base = xdg ? xdg : (home ? std::string(home) + "/.cache" : "/tmp");
-  std::system(("mkdir -p '" + base + "/lvicalib'").c_str());
-  return base + "/lvicalib";
 }
 
 Status WriteCameraOutputs(const std::vector<CameraFrame>& frames) {
@@ -290,7 +279,7 @@ int RunDetect() {
   o.every_nth = FLAGS_every_nth;
   o.max_rate_hz = FLAGS_max_rate;
   o.max_reproj_rms_px = FLAGS_max_reproj_px;
-  o.cache_dir = CacheDir();
+  o.cache_dir = DetectionCacheDir();
   if (FLAGS_method == "sb") {
     o.detector.method = CornerMethod::kSectorBased;
   } else if (FLAGS_method != "classic") {

@@ -22,7 +22,7 @@ TEST(CalibrateCommand, CameraImuModeOnTheShortSuite) {
   ASSERT_EQ(s.exit_code, 0) << s.output;
   const std::string args = "--bag " + sim + "/data.bag --cam " + sim + "/camchain.yaml --imu " + sim +
                            "/imu.yaml --target " + sim + "/target.yaml --rig " + sim + "/rig.yaml --out " + dir +
-                           "/out --calib-cache-dir none --quiet";
+                           "/out --cache-dir none --quiet";
   CliRun c = RunCli("calibrate " + args + " --ground-truth " + sim + "/gt.yaml");
   ASSERT_EQ(c.exit_code, 0) << c.output;
   EXPECT_NE(c.output.find("filtered (camera-imu)"), std::string::npos) << c.output;
