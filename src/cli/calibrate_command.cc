@@ -27,11 +27,6 @@ DEFINE_double(camera_rate, 10.0, "Camera frames per second used (0: all).");
 namespace lvicalib::cli {
 namespace {
 
-int Fail(const Status& st) {
-  LOG(ERROR) << st.message();
-  return 1;
-}
-
 constexpr double kDeg = 180.0 / M_PI;
 
 std::string Row(const char* name, const Pose& T, const Vec6* sigma) {
@@ -58,32 +53,27 @@ int RunCalibrate() {
     return Fail(Status::Error("--mode " + FLAGS_mode +
                               ": only camera-imu is wired to the front-ends yet (joint and lidar-imu come next)"));
   }
-  auto chain = LoadCameraChain(FLAGS_cam);
-  if (!chain.ok()) return Fail(chain.status());
   auto imu_cfg = LoadImuConfig(FLAGS_imu);
   if (!imu_cfg.ok()) return Fail(imu_cfg.status());
-  auto target = LoadTargetConfig(FLAGS_target);
-  if (!target.ok()) return Fail(target.status());
   double gravity = 9.81;
   if (!FLAGS_rig.empty()) {
     auto rig = LoadRigConfig(FLAGS_rig);
     if (!rig.ok()) return Fail(rig.status());
     gravity = rig->gravity_m_s2;
   }
-  auto source = OpenRecording(FLAGS_bag);
-  if (!source.ok()) return Fail(source.status());
-  const CameraConfig& cam = chain->cameras.front();
-  auto topic = ResolveCameraTopic((*source)->Topics(), cam.rostopic);
-  if (!topic.ok()) return Fail(topic.status().WithContext(FLAGS_bag));
+  auto in = OpenCameraInputs();
+  if (!in.ok()) return Fail(in.status());
+  const CameraConfig& cam = in->camera();
+  const CheckerboardTarget& target = in->target;
 
   // Front-end.
   CameraFrontendOptions o;
   o.max_rate_hz = FLAGS_camera_rate;
   o.cache_dir = DetectionCacheDir();
-  auto fe = CameraFrontend::Create(cam, *target, o);
+  auto fe = CameraFrontend::Create(cam, target, o);
   if (!fe.ok()) return Fail(fe.status());
   CameraFrontendSummary summary;
-  auto frames = fe->ProcessRecording(**source, *topic, &summary);
+  auto frames = fe->ProcessRecording(*in->source, in->topic, &summary);
   if (!frames.ok()) return Fail(frames.status());
   std::vector<const CameraFrame*> accepted;
   for (const auto& f : *frames) {
@@ -102,7 +92,7 @@ int RunCalibrate() {
     req.imu_topic = imu_cfg->rostopic;
     StreamHandlers h;
     h.on_imu = [&](const ImuSample& s) { imu.push_back(s); };
-    const Status st = (*source)->Read(req, h, nullptr);
+    const Status st = in->source->Read(req, h, nullptr);
     if (!st.ok()) return Fail(st);
   }
   auto still = EstimateStillStart(imu, gravity);
@@ -143,8 +133,8 @@ int RunCalibrate() {
 
   // Propagate through the IMU samples, splitting the interval that holds an
   // image at the image's stamp (measurements interpolated linearly).
-  std::vector<Vec3> X_B(target->NumCorners());
-  for (int i = 0; i < target->NumCorners(); ++i) X_B[i] = target->CornerInBoard(i);
+  std::vector<Vec3> X_B(target.NumCorners());
+  for (int i = 0; i < target.NumCorners(); ++i) X_B[i] = target.CornerInBoard(i);
   size_t next = 1;
   Progress progress("filtering", static_cast<int64_t>(accepted.size()));
   for (size_t k = 0; k + 1 < imu.size() && next < accepted.size(); ++k) {

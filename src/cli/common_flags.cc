@@ -2,6 +2,8 @@
 
 #include <cstdlib>
 
+#include "lvicalib/logging.h"
+
 DEFINE_string(bag, "", "Recording: a ROS1 .bag file or a folder (docs/folder_format.md).");
 DEFINE_string(cam, "", "Kalibr camchain.yaml (cam0 is used).");
 DEFINE_string(imu, "", "Kalibr imu.yaml.");
@@ -13,6 +15,28 @@ DEFINE_int32(threads, 0, "Worker threads (0: all cores).");
 DEFINE_string(cache_dir, "", "Detection cache folder (default ~/.cache/lvicalib; 'none' disables).");
 
 namespace lvicalib::cli {
+
+int Fail(const Status& status) {
+  LOG(ERROR) << status.message();
+  return 1;
+}
+
+StatusOr<CameraInputs> OpenCameraInputs() {
+  CameraInputs in;
+  auto chain = LoadCameraChain(FLAGS_cam);
+  if (!chain.ok()) return chain.status();
+  in.chain = std::move(chain).value();
+  auto target = LoadTargetConfig(FLAGS_target);
+  if (!target.ok()) return target.status();
+  in.target = std::move(target).value();
+  auto source = OpenRecording(FLAGS_bag);
+  if (!source.ok()) return source.status();
+  in.source = std::move(source).value();
+  auto topic = ResolveCameraTopic(in.source->Topics(), in.camera().rostopic);
+  if (!topic.ok()) return topic.status().WithContext(FLAGS_bag);
+  in.topic = *topic;
+  return in;
+}
 
 std::string DetectionCacheDir() {
   if (FLAGS_cache_dir == "none") return "";

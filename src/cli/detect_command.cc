@@ -33,11 +33,6 @@ DEFINE_int32(overlays, 4, "Number of overlay images to write.");
 namespace lvicalib::cli {
 namespace {
 
-int Fail(const Status& st) {
-  LOG(ERROR) << st.message();
-  return 1;
-}
-
 Status WriteCameraOutputs(const std::vector<CameraFrame>& frames) {
   const std::string corners_path = FLAGS_out + "/corners.csv", poses_path = FLAGS_out + "/board_poses.csv";
   FILE* corners = std::fopen(corners_path.c_str(), "w");
@@ -266,15 +261,11 @@ int RunDetect() {
   if (FLAGS_bag.empty() || FLAGS_cam.empty() || FLAGS_target.empty() || FLAGS_out.empty()) {
     return Fail(Status::Error("lvicalib detect: --bag, --cam, --target and --out are required"));
   }
-  auto chain = LoadCameraChain(FLAGS_cam);
-  if (!chain.ok()) return Fail(chain.status());
-  auto target = LoadTargetConfig(FLAGS_target);
-  if (!target.ok()) return Fail(target.status());
-  auto source = OpenRecording(FLAGS_bag);
-  if (!source.ok()) return Fail(source.status());
-  const CameraConfig& cam = chain->cameras.front();
-  auto topic = ResolveCameraTopic((*source)->Topics(), cam.rostopic);
-  if (!topic.ok()) return Fail(topic.status().WithContext(FLAGS_bag));
+  auto in = OpenCameraInputs();
+  if (!in.ok()) return Fail(in.status());
+  SensorSource& source = *in->source;
+  const std::string& topic = in->topic;
+  const CheckerboardTarget& target = in->target;
   CameraFrontendOptions o;
   o.every_nth = FLAGS_every_nth;
   o.max_rate_hz = FLAGS_max_rate;
@@ -285,22 +276,22 @@ int RunDetect() {
   } else if (FLAGS_method != "classic") {
     return Fail(Status::Error("--method should be classic or sb, but is '" + FLAGS_method + "'"));
   }
-  auto fe = CameraFrontend::Create(cam, *target, o);
+  auto fe = CameraFrontend::Create(in->camera(), target, o);
   if (!fe.ok()) return Fail(fe.status());
   std::system(("mkdir -p '" + FLAGS_out + "'").c_str());
   CameraFrontendSummary summary;
-  auto frames = fe->ProcessRecording(**source, *topic, &summary);
+  auto frames = fe->ProcessRecording(source, topic, &summary);
   if (!frames.ok()) return Fail(frames.status());
   Status st = WriteCameraOutputs(*frames);
   if (!st.ok()) return Fail(st);
-  std::printf("camera '%s': %s\n", topic->c_str(), summary.Describe().c_str());
-  st = WriteOverlays(**source, *topic, *frames, *target);
+  std::printf("camera '%s': %s\n", topic.c_str(), summary.Describe().c_str());
+  st = WriteOverlays(source, topic, *frames, target);
   if (!st.ok()) return Fail(st);
   if (summary.Count(FrameVerdict::kAccepted) == 0) {
     LOG(WARNING) << "no frame with an accepted board: the camera cannot be calibrated from this recording";
   }
   if (!FLAGS_lidar_topic.empty()) {
-    st = RunLidar(**source, *frames);
+    st = RunLidar(source, *frames);
     if (!st.ok()) return Fail(st);
   }
   std::printf("Wrote %s/corners.csv, board_poses.csv%s and overlay images\n", FLAGS_out.c_str(),

@@ -18,11 +18,6 @@ DEFINE_string(lidar_time_field, "",
 namespace lvicalib::cli {
 namespace {
 
-int Fail(const Status& status) {
-  LOG(ERROR) << status.message();
-  return 1;
-}
-
 StatusOr<TimeFieldSpec> ParseTimeFieldFlag(const std::string& text) {
   const size_t a = text.find(':');
   const size_t b = a == std::string::npos ? a : text.find(':', a + 1);
