@@ -134,6 +134,15 @@ target_link_libraries(lvicalib_sim
   PUBLIC lvicalib_core lvicalib_io
   PRIVATE lvicalib_config yaml-cpp opencv_core opencv_imgproc Threads::Threads)
 
+# lvicalib_calib: the calibration pipeline (initialization, the filter's pass
+# over a recording, the daisy chain).
+add_library(lvicalib_calib
+  src/calib/lidar_odometry.cc
+  src/calib/extrinsic_init.cc
+  src/calib/extrinsic_filter_run.cc
+  src/calib/calibration_report.cc)
+target_link_libraries(lvicalib_calib PUBLIC lvicalib_frontend lvicalib_ekf lvicalib_io lvicalib_config)
+
 # lvicalib_cli: the subcommands (flags live here only).
 add_library(lvicalib_cli
   src/cli/commands.cc
@@ -143,7 +152,7 @@ add_library(lvicalib_cli
   src/cli/detect_command.cc
   src/cli/calibrate_command.cc)
 target_link_libraries(lvicalib_cli
-  PUBLIC lvicalib_io lvicalib_config lvicalib_sim lvicalib_frontend lvicalib_ekf ${GFLAGS_LIBRARY})
+  PUBLIC lvicalib_io lvicalib_config lvicalib_sim lvicalib_frontend lvicalib_ekf lvicalib_calib ${GFLAGS_LIBRARY})
 
 add_executable(lvicalib src/cli/main.cc)
 target_link_libraries(lvicalib PRIVATE lvicalib_cli ${GFLAGS_LIBRARY})

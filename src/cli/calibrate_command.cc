@@ -1,199 +1,232 @@
-// lvicalib calibrate: the filtered solution. This first version runs the
-// camera-IMU mode end to end (front-end, initialization without a guess, the
-// EKF); the LiDAR families are wired in by the next step of issue 5.
+// lvicalib calibrate: front-ends, initialization without a guess, the EKF
+// (modes joint, camera-imu, lidar-imu; --compare-individual runs the
+// individual modes beside the joint one), results.yaml, the history CSV and
+// the terminal table.
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
-#include <fstream>
 
 #include <gflags/gflags.h>
 
 #include "common_flags.h"
-#include "lvicalib/config/camchain.h"
+#include "lvicalib/calib/calibration_report.h"
+#include "lvicalib/calib/extrinsic_filter_run.h"
+#include "lvicalib/calib/extrinsic_init.h"
 #include "lvicalib/config/ground_truth.h"
 #include "lvicalib/config/imu_config.h"
 #include "lvicalib/config/rig_config.h"
-#include "lvicalib/config/target_config.h"
-#include "lvicalib/ekf/extrinsic_ekf.h"
-#include "lvicalib/ekf/initialization.h"
-#include "lvicalib/frontend/camera_frontend.h"
 #include "lvicalib/imu_integration.h"
 #include "lvicalib/logging.h"
-#include "lvicalib/progress.h"
 
-DEFINE_string(mode, "camera-imu", "Calibration mode: camera-imu (joint and lidar-imu: next step).");
+DEFINE_string(mode, "joint", "Calibration mode: joint, camera-imu or lidar-imu.");
+DEFINE_bool(compare_individual, false, "Also run the individual camera-imu and lidar-imu modes and report them.");
 DEFINE_string(ground_truth, "", "gt.yaml of a simulated recording: adds error rows.");
 DEFINE_double(camera_rate, 10.0, "Camera frames per second used (0: all).");
+DEFINE_double(init_window, 20.0, "Seconds of motion used for the hand-eye rotation of the LiDAR.");
 
 namespace lvicalib::cli {
 namespace {
 
-constexpr double kDeg = 180.0 / M_PI;
+constexpr double kDegToRad = M_PI / 180.0;
 
-std::string Row(const char* name, const Pose& T, const Vec6* sigma) {
-  const Vec3 rpy = RpyFromRotation(T.R()) * kDeg;
-  char buf[256];
-  std::snprintf(buf, sizeof(buf), "%-26s %9.4f %9.4f %9.4f %9.2f %9.2f %9.2f", name, rpy.x(), rpy.y(), rpy.z(),
-                1e3 * T.t.x(), 1e3 * T.t.y(), 1e3 * T.t.z());
-  std::string s = buf;
-  if (sigma) {
-    std::snprintf(buf, sizeof(buf), "\n%-26s %9.4f %9.4f %9.4f %9.2f %9.2f %9.2f", "  1-sigma", (*sigma)(0) * kDeg,
-                  (*sigma)(1) * kDeg, (*sigma)(2) * kDeg, 1e3 * (*sigma)(3), 1e3 * (*sigma)(4), 1e3 * (*sigma)(5));
-    s += buf;
+struct Inputs {
+  std::optional<CameraInputs> camera;
+  std::unique_ptr<SensorSource> own_source;  // when there is no camera
+  SensorSource* source = nullptr;
+  RigConfig rig;
+  ImuConfig imu_cfg;
+  std::string lidar_topic;
+};
+
+Status Open(bool need_camera, bool need_lidar, Inputs* in) {
+  auto imu_cfg = LoadImuConfig(FLAGS_imu);
+  if (!imu_cfg.ok()) return imu_cfg.status();
+  in->imu_cfg = *imu_cfg;
+  if (!FLAGS_rig.empty()) {
+    auto rig = LoadRigConfig(FLAGS_rig);
+    if (!rig.ok()) return rig.status();
+    in->rig = *rig;
   }
-  return s;
+  if (need_camera) {
+    if (FLAGS_cam.empty() || FLAGS_target.empty()) {
+      return Status::Error("the camera modes need --cam camchain.yaml and --target target.yaml");
+    }
+    auto c = OpenCameraInputs();
+    if (!c.ok()) return c.status();
+    in->camera = std::move(c).value();
+    in->source = in->camera->source.get();
+  } else {
+    auto s = OpenRecording(FLAGS_bag);
+    if (!s.ok()) return s.status();
+    in->own_source = std::move(s).value();
+    in->source = in->own_source.get();
+  }
+  const auto topics = in->source->Topics();
+  LVICALIB_RETURN_IF_ERROR(CheckTopic(topics, FLAGS_bag, in->imu_cfg.rostopic, {kImuType}));
+  in->lidar_topic = !FLAGS_lidar_topic.empty() ? FLAGS_lidar_topic : in->rig.lidar_topic;
+  if (need_lidar) {
+    if (in->lidar_topic.empty()) {
+      return Status::Error("mode " + FLAGS_mode + " needs the LiDAR: give --lidar-topic (or lidar.topic in --rig)");
+    }
+    LVICALIB_RETURN_IF_ERROR(CheckTopic(topics, FLAGS_bag, in->lidar_topic, {kPointCloud2Type}));
+  }
+  return Status::Ok();
 }
 
 }  // namespace
 
 int RunCalibrate() {
-  if (FLAGS_bag.empty() || FLAGS_cam.empty() || FLAGS_imu.empty() || FLAGS_target.empty() || FLAGS_out.empty()) {
-    return Fail(Status::Error("lvicalib calibrate: --bag, --cam, --imu, --target and --out are required"));
+  const auto wall0 = std::chrono::steady_clock::now();
+  if (FLAGS_bag.empty() || FLAGS_imu.empty() || FLAGS_out.empty()) {
+    return Fail(Status::Error("lvicalib calibrate: --bag, --imu and --out are required (and --cam, --target, "
+                              "--lidar-topic for the modes that use them)"));
   }
-  if (FLAGS_mode != "camera-imu") {
-    return Fail(Status::Error("--mode " + FLAGS_mode +
-                              ": only camera-imu is wired to the front-ends yet (joint and lidar-imu come next)"));
-  }
-  auto imu_cfg = LoadImuConfig(FLAGS_imu);
-  if (!imu_cfg.ok()) return Fail(imu_cfg.status());
-  double gravity = 9.81;
-  if (!FLAGS_rig.empty()) {
-    auto rig = LoadRigConfig(FLAGS_rig);
-    if (!rig.ok()) return Fail(rig.status());
-    gravity = rig->gravity_m_s2;
-  }
-  auto in = OpenCameraInputs();
-  if (!in.ok()) return Fail(in.status());
-  const CameraConfig& cam = in->camera();
-  const CheckerboardTarget& target = in->target;
-
-  // Front-end.
-  CameraFrontendOptions o;
-  o.max_rate_hz = FLAGS_camera_rate;
-  o.cache_dir = DetectionCacheDir();
-  auto fe = CameraFrontend::Create(cam, target, o);
-  if (!fe.ok()) return Fail(fe.status());
-  CameraFrontendSummary summary;
-  auto frames = fe->ProcessRecording(*in->source, in->topic, &summary);
-  if (!frames.ok()) return Fail(frames.status());
-  std::vector<const CameraFrame*> accepted;
-  for (const auto& f : *frames) {
-    if (f.verdict == FrameVerdict::kAccepted) accepted.push_back(&f);
-  }
-  std::printf("camera: %s\n", summary.Describe().c_str());
-  if (accepted.size() < 20) {
-    return Fail(Status::Error(FLAGS_bag + ": only " + std::to_string(accepted.size()) +
-                              " frames with the whole board: the camera cannot be calibrated"));
-  }
-
-  // IMU and initialization.
-  std::vector<ImuSample> imu;
-  {
-    StreamRequest req;
-    req.imu_topic = imu_cfg->rostopic;
-    StreamHandlers h;
-    h.on_imu = [&](const ImuSample& s) { imu.push_back(s); };
-    const Status st = in->source->Read(req, h, nullptr);
-    if (!st.ok()) return Fail(st);
-  }
-  auto still = EstimateStillStart(imu, gravity);
-  if (!still.ok()) return Fail(still.status().WithContext(FLAGS_bag + " '" + imu_cfg->rostopic + "'"));
-  auto gyro = IntegrateGyro(imu, still->b_g);
-  if (!gyro.ok()) return Fail(gyro.status());
-  std::vector<RelativeRotationPair> pairs;
-  for (size_t a = 0, b = 1; b < accepted.size(); ++b) {
-    if (accepted[b]->stamp_ns - accepted[a]->stamp_ns < 300000000) continue;
-    if (gyro->Covers(accepted[a]->stamp_ns) && gyro->Covers(accepted[b]->stamp_ns)) {
-      pairs.push_back({gyro->At(accepted[a]->stamp_ns).q.conjugate() * gyro->At(accepted[b]->stamp_ns).q,
-                       accepted[a]->board.T_C_B.q * accepted[b]->board.T_C_B.q.conjugate()});
-    }
-    a = b;
-  }
-  auto hand_eye = HandEyeRotation(pairs);
-  if (!hand_eye.ok()) return Fail(hand_eye.status().WithContext(FLAGS_bag));
-  LOG(INFO) << "hand-eye R_I_C from " << hand_eye->pairs << " pairs, residual " << hand_eye->rms_deg << " deg";
-
-  // The filter starts at the first accepted frame, W = the board frame B.
-  const CameraFrame& f0 = *accepted.front();
-  const Pose T_I_C0(hand_eye->q_I_X, cam.T_C_I ? cam.T_C_I->Inverse().t : Vec3::Zero());
-  ImuState x0;
-  x0.nav.T_W_I = f0.board.T_C_B.Inverse() * T_I_C0.Inverse();
-  x0.b_g = still->b_g;
-  const bool starts_still = NsToSeconds(f0.stamp_ns - imu.front().t_ns) < still->duration_s;
-  // Gravity in I at the first frame, from the gyro since the still start.
-  const Vec3 g_I0 = gyro->At(f0.stamp_ns).q.conjugate() * (gyro->At(imu.front().t_ns).q * still->g_I);
-  ExtrinsicEkf::MatX P0 = ExtrinsicEkf::MatX::Zero();
-  const double d = 1.0 / kDeg;
-  P0.diagonal().head<29>() << Vec3::Constant(std::pow(2 * d, 2)), Vec3::Constant(0.09),
-      Vec3::Constant(starts_still ? 1e-4 : 1.0), Vec3::Constant(1e-6), Vec3::Constant(0.04),
-      Eigen::Vector2d::Constant(std::pow(2 * d, 2)), Vec3::Constant(std::pow(2 * d, 2)), Vec3::Constant(0.09),
-      Vec3::Constant(1.0), Vec3::Constant(1.0);
-  const ImuNoise noise{imu_cfg->gyroscope_noise_density, imu_cfg->gyroscope_random_walk,
-                       imu_cfg->accelerometer_noise_density, imu_cfg->accelerometer_random_walk};
-  ExtrinsicEkf ekf(x0, x0.nav.T_W_I.q * g_I0, T_I_C0, Pose(), P0, noise, ExtrinsicEkf::Options{});
-
-  // Propagate through the IMU samples, splitting the interval that holds an
-  // image at the image's stamp (measurements interpolated linearly).
-  std::vector<Vec3> X_B(target.NumCorners());
-  for (int i = 0; i < target.NumCorners(); ++i) X_B[i] = target.CornerInBoard(i);
-  size_t next = 1;
-  Progress progress("filtering", static_cast<int64_t>(accepted.size()));
-  for (size_t k = 0; k + 1 < imu.size() && next < accepted.size(); ++k) {
-    if (imu[k + 1].t_ns <= f0.stamp_ns) continue;
-    ImuSample a = imu[k];
-    if (a.t_ns < f0.stamp_ns) {  // start exactly at the first frame
-      const double w = NsToSeconds(f0.stamp_ns - a.t_ns) / NsToSeconds(imu[k + 1].t_ns - a.t_ns);
-      a.omega_I += w * (imu[k + 1].omega_I - a.omega_I);
-      a.accel_I += w * (imu[k + 1].accel_I - a.accel_I);
-      a.t_ns = f0.stamp_ns;
-    }
-    while (next < accepted.size() && accepted[next]->stamp_ns <= imu[k + 1].t_ns) {
-      const CameraFrame& f = *accepted[next];
-      ImuSample m = a;
-      const double w = NsToSeconds(f.stamp_ns - a.t_ns) / std::max(1e-12, NsToSeconds(imu[k + 1].t_ns - a.t_ns));
-      m.omega_I += w * (imu[k + 1].omega_I - a.omega_I);
-      m.accel_I += w * (imu[k + 1].accel_I - a.accel_I);
-      m.t_ns = f.stamp_ns;
-      if (m.t_ns > a.t_ns) ekf.Propagate(a, m);
-      a = m;
-      ekf.UpdateCorners(fe->camera(), X_B, f.corners_px);
-      progress.Update(static_cast<int64_t>(++next));
-    }
-    if (imu[k + 1].t_ns > a.t_ns) ekf.Propagate(a, imu[k + 1]);
-  }
-  progress.Finish();
-
-  const Pose T_I_C = ekf.T_I_C();
-  const Vec6 sigma = ekf.P().block<6, 6>(ExtrinsicEkf::kC, ExtrinsicEkf::kC).diagonal().cwiseSqrt();
-  std::system(("mkdir -p '" + FLAGS_out + "'").c_str());
-  {
-    std::ofstream y(FLAGS_out + "/results.yaml");
-    const Eigen::Matrix4d M = T_I_C.Matrix();
-    const Vec3 rpy = RpyFromRotation(T_I_C.R()) * kDeg;
-    y.precision(12);
-    y << "# lvicalib calibrate, mode " << FLAGS_mode << ". T_A_B: pose of B in A, p_A = T_A_B p_B.\n"
-      << "# rpy_xyz: [roll, pitch, yaw] degrees (R = Rz Ry Rx), then [x, y, z] metres; sigma: 1-sigma.\n"
-      << "filtered:\n  T_I_C:\n";
-    for (int r = 0; r < 4; ++r) {
-      y << "    - [" << M(r, 0) << ", " << M(r, 1) << ", " << M(r, 2) << ", " << M(r, 3) << "]\n";
-    }
-    y << "  rpy_xyz_I_C: [" << rpy.x() << ", " << rpy.y() << ", " << rpy.z() << ", " << T_I_C.t.x() << ", "
-      << T_I_C.t.y() << ", " << T_I_C.t.z() << "]\n  sigma_I_C: [" << sigma(0) * kDeg << ", " << sigma(1) * kDeg
-      << ", " << sigma(2) * kDeg << ", " << sigma(3) << ", " << sigma(4) << ", " << sigma(5) << "]\n"
-      << "  gyro_bias: [" << ekf.imu().b_g.x() << ", " << ekf.imu().b_g.y() << ", " << ekf.imu().b_g.z() << "]\n"
-      << "  accel_bias: [" << ekf.imu().b_a.x() << ", " << ekf.imu().b_a.y() << ", " << ekf.imu().b_a.z() << "]\n";
-    if (!y) return Fail(Status::Error(FLAGS_out + "/results.yaml: cannot write"));
-  }
-  std::printf("\n%-26s %9s %9s %9s %9s %9s %9s\n", "T_I_C", "roll deg", "pitch deg", "yaw deg", "x mm", "y mm", "z mm");
-  std::printf("%s\n", Row("filtered (camera-imu)", T_I_C, &sigma).c_str());
+  auto mode = ParseCalibrationMode(FLAGS_mode);
+  if (!mode.ok()) return Fail(mode.status());
+  const bool compare = FLAGS_compare_individual;
+  const bool need_camera = UsesCamera(*mode) || compare;
+  const bool need_lidar = UsesLidar(*mode) || compare;
+  Inputs in;
+  if (Status st = Open(need_camera, need_lidar, &in); !st.ok()) return Fail(st);
+  std::optional<GroundTruth> truth;
   if (!FLAGS_ground_truth.empty()) {
     auto gt = LoadGroundTruth(FLAGS_ground_truth);
     if (!gt.ok()) return Fail(gt.status());
-    std::printf("%s\n", Row("truth", gt->T_I_C, nullptr).c_str());
-    const PoseError e = ErrorOf(T_I_C, gt->T_I_C);
-    std::printf("error: %.4f deg, %.2f mm (%d updates, %d gated)\n", e.rotation_deg, 1e3 * e.translation_m,
-                ekf.updates(), ekf.rejected());
+    truth = *gt;
   }
-  std::printf("Wrote %s/results.yaml\n", FLAGS_out.c_str());
+
+  // IMU, still start, gyro-only orientation.
+  std::vector<ImuSample> imu;
+  {
+    StreamRequest req;
+    req.imu_topic = in.imu_cfg.rostopic;
+    StreamHandlers h;
+    h.on_imu = [&](const ImuSample& s) { imu.push_back(s); };
+    StreamReport report;
+    if (Status st = in.source->Read(req, h, &report); !st.ok()) return Fail(st);
+    if (imu.size() < 100) {
+      return Fail(Status::Error(FLAGS_bag + " '" + in.imu_cfg.rostopic + "': only " + std::to_string(imu.size()) +
+                                " IMU samples"));
+    }
+  }
+  const std::string imu_where = FLAGS_bag + " '" + in.imu_cfg.rostopic + "'";
+  auto still = EstimateStillStart(imu, in.rig.gravity_m_s2);
+  if (!still.ok()) return Fail(still.status().WithContext(imu_where));
+  auto gyro = IntegrateGyro(imu, still->b_g);
+  if (!gyro.ok()) return Fail(gyro.status().WithContext(imu_where));
+
+  CalibrationData data;
+  data.imu = &imu;
+  data.still = *still;
+  data.noise = ImuNoise{in.imu_cfg.gyroscope_noise_density, in.imu_cfg.gyroscope_random_walk,
+                        in.imu_cfg.accelerometer_noise_density, in.imu_cfg.accelerometer_random_walk};
+  // Translations from the rig's priors, else zero with 0.3 m; rotations by hand-eye.
+  const Vec6 wide = (Vec6() << Vec3::Constant(2 * kDegToRad), Vec3::Constant(0.3)).finished();
+  data.sigma_I_C0 = data.sigma_I_L0 = wide;
+
+  // Camera front-end and R_I_C.
+  std::optional<CameraFrontend> fe;
+  std::vector<CameraFrame> frames;
+  if (need_camera) {
+    const CameraConfig& cam = in.camera->camera();
+    CameraFrontendOptions o;
+    o.max_rate_hz = FLAGS_camera_rate;
+    o.cache_dir = DetectionCacheDir();
+    auto f = CameraFrontend::Create(cam, in.camera->target, o);
+    if (!f.ok()) return Fail(f.status());
+    fe.emplace(std::move(f).value());
+    CameraFrontendSummary summary;
+    auto fr = fe->ProcessRecording(*in.source, in.camera->topic, &summary);
+    if (!fr.ok()) return Fail(fr.status());
+    frames = std::move(fr).value();
+    for (const auto& f : frames) {
+      if (f.verdict == FrameVerdict::kAccepted) data.frames.push_back(&f);
+    }
+    std::printf("camera '%s': %s\n", in.camera->topic.c_str(), summary.Describe().c_str());
+    if (data.frames.size() < 20) {
+      return Fail(Status::Error(FLAGS_bag + " '" + in.camera->topic + "': only " +
+                                std::to_string(data.frames.size()) + " of " + std::to_string(frames.size()) +
+                                " frames show the whole board: the camera cannot be calibrated" +
+                                (UsesLidar(*mode) ? " (--mode lidar-imu calibrates the LiDAR alone)" : "")));
+    }
+    auto he = CameraRotationByHandEye(data.frames, *gyro);
+    if (!he.ok()) return Fail(he.status().WithContext(FLAGS_bag));
+    std::printf("hand-eye R_I_C: %d pairs, residual %.3f deg\n", he->pairs, he->rms_deg);
+    data.T_I_C0 = Pose(he->q_I_X, Vec3::Zero());
+    if (cam.T_C_I) data.T_I_C0.t = cam.T_C_I->Inverse().t;
+    if (in.rig.prior_T_I_C) {
+      data.T_I_C0.t = in.rig.prior_T_I_C->T_I_X.t;
+      data.sigma_I_C0.tail<3>() = in.rig.prior_T_I_C->sigma.tail<3>();
+    }
+    data.camera = &fe->camera();
+    data.corners_B.resize(in.camera->target.NumCorners());
+    for (int i = 0; i < in.camera->target.NumCorners(); ++i) data.corners_B[i] = in.camera->target.CornerInBoard(i);
+    if (in.rig.board_extent_m) {
+      const auto& e = *in.rig.board_extent_m;
+      data.board_extent = BoardExtent{e[0], e[1], e[2], e[3]};
+    } else if (*mode == CalibrationMode::kJoint) {
+      LOG(WARNING) << "no board_extent_m in the rig YAML: the camera-LiDAR plane family is off";
+    }
+  }
+
+  // LiDAR: R_I_L by hand-eye over the first seconds of motion.
+  if (need_lidar) {
+    data.source = in.source;
+    data.lidar_topic = in.lidar_topic;
+    data.lidar_time = in.rig.lidar_time;
+    data.scan_filter.min_range_m = in.rig.lidar_min_range_m;
+    data.scan_filter.max_range_m = in.rig.lidar_max_range_m;
+    LidarOdometryOptions lo;
+    lo.filter = data.scan_filter;
+    lo.end_ns = imu.front().t_ns + SecondsToNs(still->duration_s + FLAGS_init_window);
+    auto he = InitializeLidarRotation(*in.source, in.lidar_topic, in.rig.lidar_time, *gyro, lo);
+    if (!he.ok()) return Fail(he.status());
+    std::printf("hand-eye R_I_L: %d pairs, residual %.3f deg\n", he->pairs, he->rms_deg);
+    data.T_I_L0 = Pose(he->q_I_X, Vec3::Zero());
+    if (in.rig.prior_T_I_L) {
+      data.T_I_L0.t = in.rig.prior_T_I_L->T_I_X.t;
+      data.sigma_I_L0.tail<3>() = in.rig.prior_T_I_L->sigma.tail<3>();
+    }
+  }
+
+  // The filter(s).
+  FilterRunOptions fo;
+  auto run = [&](CalibrationMode m) -> StatusOr<FilterSolution> {
+    auto s = RunExtrinsicFilter(data, m, fo);
+    if (!s.ok()) return s.status().WithContext(FLAGS_bag);
+    std::printf("filter (%s): %d corner, %d scan, %d plane updates, %d gated; %lld of %lld sweeps matched, "
+                "%lld board planes; %.1f s\n",
+                CalibrationModeName(m).c_str(), s->corner_updates, s->scan_updates, s->plane_updates, s->rejected,
+                static_cast<long long>(s->scans_matched), static_cast<long long>(s->scans),
+                static_cast<long long>(s->planes_found), s->wall_s);
+    for (const auto& w : s->warnings) LOG(WARNING) << CalibrationModeName(m) << ": " << w;
+    return s;
+  };
+  auto main = run(*mode);
+  if (!main.ok()) return Fail(main.status());
+  CalibrationReport report;
+  report.mode = CalibrationModeName(*mode);
+  report.truth = truth;
+  if (compare) {
+    for (CalibrationMode m : {CalibrationMode::kCameraImu, CalibrationMode::kLidarImu}) {
+      std::optional<FilterSolution>& slot = m == CalibrationMode::kCameraImu ? report.camera_imu : report.lidar_imu;
+      if (m == *mode) {
+        slot = *main;
+        continue;
+      }
+      auto s = run(m);
+      if (!s.ok()) return Fail(s.status());
+      slot = std::move(s).value();
+    }
+  }
+  report.filtered = FromFilter(*mode == CalibrationMode::kJoint ? "joint filtered" : report.mode + " filtered", *main);
+
+  std::system(("mkdir -p '" + FLAGS_out + "'").c_str());
+  if (Status st = WriteResultsYaml(FLAGS_out + "/results.yaml", report); !st.ok()) return Fail(st);
+  if (Status st = WriteFilterHistoryCsv(FLAGS_out + "/filter_history.csv", *main); !st.ok()) return Fail(st);
+  std::printf("%s", FormatCalibrationTable(report).c_str());
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  std::printf("\nWrote %s/results.yaml and filter_history.csv (%.1f s)\n", FLAGS_out.c_str(), wall);
   return 0;
 }
 

@@ -41,10 +41,12 @@ const std::vector<Command>& Commands() {
         "max_reproj_px", "method", "cache_dir", "overlays"},
        &RunDetect},
       {"calibrate",
-       "Calibrate the extrinsics (filtered solution; this version: camera-IMU mode).",
-       "--bag FILE|DIR --cam camchain.yaml --imu imu.yaml --target target.yaml --out DIR [--rig rig.yaml] "
-       "[--mode camera-imu] [--ground-truth gt.yaml] [--camera-rate HZ]",
-       {"bag", "cam", "imu", "target", "rig", "out", "mode", "ground_truth", "camera_rate", "cache_dir"},
+       "Calibrate T_I_L and T_I_C: front-ends, initialization without a guess, the EKF (filtered solution).",
+       "--bag FILE|DIR --imu imu.yaml --out DIR [--cam camchain.yaml --target target.yaml] [--lidar-topic TOPIC] "
+       "[--rig rig.yaml] [--mode joint|camera-imu|lidar-imu] [--compare-individual] [--ground-truth gt.yaml] "
+       "[--camera-rate HZ]",
+       {"bag", "cam", "imu", "target", "rig", "lidar_topic", "out", "mode", "compare_individual", "ground_truth",
+        "camera_rate", "init_window", "cache_dir"},
        &RunCalibrate},
   };
   return kCommands;

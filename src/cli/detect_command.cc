@@ -1,15 +1,14 @@
 // lvicalib detect: runs the front-ends alone, so users can see whether their
 // data is usable before calibrating.
 #include <algorithm>
-#include <chrono>
 #include <cstdio>
 #include <cstdlib>
-#include <deque>
 #include <map>
 #include <set>
 
 #include <gflags/gflags.h>
 
+#include "lvicalib/calib/lidar_odometry.h"
 #include "lvicalib/config/camchain.h"
 #include "lvicalib/config/imu_config.h"
 #include "lvicalib/config/rig_config.h"
@@ -112,20 +111,9 @@ Status RunLidar(SensorSource& source, const std::vector<CameraFrame>& frames) {
   } else {
     LOG(WARNING) << "LiDAR sweeps are not deskewed (that needs --imu and a priors.T_I_L in --rig)";
   }
-  int64_t total = 0;
-  for (const auto& t : source.Topics()) {
-    if (t.name == FLAGS_lidar_topic) total = t.message_count;
-  }
-  ScanFilterOptions filter;
-  filter.min_range_m = rig.lidar_min_range_m;
-  filter.max_range_m = rig.lidar_max_range_m;
-  ScanToMapMatcher matcher{ScanMatcherOptions{}};
-  const std::string path = FLAGS_out + "/lidar_odometry.csv";
-  FILE* out = std::fopen(path.c_str(), "w");
-  if (!out) return Status::Error(path + ": cannot write");
-  std::fprintf(out, "# T_L1_Lk: pose of scan k in the first scan's LiDAR frame; fitness: mean squared "
-                    "point-to-plane residual (m^2)\nstamp_ns,tx,ty,tz,qx,qy,qz,qw,fitness\n");
-  std::map<std::string, int64_t> refused;
+  LidarOdometryOptions lo;
+  lo.filter.min_range_m = rig.lidar_min_range_m;
+  lo.filter.max_range_m = rig.lidar_max_range_m;
   // Board planes, when the board can be predicted: both extrinsic priors and
   // the board's outline are in the rig YAML.
   const bool planes = rig.prior_T_I_L && rig.prior_T_I_C && rig.board_extent_m;
@@ -146,107 +134,50 @@ Status RunLidar(SensorSource& source, const std::vector<CameraFrame>& frames) {
     LOG(INFO) << "no board planes: they need priors.T_I_L, priors.T_I_C and board_extent_m in the rig YAML";
   }
   int64_t plane_found = 0, plane_missed = 0, no_image = 0;
-  int64_t scans = 0, matched = 0, deskew_failed = 0;
-  std::vector<double> match_ms;  // filter + match of one sweep
-  std::optional<Pose> first_R;  // gyro pose at the first scan
-  Progress progress("matching scans", total);
-  StreamRequest req;
-  req.lidar_topic = FLAGS_lidar_topic;
-  req.lidar_time = rig.lidar_time;
-  std::optional<Pose> last;
-  std::deque<std::pair<int64_t, Vec3>> history;  // IMU origin in L1 at recent matches
-  StreamHandlers h;
-  h.on_scan = [&](LidarScan&& scan) {
-    ++scans;
-    progress.Update(scans);
-    std::optional<Pose> predicted;
-    if (gyro) {
-      // Translation over the sweep: the velocity of the IMU's origin
-      // (T_L1_Lk * T_L_I) in L1 over the last matches (a 0.4 s baseline keeps
-      // the match noise out of it), taken into the gyro's frame W through
-      // R_W_L1; the rotation's lever arm is in the gyro part.
-      Vec3 v_W = Vec3::Zero();
-      if (history.size() >= 2 && first_R && history.back().first > history.front().first) {
-        const Vec3 v_L1 = (history.back().second - history.front().second) /
-                          NsToSeconds(history.back().first - history.front().first);
-        v_W = (first_R->q * T_I_L.q) * v_L1;
-      }
-      if (!DeskewScan(*gyro, T_I_L, &scan, 0, v_W).ok()) {
-        ++deskew_failed;
-        return;
-      }
-      if (gyro->Covers(scan.stamp_ns)) {
-        const Pose R_k = gyro->At(scan.stamp_ns);
-        if (!first_R) first_R = R_k;
-        Pose rel = T_I_L.Inverse() * first_R->Inverse() * R_k * T_I_L;
-        if (last) rel.t = last->t;  // rotation from the gyro, position held
-        if (matched > 0) predicted = rel;
-      }
-    }
-    if (plane_out != nullptr) {
-      // The nearest accepted image within 50 ms.
-      auto it = std::lower_bound(accepted.begin(), accepted.end(), scan.stamp_ns,
-                                 [](const CameraFrame* f, int64_t t) { return f->stamp_ns < t; });
-      const CameraFrame* best = nullptr;
-      for (auto c : {it, it == accepted.begin() ? it : it - 1}) {
-        if (c == accepted.end()) continue;
-        if (!best || std::llabs((*c)->stamp_ns - scan.stamp_ns) < std::llabs(best->stamp_ns - scan.stamp_ns)) best = *c;
-      }
-      if (best == nullptr || std::llabs(best->stamp_ns - scan.stamp_ns) > 50000000) {
-        ++no_image;
-      } else {
-        Pose rel;  // rotation of I between the scan and the image, from the gyro
-        if (gyro && gyro->Covers(scan.stamp_ns) && gyro->Covers(best->stamp_ns)) {
-          rel = gyro->At(scan.stamp_ns).Inverse() * gyro->At(best->stamp_ns);
-        }
-        const Pose T_Lk_Cj = rig.prior_T_I_L->T_I_X.Inverse() * rel * rig.prior_T_I_C->T_I_X;
-        std::vector<Vec3> pts;
-        pts.reserve(scan.points.size());
-        for (const auto& p : scan.points) pts.push_back(p.p_L.cast<double>());
-        auto plane = ExtractBoardPlane(pts, PredictBoard(T_Lk_Cj, best->board.T_C_B, extent), BoardPlaneOptions{});
-        if (plane.ok()) {
-          ++plane_found;
-          std::fprintf(plane_out, "%lld,%lld,%.9f,%.9f,%.9f,%.6f,%zu,%.5f\n", static_cast<long long>(scan.stamp_ns),
-                       static_cast<long long>(best->stamp_ns), plane->n_L.x(), plane->n_L.y(), plane->n_L.z(),
-                       plane->d_L, plane->inliers.size(), plane->rms_m);
-        } else {
-          ++plane_missed;
-          LOG_FIRST_N(INFO, 3) << "scan " << scan.stamp_ns << ": no board plane: " << plane.status().message();
-        }
-      }
-    }
-    const auto t0 = std::chrono::steady_clock::now();
-    const ScanMatch m = matcher.Add(scan.stamp_ns, FilterScan(scan, filter), predicted);
-    match_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
-    if (!m.accepted) {
-      ++refused[m.reason.substr(0, m.reason.find_first_of("0123456789"))];
+  auto on_deskewed = [&](const LidarScan& scan) {
+    if (plane_out == nullptr) return;
+    // The nearest accepted image within 50 ms.
+    const CameraFrame* best = NearestFrame(accepted, scan.stamp_ns, 50000000);
+    if (best == nullptr) {
+      ++no_image;
       return;
     }
-    ++matched;
-    last = m.T_L1_Lk;
-    history.emplace_back(m.stamp_ns, (m.T_L1_Lk * T_I_L.Inverse()).t);
-    while (history.size() > 5) history.pop_front();
+    Pose rel;  // rotation of I between the scan and the image, from the gyro
+    if (gyro && gyro->Covers(scan.stamp_ns) && gyro->Covers(best->stamp_ns)) {
+      rel = gyro->At(scan.stamp_ns).Inverse() * gyro->At(best->stamp_ns);
+    }
+    const Pose T_Lk_Cj = rig.prior_T_I_L->T_I_X.Inverse() * rel * rig.prior_T_I_C->T_I_X;
+    std::vector<Vec3> pts;
+    pts.reserve(scan.points.size());
+    for (const auto& p : scan.points) pts.push_back(p.p_L.cast<double>());
+    auto plane = ExtractBoardPlane(pts, PredictBoard(T_Lk_Cj, best->board.T_C_B, extent), BoardPlaneOptions{});
+    if (plane.ok()) {
+      ++plane_found;
+      std::fprintf(plane_out, "%lld,%lld,%.9f,%.9f,%.9f,%.6f,%zu,%.5f\n", static_cast<long long>(scan.stamp_ns),
+                   static_cast<long long>(best->stamp_ns), plane->n_L.x(), plane->n_L.y(), plane->n_L.z(),
+                   plane->d_L, plane->inliers.size(), plane->rms_m);
+    } else {
+      ++plane_missed;
+      LOG_FIRST_N(INFO, 3) << "scan " << scan.stamp_ns << ": no board plane: " << plane.status().message();
+    }
+  };
+  auto odo = RunLidarOdometry(source, FLAGS_lidar_topic, rig.lidar_time, gyro ? &*gyro : nullptr,
+                              gyro ? &T_I_L : nullptr, lo, on_deskewed);
+  if (plane_out) std::fclose(plane_out);
+  if (!odo.ok()) return odo.status();
+  const std::string path = FLAGS_out + "/lidar_odometry.csv";
+  FILE* out = std::fopen(path.c_str(), "w");
+  if (!out) return Status::Error(path + ": cannot write");
+  std::fprintf(out, "# T_L1_Lk: pose of scan k in the first scan's LiDAR frame; fitness: mean squared "
+                    "point-to-plane residual (m^2)\nstamp_ns,tx,ty,tz,qx,qy,qz,qw,fitness\n");
+  for (const ScanMatch& m : odo->matches) {
     const Pose& T = m.T_L1_Lk;
     std::fprintf(out, "%lld,%.9f,%.9f,%.9f,%.12f,%.12f,%.12f,%.12f,%.3g\n", static_cast<long long>(m.stamp_ns),
                  T.t.x(), T.t.y(), T.t.z(), T.q.x(), T.q.y(), T.q.z(), T.q.w(), m.fitness_m2);
-  };
-  StreamReport report;
-  const Status st = source.Read(req, h, &report);
-  progress.Finish();
-  std::fclose(out);
-  if (plane_out) std::fclose(plane_out);
-  LVICALIB_RETURN_IF_ERROR(st);
-  std::printf("LiDAR '%s': %lld scans, %lld matched", FLAGS_lidar_topic.c_str(), static_cast<long long>(scans),
-              static_cast<long long>(matched));
-  for (const auto& [why, n] : refused) std::printf(", refused (%s...) %lld", why.c_str(), static_cast<long long>(n));
-  if (deskew_failed) std::printf(", outside the IMU stream %lld", static_cast<long long>(deskew_failed));
-  double median_ms = 0;
-  if (!match_ms.empty()) {
-    std::nth_element(match_ms.begin(), match_ms.begin() + match_ms.size() / 2, match_ms.end());
-    median_ms = match_ms[match_ms.size() / 2];
   }
-  std::printf("; median %.1f ms to filter and match a sweep; per-point time %s\n", median_ms,
-              report.lidar_time_used.Describe().c_str());
+  std::fclose(out);
+  std::printf("LiDAR '%s': %s; per-point time %s\n", FLAGS_lidar_topic.c_str(), odo->Describe().c_str(),
+              odo->time_used.Describe().c_str());
   if (planes) {
     std::printf("board planes: %lld found, %lld scans without a plane, %lld without an image within 50 ms\n",
                 static_cast<long long>(plane_found), static_cast<long long>(plane_missed),

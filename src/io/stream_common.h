@@ -13,11 +13,12 @@ namespace lvicalib::internal {
 /// StreamReport; the first offences are logged.
 class TopicGate {
  public:
-  explicit TopicGate(StreamReport* report) : report_(report) {}
+  explicit TopicGate(StreamReport* report, int64_t end_ns = INT64_MAX) : report_(report), end_ns_(end_ns) {}
 
   /// Registers a topic to read (creates its stats entry); returns its index.
   size_t Add(const std::string& topic, const std::string& type, int64_t messages);
-  /// True if a message of topic `index` stamped `t_ns` may be delivered.
+  /// True if a message of topic `index` stamped `t_ns` may be delivered
+  /// (after the previous one of its topic, not after the request's end).
   bool Admit(size_t index, int64_t t_ns);
   /// Records a decode failure of one message of topic `index`.
   void Fail(size_t index, const std::string& message);
@@ -25,6 +26,7 @@ class TopicGate {
 
  private:
   StreamReport* report_;
+  int64_t end_ns_;
   std::unordered_map<size_t, int64_t> last_stamp_ns_;
 };
 

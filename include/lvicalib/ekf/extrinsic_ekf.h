@@ -64,6 +64,9 @@ class ExtrinsicEkf {
   const Pose& T_I_C() const { return T_I_C_; }
   Vec3 g_W() const { return g_norm_ * u_; }
   const MatX& P() const { return P_; }
+  /// The first scan's IMU pose T_W_I1 (the reference of L1), once cloned.
+  bool has_first_scan() const { return cloned_; }
+  const Pose& T_W_I1() const { return T_W_I1_; }
   int updates() const { return updates_; }
   int rejected() const { return rejected_; }
   int scan_updates() const { return scan_updates_; }

@@ -38,6 +38,10 @@ struct CameraFrame {
   std::string error;                        ///< decode error, if any
 };
 
+/// The frame of `frames` (sorted by stamp) nearest to t_ns and at most
+/// max_dt_ns away from it, or nullptr.
+const CameraFrame* NearestFrame(const std::vector<const CameraFrame*>& frames, int64_t t_ns, int64_t max_dt_ns);
+
 struct CameraFrontendOptions {
   BoardDetectorOptions detector;
   int every_nth = 1;           ///< keep every Nth frame

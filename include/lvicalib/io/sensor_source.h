@@ -43,6 +43,9 @@ struct StreamRequest {
   /// When false, ImageMessage::data is left empty (summaries that only need
   /// sizes and encodings read much faster).
   bool image_payloads = true;
+  /// Stop after this header stamp (ns): messages stamped later are not
+  /// delivered, and a bag stops reading one second of record time past it.
+  int64_t end_ns = INT64_MAX;
 };
 
 struct StreamHandlers {

@@ -120,6 +120,18 @@ bool ReadCache(const std::string& path, std::vector<CameraFrame>* frames) {
 
 }  // namespace
 
+const CameraFrame* NearestFrame(const std::vector<const CameraFrame*>& frames, int64_t t_ns, int64_t max_dt_ns) {
+  auto it = std::lower_bound(frames.begin(), frames.end(), t_ns,
+                             [](const CameraFrame* f, int64_t t) { return f->stamp_ns < t; });
+  const CameraFrame* best = nullptr;
+  if (it != frames.end()) best = *it;
+  if (it != frames.begin() && (best == nullptr || t_ns - (*(it - 1))->stamp_ns < best->stamp_ns - t_ns)) {
+    best = *(it - 1);
+  }
+  if (best == nullptr || std::llabs(best->stamp_ns - t_ns) > max_dt_ns) return nullptr;
+  return best;
+}
+
 std::string FrameVerdictName(FrameVerdict v) {
   switch (v) {
     case FrameVerdict::kAccepted:

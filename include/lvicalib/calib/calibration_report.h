@@ -1,0 +1,44 @@
+// What `lvicalib calibrate` writes: results.yaml, the filter's history CSV
+// and the terminal table (rows: individual camera-IMU, individual
+// LiDAR-IMU, joint filtered; with a ground truth, the truth and error rows).
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "lvicalib/calib/extrinsic_filter_run.h"
+#include "lvicalib/config/ground_truth.h"
+
+namespace lvicalib {
+
+/// A solution as reported: which extrinsics it holds and their covariance.
+struct ReportedSolution {
+  std::string label;  ///< table row, e.g. "joint filtered"
+  bool has_I_C = false, has_I_L = false;
+  Pose T_I_C, T_I_L;
+  Mat12 covariance = Mat12::Zero();  ///< [dT_I_C; dT_I_L]
+  const FilterSolution* filter = nullptr;  ///< biases, gravity, counts (if from a filter)
+};
+
+ReportedSolution FromFilter(const std::string& label, const FilterSolution& s);
+/// The individual solutions side by side: T_I_C of the camera-IMU run, T_I_L
+/// of the LiDAR-IMU run, independent (block-diagonal covariance).
+ReportedSolution CombineIndividual(const FilterSolution& camera_imu, const FilterSolution& lidar_imu);
+
+struct CalibrationReport {
+  std::string mode;
+  ReportedSolution filtered;
+  std::optional<FilterSolution> camera_imu, lidar_imu;  ///< --compare-individual
+  std::optional<GroundTruth> truth;
+};
+
+/// results.yaml (the keys of issue 5: filtered, individual).
+Status WriteResultsYaml(const std::string& path, const CalibrationReport& report);
+/// t_s, then per DoF of T_I_C and T_I_L the value and its 3-sigma bound
+/// (degrees for roll/pitch/yaw, metres for x/y/z).
+Status WriteFilterHistoryCsv(const std::string& path, const FilterSolution& s);
+/// The terminal table.
+std::string FormatCalibrationTable(const CalibrationReport& report);
+
+}  // namespace lvicalib

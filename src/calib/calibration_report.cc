@@ -1,0 +1,233 @@
+#include "lvicalib/calib/calibration_report.h"
+
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+namespace lvicalib {
+namespace {
+
+constexpr double kDeg = 180.0 / M_PI;
+
+Vec6 RpyXyz(const Pose& T) {
+  Vec6 v;
+  v << RpyFromRotation(T.R()) * kDeg, T.t;
+  return v;
+}
+Vec6 SigmaUnits(const Mat6& P) {
+  Vec6 s = P.diagonal().cwiseMax(0.0).cwiseSqrt();
+  s.head<3>() *= kDeg;
+  return s;
+}
+
+struct Extrinsic {
+  const char* name;  // "I_C"
+  Pose T;
+  Mat6 P;
+};
+
+std::vector<Extrinsic> ExtrinsicsOf(const ReportedSolution& s) {
+  std::vector<Extrinsic> out;
+  if (s.has_I_L) out.push_back({"I_L", s.T_I_L, s.covariance.block<6, 6>(6, 6)});
+  if (s.has_I_C) out.push_back({"I_C", s.T_I_C, s.covariance.block<6, 6>(0, 0)});
+  if (s.has_I_L && s.has_I_C) {
+    const ChainedExtrinsic c = ChainCameraLidar(s.T_I_C, s.T_I_L, s.covariance);
+    out.push_back({"C_L", c.T_C_L, c.covariance});
+  }
+  return out;
+}
+
+void Vector(std::ostream& y, const std::string& indent, const std::string& key, const Vec6& v) {
+  y << indent << key << ": [" << v(0) << ", " << v(1) << ", " << v(2) << ", " << v(3) << ", " << v(4) << ", " << v(5)
+    << "]\n";
+}
+void Vector3(std::ostream& y, const std::string& indent, const std::string& key, const Vec3& v) {
+  y << indent << key << ": [" << v(0) << ", " << v(1) << ", " << v(2) << "]\n";
+}
+
+void WriteSolution(std::ostream& y, const std::string& indent, const ReportedSolution& s,
+                   const std::optional<GroundTruth>& truth) {
+  for (const Extrinsic& e : ExtrinsicsOf(s)) {
+    const Eigen::Matrix4d M = e.T.Matrix();
+    y << indent << "T_" << e.name << ":\n";
+    for (int r = 0; r < 4; ++r) {
+      y << indent << "  - [" << M(r, 0) << ", " << M(r, 1) << ", " << M(r, 2) << ", " << M(r, 3) << "]\n";
+    }
+  }
+  for (const Extrinsic& e : ExtrinsicsOf(s)) {
+    Vector(y, indent, std::string("rpy_xyz_") + e.name, RpyXyz(e.T));
+    Vector(y, indent, std::string("sigma_") + e.name, SigmaUnits(e.P));
+  }
+  if (s.has_I_C && s.has_I_L) {
+    y << indent << "# [dT_I_C; dT_I_L] tangent covariance (rad, m), 12x12 row by row\n";
+    y << indent << "covariance_I_C_I_L:\n";
+    for (int r = 0; r < 12; ++r) {
+      y << indent << "  - [";
+      for (int c = 0; c < 12; ++c) y << s.covariance(r, c) << (c < 11 ? ", " : "]\n");
+    }
+  }
+  if (s.filter) {
+    Vector3(y, indent, "gravity_W", s.filter->g_W);
+    Vector3(y, indent, "gyro_bias", s.filter->b_g);
+    Vector3(y, indent, "accel_bias", s.filter->b_a);
+    y << indent << "updates: {corners: " << s.filter->corner_updates << ", scans: " << s.filter->scan_updates
+      << ", planes: " << s.filter->plane_updates << ", gated: " << s.filter->rejected << "}\n";
+  }
+  if (truth) {
+    y << indent << "error_vs_truth:  # [rotation deg, translation m]\n";
+    for (const Extrinsic& e : ExtrinsicsOf(s)) {
+      const Pose& t = std::string(e.name) == "I_L" ? truth->T_I_L
+                      : std::string(e.name) == "I_C" ? truth->T_I_C
+                                                     : truth->T_C_L;
+      const PoseError err = ErrorOf(e.T, t);
+      y << indent << "  " << e.name << ": [" << err.rotation_deg << ", " << err.translation_m << "]\n";
+    }
+  }
+}
+
+std::string Row(const std::string& name, const Vec6& v, bool units_mm = true) {
+  char buf[200];
+  std::snprintf(buf, sizeof(buf), "  %-24s %9.4f %9.4f %9.4f %9.2f %9.2f %9.2f", name.c_str(), v(0), v(1), v(2),
+                (units_mm ? 1e3 : 1.0) * v(3), (units_mm ? 1e3 : 1.0) * v(4), (units_mm ? 1e3 : 1.0) * v(5));
+  return buf;
+}
+
+}  // namespace
+
+ReportedSolution FromFilter(const std::string& label, const FilterSolution& s) {
+  ReportedSolution r;
+  r.label = label;
+  r.has_I_C = UsesCamera(s.mode);
+  r.has_I_L = UsesLidar(s.mode);
+  r.T_I_C = s.T_I_C;
+  r.T_I_L = s.T_I_L;
+  r.covariance = s.covariance;
+  r.filter = &s;
+  return r;
+}
+
+ReportedSolution CombineIndividual(const FilterSolution& camera_imu, const FilterSolution& lidar_imu) {
+  ReportedSolution r;
+  r.label = "individual";
+  r.has_I_C = r.has_I_L = true;
+  r.T_I_C = camera_imu.T_I_C;
+  r.T_I_L = lidar_imu.T_I_L;
+  r.covariance.block<6, 6>(0, 0) = camera_imu.covariance.block<6, 6>(0, 0);
+  r.covariance.block<6, 6>(6, 6) = lidar_imu.covariance.block<6, 6>(6, 6);
+  return r;
+}
+
+Status WriteResultsYaml(const std::string& path, const CalibrationReport& report) {
+  std::ostringstream y;
+  y.precision(12);
+  y << "# lvicalib calibrate, mode " << report.mode << ". T_A_B: pose of B in A, p_A = T_A_B p_B.\n"
+    << "# rpy_xyz: [roll, pitch, yaw] degrees (R = Rz Ry Rx), then [x, y, z] metres; sigma: 1-sigma in the\n"
+    << "# same units, of the right perturbation (rotation) and the translation.\n"
+    << "filtered:\n  mode: " << report.mode << "\n";
+  WriteSolution(y, "  ", report.filtered, report.truth);
+  if (report.camera_imu || report.lidar_imu) {
+    y << "individual:\n";
+    if (report.camera_imu) {
+      y << "  camera_imu:\n";
+      WriteSolution(y, "    ", FromFilter("", *report.camera_imu), report.truth);
+    }
+    if (report.lidar_imu) {
+      y << "  lidar_imu:\n";
+      WriteSolution(y, "    ", FromFilter("", *report.lidar_imu), report.truth);
+    }
+    if (report.camera_imu && report.lidar_imu) {
+      // The daisy chain of the two individual results, T_I_C^-1 T_I_L.
+      const ChainedExtrinsic c = ChainCameraLidar(report.camera_imu->T_I_C, report.lidar_imu->T_I_L,
+                                                  CombineIndividual(*report.camera_imu, *report.lidar_imu).covariance);
+      y << "  chained:\n    T_C_L:\n";
+      const Eigen::Matrix4d M = c.T_C_L.Matrix();
+      for (int r = 0; r < 4; ++r) {
+        y << "      - [" << M(r, 0) << ", " << M(r, 1) << ", " << M(r, 2) << ", " << M(r, 3) << "]\n";
+      }
+      Vector(y, "    ", "rpy_xyz_C_L", RpyXyz(c.T_C_L));
+      Vector(y, "    ", "sigma_C_L", SigmaUnits(c.covariance));
+      if (report.truth) {
+        const PoseError e = ErrorOf(c.T_C_L, report.truth->T_C_L);
+        y << "    error_vs_truth:\n      C_L: [" << e.rotation_deg << ", " << e.translation_m << "]\n";
+      }
+    }
+  }
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream f(tmp);
+    f << y.str();
+    if (!f) return Status::Error(path + ": cannot write");
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) return Status::Error(path + ": cannot write");
+  return Status::Ok();
+}
+
+Status WriteFilterHistoryCsv(const std::string& path, const FilterSolution& s) {
+  FILE* f = std::fopen(path.c_str(), "w");
+  if (!f) return Status::Error(path + ": cannot write");
+  std::fprintf(f, "# EKF history, mode %s: each extrinsic DoF and its 3-sigma bound (deg, m)\nt_s",
+               CalibrationModeName(s.mode).c_str());
+  static const char* kDof[6] = {"roll_deg", "pitch_deg", "yaw_deg", "x_m", "y_m", "z_m"};
+  for (const char* e : {"I_C", "I_L"}) {
+    for (const char* d : kDof) std::fprintf(f, ",%s_%s,%s_%s_3sigma", e, d, e, d);
+  }
+  std::fprintf(f, "\n");
+  for (const auto& r : s.history) {
+    std::fprintf(f, "%.4f", r.t_s);
+    for (int i = 0; i < 6; ++i) std::fprintf(f, ",%.9g,%.6g", r.I_C(i), r.three_sigma_I_C(i));
+    for (int i = 0; i < 6; ++i) std::fprintf(f, ",%.9g,%.6g", r.I_L(i), r.three_sigma_I_L(i));
+    std::fprintf(f, "\n");
+  }
+  const bool ok = std::fclose(f) == 0;
+  return ok ? Status::Ok() : Status::Error(path + ": cannot write");
+}
+
+std::string FormatCalibrationTable(const CalibrationReport& report) {
+  std::vector<ReportedSolution> rows;
+  if (report.camera_imu) rows.push_back(FromFilter("individual camera-IMU", *report.camera_imu));
+  if (report.lidar_imu) rows.push_back(FromFilter("individual LiDAR-IMU", *report.lidar_imu));
+  std::optional<ReportedSolution> chained;
+  if (report.camera_imu && report.lidar_imu) {
+    chained = CombineIndividual(*report.camera_imu, *report.lidar_imu);
+    chained->label = "individual, chained";
+  }
+  rows.push_back(report.filtered);
+  std::ostringstream out;
+  char head[200];
+  for (const char* name : {"I_L", "I_C", "C_L"}) {
+    std::snprintf(head, sizeof(head), "\nT_%s %-22s %9s %9s %9s %9s %9s %9s\n", name, "", "roll deg", "pitch deg",
+                  "yaw deg", "x mm", "y mm", "z mm");
+    std::string block;
+    auto add = [&](const ReportedSolution& s) {
+      for (const Extrinsic& e : ExtrinsicsOf(s)) {
+        if (std::string(e.name) != name) continue;
+        block += Row(s.label, RpyXyz(e.T)) + "\n" + Row("  1-sigma", SigmaUnits(e.P)) + "\n";
+        if (report.truth) {
+          const Pose& t = std::string(name) == "I_L"   ? report.truth->T_I_L
+                          : std::string(name) == "I_C" ? report.truth->T_I_C
+                                                       : report.truth->T_C_L;
+          const PoseError err = ErrorOf(e.T, t);
+          char buf[160];
+          std::snprintf(buf, sizeof(buf), "    error vs truth: %.4f deg, %.2f mm\n", err.rotation_deg,
+                        1e3 * err.translation_m);
+          block += buf;
+        }
+      }
+    };
+    for (const auto& s : rows) {
+      if (std::string(name) == "C_L" && &s == &rows.back() && chained) add(*chained);
+      add(s);
+    }
+    if (block.empty()) continue;
+    out << head << block;
+    if (report.truth) {
+      const Pose& t = std::string(name) == "I_L"   ? report.truth->T_I_L
+                      : std::string(name) == "I_C" ? report.truth->T_I_C
+                                                   : report.truth->T_C_L;
+      out << Row("truth", RpyXyz(t)) << "\n";
+    }
+  }
+  return out.str();
+}
+
+}  // namespace lvicalib

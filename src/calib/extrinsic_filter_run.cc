@@ -1,0 +1,353 @@
+#include "lvicalib/calib/extrinsic_filter_run.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <deque>
+#include <map>
+
+#include <Eigen/Dense>
+
+#include "lvicalib/imu_integration.h"
+#include "lvicalib/logging.h"
+#include "lvicalib/progress.h"
+
+namespace lvicalib {
+
+std::string CalibrationModeName(CalibrationMode m) {
+  switch (m) {
+    case CalibrationMode::kJoint: return "joint";
+    case CalibrationMode::kCameraImu: return "camera-imu";
+    case CalibrationMode::kLidarImu: return "lidar-imu";
+  }
+  return "?";
+}
+
+StatusOr<CalibrationMode> ParseCalibrationMode(const std::string& name) {
+  for (auto m : {CalibrationMode::kJoint, CalibrationMode::kCameraImu, CalibrationMode::kLidarImu}) {
+    if (CalibrationModeName(m) == name) return m;
+  }
+  return Status::Error("--mode should be joint, camera-imu or lidar-imu, but is '" + name + "'");
+}
+
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+
+ImuSample Lerp(const ImuSample& a, const ImuSample& b, int64_t t_ns) {
+  ImuSample m = a;
+  const double w = NsToSeconds(t_ns - a.t_ns) / std::max(1e-12, NsToSeconds(b.t_ns - a.t_ns));
+  m.omega_I += w * (b.omega_I - a.omega_I);
+  m.accel_I += w * (b.accel_I - a.accel_I);
+  m.t_ns = t_ns;
+  return m;
+}
+
+Vec6 RpyXyz(const Pose& T) {
+  Vec6 v;
+  v << RpyFromRotation(T.R()) / kDeg, T.t;
+  return v;
+}
+
+Vec6 ThreeSigma(const Mat6& P) {
+  Vec6 s = 3.0 * P.diagonal().cwiseMax(0.0).cwiseSqrt();
+  s.head<3>() /= kDeg;
+  return s;
+}
+
+// Drives the EKF through the recording in time order.
+class FilterDriver {
+ public:
+  FilterDriver(const CalibrationData& d, CalibrationMode mode, const FilterRunOptions& o, ExtrinsicEkf* ekf,
+               size_t k, const ImuSample& start)
+      : d_(d), mode_(mode), o_(o), ekf_(*ekf), imu_(*d.imu), k_(k), last_(start), t0_(start.t_ns) {
+    recent_.push_back({start.t_ns, ekf_.imu().nav.T_W_I});
+    while (next_frame_ < d_.frames.size() && d_.frames[next_frame_]->stamp_ns <= t0_) ++next_frame_;
+  }
+
+  int64_t end_ns() const { return imu_.back().t_ns; }
+
+  /// Processes every image up to t_ns, then propagates to t_ns.
+  void AdvanceTo(int64_t t_ns) {
+    while (next_frame_ < d_.frames.size() && d_.frames[next_frame_]->stamp_ns <= t_ns) {
+      const CameraFrame& f = *d_.frames[next_frame_++];
+      PropagateTo(f.stamp_ns);
+      HandleFrame(f);
+    }
+    PropagateTo(t_ns);
+  }
+
+  /// Deskews, matches and (joint mode) searches the board plane of one sweep.
+  void HandleScan(LidarScan&& scan, ScanToMapMatcher* matcher, FilterSolution* out) {
+    const int64_t t_k = scan.stamp_ns;
+    if (t_k <= last_.t_ns || scan.points.empty()) return;  // before the filter's start
+    int32_t dt_min = 0, dt_max = 0;
+    for (const auto& p : scan.points) {
+      dt_min = std::min(dt_min, p.dt_ns);
+      dt_max = std::max(dt_max, p.dt_ns);
+    }
+    if (t_k + dt_max >= end_ns()) return;  // past the IMU stream
+    AdvanceTo(t_k);
+    auto traj = SweepTrajectory(t_k + dt_min, t_k + dt_max);
+    if (!traj.ok() || !DeskewScan(*traj, ekf_.T_I_L(), &scan).ok()) {
+      ++deskew_failed_;
+      return;
+    }
+    ++out->scans;
+    const Pose& T_W_Ik = ekf_.imu().nav.T_W_I;
+    const Pose& T_I_L = ekf_.T_I_L();
+    std::optional<Pose> predicted;
+    if (ekf_.has_first_scan()) predicted = T_I_L.Inverse() * ekf_.T_W_I1().Inverse() * T_W_Ik * T_I_L;
+    const ScanMatch m = matcher->Add(t_k, FilterScan(scan, d_.scan_filter), predicted);
+    if (m.accepted) {
+      ++out->scans_matched;
+      if (!ekf_.has_first_scan()) {
+        ekf_.UpdateScanPose(Pose(), Mat6::Identity());  // clones T_W_I1
+      } else {
+        Mat6 info = m.information;
+        info.diagonal().array() += 1e-6;
+        Mat6 cov = o_.scan_covariance_scale * info.inverse();
+        cov.diagonal().head<3>().array() += std::pow(o_.scan_rotation_floor_deg * kDeg, 2);
+        cov.diagonal().tail<3>().array() += std::pow(o_.scan_translation_floor_m, 2);
+        ekf_.UpdateScanPose(m.T_L1_Lk, cov);
+      }
+    } else {
+      ++refused_[m.reason.substr(0, m.reason.find_first_of("0123456789"))];
+    }
+    if (mode_ == CalibrationMode::kJoint && d_.board_extent &&
+        NearestFrame(d_.frames, t_k, SecondsToNs(o_.plane_image_window_s)) != nullptr) {
+      // W is the board frame: T_Lk_B = T_I_L^-1 T_W_Ik^-1.
+      const Pose T_Lk_B = T_I_L.Inverse() * T_W_Ik.Inverse();
+      std::vector<Vec3> pts;
+      pts.reserve(scan.points.size());
+      for (const auto& p : scan.points) pts.push_back(p.p_L.cast<double>());
+      auto plane = ExtractBoardPlane(pts, PredictBoard(T_Lk_B, Pose(), *d_.board_extent), BoardPlaneOptions{});
+      if (plane.ok()) {
+        ++out->planes_found;
+        const double n = static_cast<double>(plane->inliers.size());
+        // The fit's own uncertainty: distance rms / sqrt(n); tilt about
+        // rms / (half the board size * sqrt(n)).
+        const double half = 0.25 * (d_.board_extent->width() + d_.board_extent->height());
+        const double s_d = std::max(o_.lidar_plane_distance_m, plane->rms_m / std::sqrt(n));
+        const double s_a = std::max(o_.lidar_plane_angle_deg * kDeg, plane->rms_m / (half * std::sqrt(n)));
+        ekf_.HoldScanPlane({plane->n_L, plane->d_L}, s_a, s_d);
+      } else {
+        ++planes_missed_;
+      }
+    }
+    Record();
+  }
+
+  void Finish() {
+    AdvanceTo(end_ns());
+    Record(true);
+  }
+
+  std::vector<FilterHistoryRow> history;
+  std::map<std::string, int64_t> refused_;
+  int64_t deskew_failed_ = 0, planes_missed_ = 0;
+
+ private:
+  void PropagateTo(int64_t t_ns) {
+    while (k_ + 1 < imu_.size() && imu_[k_ + 1].t_ns <= t_ns) {
+      if (imu_[k_ + 1].t_ns > last_.t_ns) ekf_.Propagate(last_, imu_[k_ + 1]);
+      last_ = imu_[++k_];
+      recent_.push_back({last_.t_ns, ekf_.imu().nav.T_W_I});
+    }
+    if (t_ns > last_.t_ns && k_ + 1 < imu_.size()) {
+      const ImuSample m = Lerp(last_, imu_[k_ + 1], t_ns);
+      ekf_.Propagate(last_, m);
+      last_ = m;
+      recent_.push_back({last_.t_ns, ekf_.imu().nav.T_W_I});
+    }
+    while (recent_.size() > 2 && recent_.front().t_ns < t_ns - 500000000) recent_.pop_front();
+  }
+
+  // The filter's poses over [from, to]: the recent past as filtered, the
+  // future as predicted by the IMU from the current state.
+  StatusOr<PoseTrajectory> SweepTrajectory(int64_t from_ns, int64_t to_ns) const {
+    std::vector<StampedPose> poses;
+    for (const auto& p : recent_) {
+      if (p.t_ns >= from_ns - 50000000 && p.t_ns < last_.t_ns) poses.push_back(p);
+    }
+    NavState x = ekf_.imu().nav;
+    poses.push_back({last_.t_ns, x.T_W_I});
+    ImuSample a = last_;
+    for (size_t j = k_ + 1; j < imu_.size() && a.t_ns < to_ns; ++j) {
+      if (imu_[j].t_ns <= a.t_ns) continue;
+      x = IntegrateImu(x, a, imu_[j], ekf_.g_W(), ekf_.imu().b_g, ekf_.imu().b_a);
+      a = imu_[j];
+      poses.push_back({a.t_ns, x.T_W_I});
+    }
+    return PoseTrajectory::Create(std::move(poses));
+  }
+
+  void HandleFrame(const CameraFrame& f) {
+    if (!UsesCamera(mode_)) return;
+    ekf_.UpdateCorners(*d_.camera, d_.corners_B, f.corners_px);
+    if (mode_ == CalibrationMode::kJoint) {
+      // The camera's plane noise from the PnP covariance (rotation about the
+      // board's in-plane axes, translation along the normal), floored.
+      const Mat6& C = f.board.covariance;
+      const Mat3 R = f.board.T_C_B.R();
+      const double var_a = std::max({(R.col(0).transpose() * C.block<3, 3>(0, 0) * R.col(0))(0),
+                                     (R.col(1).transpose() * C.block<3, 3>(0, 0) * R.col(1))(0), 0.0});
+      const double var_d = std::max(0.0, (f.n_C.transpose() * C.block<3, 3>(3, 3) * f.n_C)(0));
+      ekf_.UpdatePlanePair({f.n_C, f.d_C}, std::max(o_.camera_plane_angle_deg * kDeg, std::sqrt(var_a)),
+                           std::max(o_.camera_plane_distance_m, std::sqrt(var_d)));
+    }
+    Record();
+  }
+
+  void Record(bool force = false) {
+    const double t = NsToSeconds(last_.t_ns - t0_);
+    if (!force && !history.empty() && t - history.back().t_s < o_.history_period_s) return;
+    const auto& P = ekf_.P();
+    history.push_back({t, RpyXyz(ekf_.T_I_C()), RpyXyz(ekf_.T_I_L()),
+                       ThreeSigma(P.block<6, 6>(ExtrinsicEkf::kC, ExtrinsicEkf::kC)),
+                       ThreeSigma(P.block<6, 6>(ExtrinsicEkf::kL, ExtrinsicEkf::kL))});
+  }
+
+  const CalibrationData& d_;
+  CalibrationMode mode_;
+  const FilterRunOptions& o_;
+  ExtrinsicEkf& ekf_;
+  const std::vector<ImuSample>& imu_;
+  size_t k_;          // imu_[k_] is the last sample at or before the filter's time
+  ImuSample last_;    // the (possibly interpolated) sample at the filter's time
+  int64_t t0_;
+  size_t next_frame_ = 0;
+  std::deque<StampedPose> recent_;
+};
+
+}  // namespace
+
+StatusOr<FilterSolution> RunExtrinsicFilter(const CalibrationData& d, CalibrationMode mode,
+                                            const FilterRunOptions& o) {
+  const auto wall0 = std::chrono::steady_clock::now();
+  if (d.imu == nullptr || d.imu->size() < 2) return Status::Error("the filter needs the IMU stream");
+  const std::vector<ImuSample>& imu = *d.imu;
+  if (UsesCamera(mode) && (d.camera == nullptr || d.frames.empty())) {
+    return Status::Error("mode " + CalibrationModeName(mode) + " needs accepted board images, and there are none");
+  }
+  if (UsesLidar(mode) && (d.source == nullptr || d.lidar_topic.empty())) {
+    return Status::Error("mode " + CalibrationModeName(mode) +
+                         " needs the LiDAR topic (--lidar-topic or lidar.topic in the rig YAML)");
+  }
+
+  // Initial state.
+  ImuState x0;
+  x0.b_g = d.still.b_g;
+  Vec3 g_W;
+  int64_t t0;
+  ExtrinsicEkf::MatX P0 = ExtrinsicEkf::MatX::Zero();
+  Vec3 s_theta, s_p, s_v;
+  double s_gravity;
+  const Vec3 g_I_still = d.still.g_I;
+  if (UsesCamera(mode)) {
+    const CameraFrame& f0 = *d.frames.front();
+    t0 = f0.stamp_ns;
+    x0.nav.T_W_I = f0.board.T_C_B.Inverse() * d.T_I_C0.Inverse();
+    // Gravity in I at the first image, carried from the still start by the gyro.
+    Quat q_I0_I = Quat::Identity();
+    for (size_t k = 0; k + 1 < imu.size() && imu[k].t_ns < t0; ++k) {
+      ImuSample b = imu[k + 1].t_ns > t0 ? Lerp(imu[k], imu[k + 1], t0) : imu[k + 1];
+      NavState n;
+      n.T_W_I.q = q_I0_I;
+      q_I0_I = IntegrateImu(n, imu[k], b, Vec3::Zero(), d.still.b_g, Vec3::Zero()).T_W_I.q;
+    }
+    g_W = x0.nav.T_W_I.q * (q_I0_I.conjugate() * g_I_still);
+    const bool still = NsToSeconds(t0 - imu.front().t_ns) < d.still.duration_s;
+    s_theta = Vec3::Constant(2 * kDeg);
+    s_p = Vec3::Constant(0.3);
+    s_v = Vec3::Constant(still ? 0.01 : 1.0);
+    s_gravity = 2 * kDeg;
+  } else {
+    t0 = imu.front().t_ns;
+    x0.nav.T_W_I = Pose(d.still.q_W_I, Vec3::Zero());
+    g_W = d.still.q_W_I * g_I_still;
+    s_theta = Vec3::Constant(1e-4);  // the gauge: W is this pose
+    s_p = Vec3::Constant(1e-4);
+    s_v = Vec3::Constant(0.01);
+    s_gravity = 2 * kDeg;
+  }
+  if (t0 < imu.front().t_ns || t0 >= imu.back().t_ns) {
+    return Status::Error("the first board image is outside the IMU stream");
+  }
+  size_t k = 0;
+  while (k + 1 < imu.size() && imu[k + 1].t_ns <= t0) ++k;
+  const ImuSample start = imu[k].t_ns == t0 ? imu[k] : Lerp(imu[k], imu[k + 1], t0);
+  P0.diagonal().head<29>() << s_theta.cwiseAbs2(), s_p.cwiseAbs2(), s_v.cwiseAbs2(), Vec3::Constant(1e-6),
+      Vec3::Constant(0.04), Eigen::Vector2d::Constant(s_gravity * s_gravity), d.sigma_I_C0.cwiseAbs2(),
+      d.sigma_I_L0.cwiseAbs2();
+  const ExtrinsicEkf::Options eo{o.pixel_sigma, 0.999};
+  ExtrinsicEkf ekf(x0, g_W, d.T_I_C0, d.T_I_L0, P0, d.noise, eo);
+  FilterDriver driver(d, mode, o, &ekf, k, start);
+
+  FilterSolution out;
+  out.mode = mode;
+  if (UsesLidar(mode)) {
+    ScanToMapMatcher matcher{ScanMatcherOptions{}};
+    int64_t total = 0;
+    for (const auto& t : d.source->Topics()) {
+      if (t.name == d.lidar_topic) total = t.message_count;
+    }
+    Progress progress("filter (" + CalibrationModeName(mode) + ")", total, o.progress && Progress::DefaultEnabled());
+    int64_t seen = 0;
+    StreamRequest req;
+    req.lidar_topic = d.lidar_topic;
+    req.lidar_time = d.lidar_time;
+    StreamHandlers h;
+    h.on_scan = [&](LidarScan&& scan) {
+      progress.Update(++seen);
+      driver.HandleScan(std::move(scan), &matcher, &out);
+    };
+    const Status st = d.source->Read(req, h, nullptr);
+    progress.Finish();
+    LVICALIB_RETURN_IF_ERROR(st);
+    if (out.scans_matched < 10) {
+      return Status::Error(d.source->path() + " '" + d.lidar_topic + "': only " + std::to_string(out.scans_matched) +
+                           " of " + std::to_string(out.scans) +
+                           " sweeps were matched: the LiDAR-IMU extrinsic cannot be estimated");
+    }
+    for (const auto& [why, n] : driver.refused_) {
+      out.warnings.push_back(std::to_string(n) + " sweeps not matched (" + why + "...)");
+    }
+    if (driver.deskew_failed_ > 0) {
+      out.warnings.push_back(std::to_string(driver.deskew_failed_) + " sweeps outside the filter's IMU span");
+    }
+  }
+  driver.Finish();
+
+  out.T_I_C = ekf.T_I_C();
+  out.T_I_L = ekf.T_I_L();
+  out.covariance = ekf.P().block<12, 12>(ExtrinsicEkf::kC, ExtrinsicEkf::kC);
+  out.g_W = ekf.g_W();
+  out.b_g = ekf.imu().b_g;
+  out.b_a = ekf.imu().b_a;
+  out.corner_updates = ekf.updates();
+  out.scan_updates = ekf.scan_updates();
+  out.plane_updates = ekf.plane_updates();
+  out.rejected = ekf.rejected();
+  out.history = std::move(driver.history);
+  if (!out.T_I_C.Matrix().allFinite() || !out.T_I_L.Matrix().allFinite() || !out.covariance.allFinite()) {
+    return Status::Error("the filter diverged (non-finite state) in mode " + CalibrationModeName(mode));
+  }
+  // Directions the data did not inform: sigma still above half its prior.
+  static const char* kDof[6] = {"roll", "pitch", "yaw", "x", "y", "z"};
+  auto check = [&](const char* name, const Vec6& sigma, const Vec6& prior) {
+    for (int i = 0; i < 6; ++i) {
+      if (sigma(i) > 0.5 * prior(i)) {
+        out.warnings.push_back(std::string(name) + " " + kDof[i] + " is weakly observed: 1-sigma " +
+                               std::to_string(i < 3 ? sigma(i) / kDeg : sigma(i)) + (i < 3 ? " deg" : " m") +
+                               " against a prior of " + std::to_string(i < 3 ? prior(i) / kDeg : prior(i)));
+      }
+    }
+  };
+  if (UsesCamera(mode)) check("T_I_C", out.SigmaI_C(), d.sigma_I_C0);
+  if (UsesLidar(mode)) check("T_I_L", out.SigmaI_L(), d.sigma_I_L0);
+  out.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  return out;
+}
+
+}  // namespace lvicalib

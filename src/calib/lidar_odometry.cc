@@ -1,0 +1,95 @@
+#include "lvicalib/calib/lidar_odometry.h"
+
+#include <algorithm>
+#include <chrono>
+#include <deque>
+#include <optional>
+
+#include "lvicalib/logging.h"
+#include "lvicalib/progress.h"
+
+namespace lvicalib {
+
+std::string LidarOdometry::Describe() const {
+  std::string s = std::to_string(scans) + " scans, " + std::to_string(matches.size()) + " matched";
+  for (const auto& [why, n] : refused) s += ", refused (" + why + "...) " + std::to_string(n);
+  if (deskew_failed) s += ", outside the IMU stream " + std::to_string(deskew_failed);
+  if (!match_ms.empty()) {
+    std::vector<double> m = match_ms;
+    std::nth_element(m.begin(), m.begin() + m.size() / 2, m.end());
+    char buf[64];
+    std::snprintf(buf, sizeof(buf), "; median %.1f ms to filter and match a sweep", m[m.size() / 2]);
+    s += buf;
+  }
+  return s;
+}
+
+StatusOr<LidarOdometry> RunLidarOdometry(SensorSource& source, const std::string& topic,
+                                         const TimeFieldSpec& time_field, const PoseTrajectory* gyro,
+                                         const Pose* T_I_L, const LidarOdometryOptions& options,
+                                         const std::function<void(const LidarScan&)>& on_deskewed) {
+  const bool deskew = gyro != nullptr && T_I_L != nullptr;
+  LidarOdometry out;
+  int64_t total = 0;
+  for (const auto& t : source.Topics()) {
+    if (t.name == topic) total = t.message_count;
+  }
+  ScanToMapMatcher matcher(options.matcher);
+  std::optional<Pose> first_R;  // gyro pose at the first scan
+  std::optional<Pose> last;
+  std::deque<std::pair<int64_t, Vec3>> history;  // IMU origin in L1 at recent matches
+  Progress progress("LiDAR odometry", total, options.progress && Progress::DefaultEnabled());
+  StreamRequest req;
+  req.lidar_topic = topic;
+  req.lidar_time = time_field;
+  req.end_ns = options.end_ns;
+  StreamHandlers h;
+  h.on_scan = [&](LidarScan&& scan) {
+    ++out.scans;
+    progress.Update(out.scans);
+    std::optional<Pose> predicted;
+    if (deskew) {
+      // Translation over the sweep: the velocity of the IMU's origin
+      // (T_L1_Lk * T_L_I) in L1 over the last matches (a 0.4 s baseline keeps
+      // the match noise out of it), taken into the gyro's frame through
+      // R_W_L1; the rotation's lever arm is in the gyro part.
+      Vec3 v_W = Vec3::Zero();
+      if (history.size() >= 2 && first_R && history.back().first > history.front().first) {
+        const Vec3 v_L1 = (history.back().second - history.front().second) /
+                          NsToSeconds(history.back().first - history.front().first);
+        v_W = (first_R->q * T_I_L->q) * v_L1;
+      }
+      if (!DeskewScan(*gyro, *T_I_L, &scan, 0, v_W).ok()) {
+        ++out.deskew_failed;
+        return;
+      }
+      const Pose R_k = gyro->At(scan.stamp_ns);
+      if (!first_R) first_R = R_k;
+      Pose rel = T_I_L->Inverse() * first_R->Inverse() * R_k * *T_I_L;
+      if (last) rel.t = last->t;  // rotation from the gyro, position held
+      if (!out.matches.empty()) predicted = rel;
+    }
+    if (on_deskewed) on_deskewed(scan);
+    const auto t0 = std::chrono::steady_clock::now();
+    const ScanMatch m = matcher.Add(scan.stamp_ns, FilterScan(scan, options.filter), predicted);
+    out.match_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    if (!m.accepted) {
+      ++out.refused[m.reason.substr(0, m.reason.find_first_of("0123456789"))];
+      return;
+    }
+    last = m.T_L1_Lk;
+    if (deskew) {
+      history.emplace_back(m.stamp_ns, (m.T_L1_Lk * T_I_L->Inverse()).t);
+      while (history.size() > 5) history.pop_front();
+    }
+    out.matches.push_back(m);
+  };
+  StreamReport report;
+  const Status st = source.Read(req, h, &report);
+  progress.Finish();
+  LVICALIB_RETURN_IF_ERROR(st);
+  out.time_used = report.lidar_time_used;
+  return out;
+}
+
+}  // namespace lvicalib
