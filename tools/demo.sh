@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # The main job on the embedded default: installs what is missing, builds,
 # simulates the default suite (configs/sim/paper_suite.yaml, 60 s, ~7 GB),
-# summarises the recording as a calibration would read it, and runs the
-# camera front-end on it (board corners and poses in every frame).
-# Usage: tools/demo.sh [OUT_DIR] [extra simulate flags, e.g. --duration 15]
+# summarises the recording, calibrates it from no initial guess in the joint
+# mode beside the individual ones, and prints the side-by-side table with the
+# errors against the simulator's ground truth. Results in OUT_DIR/calib/.
+# Usage: tools/demo.sh [OUT_DIR] [extra simulate flags, e.g. --duration 20]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT="out/paper_suite"
@@ -20,7 +21,8 @@ cmake --build "$BUILD_DIR" -j"$(nproc)" --target lvicalib
 "$BUILD_DIR/lvicalib" simulate --scenario configs/sim/paper_suite.yaml --out "$OUT" "$@"
 "$BUILD_DIR/lvicalib" info --bag "$OUT/data.bag" --cam "$OUT/camchain.yaml" \
   --imu "$OUT/imu.yaml" --rig "$OUT/rig.yaml"
-"$BUILD_DIR/lvicalib" detect --bag "$OUT/data.bag" --cam "$OUT/camchain.yaml" \
-  --target "$OUT/target.yaml" --out "$OUT/detect"
+"$BUILD_DIR/lvicalib" calibrate --bag "$OUT/data.bag" --cam "$OUT/camchain.yaml" \
+  --imu "$OUT/imu.yaml" --target "$OUT/target.yaml" --rig "$OUT/rig.yaml" \
+  --compare-individual --ground-truth "$OUT/gt.yaml" --out "$OUT/calib"
 echo
-echo "Ground truth of the recording: $OUT/gt.yaml; detections: $OUT/detect/"
+echo "Ground truth of the recording: $OUT/gt.yaml; calibration: $OUT/calib/results.yaml"

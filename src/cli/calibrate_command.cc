@@ -73,6 +73,28 @@ Status Open(bool need_camera, bool need_lidar, Inputs* in) {
   return Status::Ok();
 }
 
+// The rotation by hand-eye (or, when the motion cannot give it, the rig's
+// prior, with a warning); the translation from the prior, else zero.
+Status InitialExtrinsic(const StatusOr<HandEyeResult>& he, const std::optional<ExtrinsicPrior>& prior,
+                        const char* name, Pose* T, Vec6* sigma) {
+  *T = Pose();
+  if (he.ok()) {
+    std::printf("hand-eye %s: %d pairs, residual %.3f deg\n", name, he->pairs, he->rms_deg);
+    T->q = he->q_I_X;
+  } else if (prior) {
+    LOG(WARNING) << he.status().message() << "; starting " << name << " from the rig YAML's prior instead";
+    T->q = prior->T_I_X.q;
+    sigma->head<3>() = prior->sigma.head<3>();
+  } else {
+    return he.status();
+  }
+  if (prior) {
+    T->t = prior->T_I_X.t;
+    sigma->tail<3>() = prior->sigma.tail<3>();
+  }
+  return Status::Ok();
+}
+
 }  // namespace
 
 int RunCalibrate() {
@@ -112,6 +134,11 @@ int RunCalibrate() {
   const std::string imu_where = FLAGS_bag + " '" + in.imu_cfg.rostopic + "'";
   auto still = EstimateStillStart(imu, in.rig.gravity_m_s2);
   if (!still.ok()) return Fail(still.status().WithContext(imu_where));
+  if (NsToSeconds(imu.back().t_ns - imu.front().t_ns) - still->duration_s < 1.0) {
+    return Fail(Status::Error(imu_where + ": the rig never moves after its " + std::to_string(still->duration_s) +
+                              " s still start: nothing to calibrate from (rotate about at least two axes, "
+                              "and translate)"));
+  }
   auto gyro = IntegrateGyro(imu, still->b_g);
   if (!gyro.ok()) return Fail(gyro.status().WithContext(imu_where));
 
@@ -150,14 +177,10 @@ int RunCalibrate() {
                                 (UsesLidar(*mode) ? " (--mode lidar-imu calibrates the LiDAR alone)" : "")));
     }
     auto he = CameraRotationByHandEye(data.frames, *gyro);
-    if (!he.ok()) return Fail(he.status().WithContext(FLAGS_bag));
-    std::printf("hand-eye R_I_C: %d pairs, residual %.3f deg\n", he->pairs, he->rms_deg);
-    data.T_I_C0 = Pose(he->q_I_X, Vec3::Zero());
-    if (cam.T_C_I) data.T_I_C0.t = cam.T_C_I->Inverse().t;
-    if (in.rig.prior_T_I_C) {
-      data.T_I_C0.t = in.rig.prior_T_I_C->T_I_X.t;
-      data.sigma_I_C0.tail<3>() = in.rig.prior_T_I_C->sigma.tail<3>();
+    if (Status st = InitialExtrinsic(he, in.rig.prior_T_I_C, "R_I_C", &data.T_I_C0, &data.sigma_I_C0); !st.ok()) {
+      return Fail(st.WithContext(FLAGS_bag));
     }
+    if (cam.T_C_I && !in.rig.prior_T_I_C) data.T_I_C0.t = cam.T_C_I->Inverse().t;
     data.camera = &fe->camera();
     data.corners_B.resize(in.camera->target.NumCorners());
     for (int i = 0; i < in.camera->target.NumCorners(); ++i) data.corners_B[i] = in.camera->target.CornerInBoard(i);
@@ -180,12 +203,8 @@ int RunCalibrate() {
     lo.filter = data.scan_filter;
     lo.end_ns = imu.front().t_ns + SecondsToNs(still->duration_s + FLAGS_init_window);
     auto he = InitializeLidarRotation(*in.source, in.lidar_topic, in.rig.lidar_time, *gyro, lo);
-    if (!he.ok()) return Fail(he.status());
-    std::printf("hand-eye R_I_L: %d pairs, residual %.3f deg\n", he->pairs, he->rms_deg);
-    data.T_I_L0 = Pose(he->q_I_X, Vec3::Zero());
-    if (in.rig.prior_T_I_L) {
-      data.T_I_L0.t = in.rig.prior_T_I_L->T_I_X.t;
-      data.sigma_I_L0.tail<3>() = in.rig.prior_T_I_L->sigma.tail<3>();
+    if (Status st = InitialExtrinsic(he, in.rig.prior_T_I_L, "R_I_L", &data.T_I_L0, &data.sigma_I_L0); !st.ok()) {
+      return Fail(st);
     }
   }
 

@@ -1,8 +1,13 @@
-// End-to-end: simulate the short suite, calibrate it in camera-IMU mode from
-// no guess through the real detector and the EKF, compare with the truth.
+// End-to-end: simulate the short suite, calibrate it from no guess through
+// the real detector, LiDAR odometry, board planes and the EKF, compare with
+// the truth; and the degenerate recordings a user can hand the tool.
+#include <cmath>
 #include <fstream>
+#include <regex>
+#include <sstream>
 
 #include <gtest/gtest.h>
+#include <yaml-cpp/yaml.h>
 
 #include "cli/cli_runner.h"
 #include "io/test_bags.h"
@@ -14,46 +19,168 @@ namespace {
 using testing::CliRun;
 using testing::RunCli;
 
-TEST(CalibrateCommand, CameraImuModeOnTheShortSuite) {
-  const std::string dir = testing::TempDir("calibrate");
-  const std::string sim = dir + "/sim";
-  CliRun s = RunCli("simulate --scenario " + std::string(LVICALIB_SOURCE_DIR) + "/configs/sim/short_test.yaml --out " +
-                    sim + " --quiet");
-  ASSERT_EQ(s.exit_code, 0) << s.output;
-  const std::string args = "--bag " + sim + "/data.bag --cam " + sim + "/camchain.yaml --imu " + sim +
-                           "/imu.yaml --target " + sim + "/target.yaml --rig " + sim + "/rig.yaml --out " + dir +
-                           "/out --cache-dir none --quiet";
-  CliRun c = RunCli("calibrate " + args + " --ground-truth " + sim + "/gt.yaml");
-  ASSERT_EQ(c.exit_code, 0) << c.output;
-  EXPECT_NE(c.output.find("filtered (camera-imu)"), std::string::npos) << c.output;
-  // Read the filtered T_I_C back from results.yaml and compare with gt.yaml.
-  std::ifstream in(dir + "/out/results.yaml");
-  ASSERT_TRUE(in.good());
-  std::string line;
-  Eigen::Matrix4d M;
-  int row = -1;
-  while (std::getline(in, line)) {
-    if (line.find("T_I_C:") != std::string::npos) row = 0;
-    else if (row >= 0 && row < 4 && line.find("- [") != std::string::npos) {
-      const std::string v = line.substr(line.find('[') + 1);
-      ASSERT_EQ(std::sscanf(v.c_str(), "%lf, %lf, %lf, %lf", &M(row, 0), &M(row, 1), &M(row, 2), &M(row, 3)), 4);
-      ++row;
-    }
+const std::string kShort = std::string(LVICALIB_SOURCE_DIR) + "/configs/sim/short_test.yaml";
+
+std::string Simulate(const std::string& dir, const std::string& scenario, const std::string& extra = "") {
+  CliRun s = RunCli("simulate --scenario " + scenario + " --out " + dir + " --quiet " + extra);
+  EXPECT_EQ(s.exit_code, 0) << s.output;
+  return "--bag " + dir + "/data.bag --cam " + dir + "/camchain.yaml --imu " + dir + "/imu.yaml --target " + dir +
+         "/target.yaml --rig " + dir + "/rig.yaml --cache-dir none --quiet";
+}
+
+// A copy of short_test.yaml with `key: value` lines replaced.
+std::string Variant(const std::string& dir, const std::vector<std::pair<std::string, std::string>>& lines) {
+  std::ifstream in(kShort);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  std::string text = ss.str();
+  for (const auto& [from, to] : lines) {
+    const size_t at = text.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    if (at != std::string::npos) text.replace(at, from.size(), to);
   }
-  ASSERT_EQ(row, 4);
-  auto gt = LoadGroundTruth(sim + "/gt.yaml");
+  std::system(("mkdir -p " + dir).c_str());
+  const std::string path = dir + "/scenario.yaml";
+  std::ofstream(path) << text;
+  return path;
+}
+
+Pose PoseOf(const YAML::Node& m) {
+  Eigen::Matrix4d M;
+  for (int r = 0; r < 4; ++r) {
+    for (int c = 0; c < 4; ++c) M(r, c) = m[r][c].as<double>();
+  }
+  return Pose::FromMatrix(M);
+}
+
+Vec6 Vec6Of(const YAML::Node& v) {
+  Vec6 out;
+  for (int i = 0; i < 6; ++i) out(i) = v[i].as<double>();
+  return out;
+}
+
+// Every DoF of the truth inside 3 sigma: delta = Minus(truth, estimate) in
+// the tangent of the estimate (rad, m) against sigma (deg, m).
+void ExpectTruthInside3Sigma(const YAML::Node& sol, const char* name, const Pose& truth) {
+  const Pose est = PoseOf(sol[std::string("T_") + name]);
+  Vec6 sigma = Vec6Of(sol[std::string("sigma_") + name]);
+  sigma.head<3>() *= M_PI / 180.0;
+  const Vec6 d = Minus(truth, est);
+  for (int i = 0; i < 6; ++i) {
+    EXPECT_LE(std::abs(d(i)), 3.0 * sigma(i)) << name << " DoF " << i << ": error " << d(i) << ", sigma " << sigma(i);
+  }
+}
+
+TEST(CalibrateCommand, JointAndIndividualModesOnTheShortSuite) {
+  const std::string dir = testing::TempDir("calibrate");
+  const std::string args = Simulate(dir + "/sim", kShort);
+  CliRun c = RunCli("calibrate " + args + " --out " + dir + "/out --compare-individual --ground-truth " + dir +
+                    "/sim/gt.yaml");
+  ASSERT_EQ(c.exit_code, 0) << c.output;
+  for (const char* row : {"individual camera-IMU", "individual LiDAR-IMU", "individual, chained", "joint filtered"}) {
+    EXPECT_NE(c.output.find(row), std::string::npos) << row << "\n" << c.output;
+  }
+  auto gt = LoadGroundTruth(dir + "/sim/gt.yaml");
   ASSERT_TRUE(gt.ok());
-  const PoseError e = ErrorOf(Pose::FromMatrix(M), gt->T_I_C);
-  std::printf("calibrate (camera-imu, short suite): %.4f deg, %.2f mm\n", e.rotation_deg, 1e3 * e.translation_m);
-  EXPECT_LT(e.rotation_deg, 0.1);
-  EXPECT_LT(e.translation_m, 5e-3);
-  // Modes not wired yet are refused with a message, not run.
-  CliRun joint = RunCli("calibrate " + args + " --mode joint");
-  EXPECT_EQ(joint.exit_code, 1);
-  EXPECT_NE(joint.output.find("only camera-imu is wired"), std::string::npos) << joint.output;
+  const YAML::Node y = YAML::LoadFile(dir + "/out/results.yaml");
+  const YAML::Node f = y["filtered"];
+  ASSERT_TRUE(f["T_C_L"]) << "no T_C_L in results.yaml";
+  const PoseError e_C = ErrorOf(PoseOf(f["T_I_C"]), gt->T_I_C);
+  const PoseError e_L = ErrorOf(PoseOf(f["T_I_L"]), gt->T_I_L);
+  const PoseError e_CL = ErrorOf(PoseOf(f["T_C_L"]), gt->T_C_L);
+  const PoseError e_chain = ErrorOf(PoseOf(y["individual"]["chained"]["T_C_L"]), gt->T_C_L);
+  std::printf("joint filtered, short suite: T_I_C %.4f deg %.2f mm, T_I_L %.4f deg %.2f mm, T_C_L %.4f deg %.2f mm; "
+              "individual chained T_C_L %.4f deg %.2f mm\n",
+              e_C.rotation_deg, 1e3 * e_C.translation_m, e_L.rotation_deg, 1e3 * e_L.translation_m,
+              e_CL.rotation_deg, 1e3 * e_CL.translation_m, e_chain.rotation_deg, 1e3 * e_chain.translation_m);
+  EXPECT_LT(e_C.rotation_deg, 0.05);
+  EXPECT_LT(e_C.translation_m, 3e-3);
+  EXPECT_LT(e_L.rotation_deg, 0.05);
+  EXPECT_LT(e_L.translation_m, 4e-3);
+  // The paper's claim: the joint T_C_L beats the chain of the individual ones.
+  EXPECT_LT(e_CL.translation_m, e_chain.translation_m);
+  for (const auto& [name, truth] : {std::pair<const char*, Pose>{"I_C", gt->T_I_C}, {"I_L", gt->T_I_L}}) {
+    ExpectTruthInside3Sigma(f, name, truth);
+  }
+  ExpectTruthInside3Sigma(y["individual"]["camera_imu"], "I_C", gt->T_I_C);
+  ExpectTruthInside3Sigma(y["individual"]["lidar_imu"], "I_L", gt->T_I_L);
+  // The 12x12 covariance is symmetric positive definite.
+  Eigen::Matrix<double, 12, 12> P;
+  for (int r = 0; r < 12; ++r) {
+    for (int k = 0; k < 12; ++k) P(r, k) = f["covariance_I_C_I_L"][r][k].as<double>();
+  }
+  EXPECT_LT((P - P.transpose()).norm(), 1e-12 * P.norm());
+  const Eigen::LLT<Eigen::Matrix<double, 12, 12>> llt(P);
+  EXPECT_EQ(llt.info(), Eigen::Success);
+  // The history: one row per update period, 3-sigma shrinking from the prior.
+  std::ifstream h(dir + "/out/filter_history.csv");
+  std::string line, first, last;
+  int rows = 0;
+  while (std::getline(h, line)) {
+    if (line.empty() || line[0] == '#' || line.rfind("t_s", 0) == 0) continue;
+    if (rows++ == 0) first = line;
+    last = line;
+  }
+  EXPECT_GT(rows, 50);
+  auto column = [](const std::string& row, int i) {
+    std::stringstream ss(row);
+    std::string v;
+    for (int k = 0; k <= i; ++k) std::getline(ss, v, ',');
+    return std::stod(v);
+  };
+  EXPECT_LT(column(last, 2 + 2 * 9), 0.5 * column(first, 2 + 2 * 9));  // I_L x 3-sigma
+  EXPECT_EQ(c.output.find("nan"), std::string::npos);
+
+  // The LiDAR-IMU mode alone needs neither camera files nor the board.
+  CliRun l = RunCli("calibrate --bag " + dir + "/sim/data.bag --imu " + dir + "/sim/imu.yaml --rig " + dir +
+                    "/sim/rig.yaml --mode lidar-imu --quiet --out " + dir + "/out_l");
+  ASSERT_EQ(l.exit_code, 0) << l.output;
+  const YAML::Node yl = YAML::LoadFile(dir + "/out_l/results.yaml");
+  EXPECT_LT(ErrorOf(PoseOf(yl["filtered"]["T_I_L"]), gt->T_I_L).translation_m, 6e-3);
+  EXPECT_FALSE(yl["filtered"]["T_I_C"]);
+}
+
+TEST(CalibrateCommand, DegenerateAndBadInputsSayWhatIsMissing) {
+  const std::string dir = testing::TempDir("calibrate_bad");
+  const std::string args = Simulate(dir + "/sim", kShort);
+  // Missing topics and arguments.
+  CliRun t = RunCli("calibrate " + args + " --out " + dir + "/o1 --lidar-topic /nope");
+  EXPECT_EQ(t.exit_code, 1);
+  EXPECT_NE(t.output.find("/nope"), std::string::npos) << t.output;
+  CliRun m = RunCli("calibrate " + args + " --out " + dir + "/o1 --mode both");
+  EXPECT_EQ(m.exit_code, 1);
+  EXPECT_NE(m.output.find("joint, camera-imu or lidar-imu"), std::string::npos) << m.output;
   CliRun missing = RunCli("calibrate --bag x.bag");
   EXPECT_EQ(missing.exit_code, 1);
   EXPECT_NE(missing.output.find("are required"), std::string::npos);
+
+  // A blank board (its squares the colour of the background): no
+  // detections; the LiDAR alone still calibrates.
+  const std::string noboard = Simulate(
+      dir + "/noboard", Variant(dir + "/noboard_cfg", {{"gray_levels: [25, 230, 110]", "gray_levels: [110, 110, 110]"}}));
+  CliRun nb = RunCli("calibrate " + noboard + " --out " + dir + "/o2");
+  EXPECT_EQ(nb.exit_code, 1);
+  EXPECT_NE(nb.output.find("the camera cannot be calibrated"), std::string::npos) << nb.output;
+  EXPECT_NE(nb.output.find("--mode lidar-imu"), std::string::npos) << nb.output;
+  std::ifstream none(dir + "/o2/results.yaml");
+  EXPECT_FALSE(none.good()) << "a failed run must not write results";
+  CliRun nbl = RunCli("calibrate " + noboard + " --out " + dir + "/o3 --mode lidar-imu");
+  EXPECT_EQ(nbl.exit_code, 0) << nbl.output;
+
+  // Static only: the still start and nothing else.
+  const std::string still = Simulate(dir + "/still", kShort, "--duration 1.8");
+  CliRun st = RunCli("calibrate " + still + " --out " + dir + "/o4");
+  EXPECT_EQ(st.exit_code, 1);
+  EXPECT_NE(st.output.find("never moves"), std::string::npos) << st.output;
+
+  // Yaw only (the low-excitation motion on the short suite's sensors).
+  const std::string yaw = Simulate(
+      dir + "/yaw", Variant(dir + "/yaw_cfg", {{"translation_amplitude_m: [0.25, 0.25, 0.15]", "translation_amplitude_m: [0, 0, 0]"},
+                                               {"rotation_amplitude_deg: [18, 15, 20]", "rotation_amplitude_deg: [0, 0, 20]"}}));
+  CliRun y = RunCli("calibrate " + yaw + " --out " + dir + "/o5");
+  EXPECT_EQ(y.exit_code, 1);
+  EXPECT_NE(y.output.find("fewer than two axes"), std::string::npos) << y.output;
+  EXPECT_EQ(y.output.find("nan"), std::string::npos);
 }
 
 }  // namespace
