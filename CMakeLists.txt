@@ -134,6 +134,18 @@ target_link_libraries(lvicalib_sim
   PUBLIC lvicalib_core lvicalib_io
   PRIVATE lvicalib_config yaml-cpp opencv_core opencv_imgproc Threads::Threads)
 
+# lvicalib_factors: the Ceres cost functions and manifolds (STYLE.md section 3).
+add_library(lvicalib_factors
+  factors/imu_preintegration.cc
+  factors/imu_preintegration_factor.cc
+  factors/bias_random_walk_factor.cc
+  factors/camera_imu_reprojection_factor.cc
+  factors/lidar_imu_pose_factor.cc
+  factors/camera_lidar_plane_factor.cc
+  factors/extrinsic_prior_factor.cc)
+target_link_libraries(lvicalib_factors PUBLIC lvicalib_residuals Ceres::ceres)
+target_include_directories(lvicalib_factors PUBLIC ${CMAKE_SOURCE_DIR})
+
 # lvicalib_calib: the calibration pipeline (initialization, the filter's pass
 # over a recording, the daisy chain).
 add_library(lvicalib_calib

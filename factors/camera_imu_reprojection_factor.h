@@ -1,0 +1,34 @@
+// Camera-IMU reprojection of one board corner (DESIGN.md section 4; the
+// residual and its Jacobians are residuals/camera_imu_reprojection.h, the
+// same code the EKF's corner update calls).
+//   Measurement: z (px), the corner detected in image j; X_W its position in
+//   W = the board frame.
+//   Residual (2) = (pi(T_I_C^-1 T_W_Ij^-1 X_W) - z) / sigma_px
+//   Parameter blocks: T_W_Ij, T_I_C (7 / 6 each, PoseManifold).
+//   Jacobians: the residual function's tangent blocks times
+//   PoseMinusJacobian (right_quaternion_manifold.h), over sigma_px.
+//   Fails the evaluation (returns false) when the corner is behind the camera.
+#pragma once
+
+#include <ceres/sized_cost_function.h>
+
+#include "lvicalib/camera_model.h"
+#include "lvicalib/lie.h"
+
+namespace lvicalib {
+
+class CameraImuReprojectionFactor final : public ceres::SizedCostFunction<2, 7, 7> {
+ public:
+  /// `camera` must outlive the factor.
+  CameraImuReprojectionFactor(const CameraModel* camera, const Vec3& X_W, const Eigen::Vector2d& z_px,
+                              double sigma_px);
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+
+ private:
+  const CameraModel* camera_;
+  Vec3 X_W_;
+  Eigen::Vector2d z_;
+  double inv_sigma_;
+};
+
+}  // namespace lvicalib

@@ -1,0 +1,42 @@
+#include "factors/camera_lidar_plane_factor.h"
+
+#include <Eigen/Dense>
+
+#include "factors/right_quaternion_manifold.h"
+
+namespace lvicalib {
+
+CameraLidarPlaneFactor::CameraLidarPlaneFactor(const PlaneObservation& plane_L, const PlaneObservation& plane_C,
+                                               const PlaneNoise& n, const Pose& T_W_Ii, const Pose& T_W_Ij,
+                                               const Pose& T_I_L, const Pose& T_I_C)
+    : plane_L_(plane_L), plane_C_(plane_C) {
+  CameraLidarPlaneJacobians J;
+  CameraLidarPlaneResidual(plane_L, plane_C, T_W_Ii, T_W_Ij, T_I_L, T_I_C, &J);
+  Eigen::Matrix<double, 8, 8> Rm = Eigen::Matrix<double, 8, 8>::Zero();
+  Rm.block<3, 3>(0, 0) = Mat3::Identity() * n.lidar_angle_rad * n.lidar_angle_rad;
+  Rm(3, 3) = n.lidar_distance_m * n.lidar_distance_m;
+  Rm.block<3, 3>(4, 4) = Mat3::Identity() * n.camera_angle_rad * n.camera_angle_rad;
+  Rm(7, 7) = n.camera_distance_m * n.camera_distance_m;
+  Eigen::Matrix4d R = J.d_r_d_planes * Rm * J.d_r_d_planes.transpose();
+  R.diagonal().array() += 1e-12;
+  Eigen::Matrix4d info = R.inverse();
+  info = 0.5 * (info + info.transpose());
+  sqrt_info_ = Eigen::LLT<Eigen::Matrix4d>(info).matrixL().transpose();
+}
+
+bool CameraLidarPlaneFactor::Evaluate(double const* const* x, double* residuals, double** jacobians) const {
+  const Pose T_W_Ii = PoseFromBlock(x[0]), T_W_Ij = PoseFromBlock(x[1]);
+  const Pose T_I_L = PoseFromBlock(x[2]), T_I_C = PoseFromBlock(x[3]);
+  CameraLidarPlaneJacobians J;
+  const Vec4 r = CameraLidarPlaneResidual(plane_L_, plane_C_, T_W_Ii, T_W_Ij, T_I_L, T_I_C, jacobians ? &J : nullptr);
+  Eigen::Map<Vec4>{residuals} = sqrt_info_ * r;
+  if (jacobians == nullptr) return true;
+  using Row = Eigen::Matrix<double, 4, 7, Eigen::RowMajor>;
+  if (jacobians[0]) Eigen::Map<Row>{jacobians[0]} = sqrt_info_ * J.d_r_d_T_W_Ii * PoseMinusJacobian(T_W_Ii);
+  if (jacobians[1]) Eigen::Map<Row>{jacobians[1]} = sqrt_info_ * J.d_r_d_T_W_Ij * PoseMinusJacobian(T_W_Ij);
+  if (jacobians[2]) Eigen::Map<Row>{jacobians[2]} = sqrt_info_ * J.d_r_d_T_I_L * PoseMinusJacobian(T_I_L);
+  if (jacobians[3]) Eigen::Map<Row>{jacobians[3]} = sqrt_info_ * J.d_r_d_T_I_C * PoseMinusJacobian(T_I_C);
+  return true;
+}
+
+}  // namespace lvicalib

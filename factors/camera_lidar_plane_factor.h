@@ -1,0 +1,34 @@
+// Camera-LiDAR board plane (the paper's eq. 1; residuals/camera_lidar_plane.h,
+// shared with the EKF): the board plane of scan i in L against the board
+// plane of image j in C, through T_W_Ii, T_W_Ij, T_I_L, T_I_C.
+//   Residual (4) = S r, r = CameraLidarPlaneResidual(...), S^T S = R^-1 with
+//   R = J_planes Sigma_planes J_planes^T (+1e-12 I) evaluated once, at the
+//   construction state: plane noise isotropic in angle for the normals,
+//   metres for the distances.
+//   Parameter blocks: T_W_Ii, T_W_Ij, T_I_L, T_I_C (7 / 6 each, PoseManifold).
+//   Jacobians: the residual function's tangent blocks times PoseMinusJacobian.
+#pragma once
+
+#include <ceres/sized_cost_function.h>
+
+#include "lvicalib/residuals/camera_lidar_plane.h"
+
+namespace lvicalib {
+
+struct PlaneNoise {
+  double lidar_angle_rad = 0, lidar_distance_m = 0, camera_angle_rad = 0, camera_distance_m = 0;
+};
+
+class CameraLidarPlaneFactor final : public ceres::SizedCostFunction<4, 7, 7, 7, 7> {
+ public:
+  /// The poses are the linearization point of the noise mapping.
+  CameraLidarPlaneFactor(const PlaneObservation& plane_L, const PlaneObservation& plane_C, const PlaneNoise& noise,
+                         const Pose& T_W_Ii, const Pose& T_W_Ij, const Pose& T_I_L, const Pose& T_I_C);
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+
+ private:
+  PlaneObservation plane_L_, plane_C_;
+  Eigen::Matrix4d sqrt_info_;
+};
+
+}  // namespace lvicalib

@@ -1,0 +1,28 @@
+// LiDAR-IMU relative pose of scan k against the first scan (DESIGN.md
+// section 4; residuals/lidar_imu_pose.h, shared with the EKF).
+//   Measurement: z = T_L1_Lk from scan-to-map matching, covariance Sigma_z
+//   (6x6, [rotation; translation]).
+//   Prediction: h = T_I_L^-1 T_W_I1^-1 T_W_Ik T_I_L; residual (6) =
+//   S (h minus z) on SO(3) x R^3, S^T S = Sigma_z^-1 (the rotation's
+//   Jr^-1 of the small residual taken as I in the whitening).
+//   Parameter blocks: T_W_I1, T_W_Ik, T_I_L (7 / 6 each, PoseManifold).
+//   Jacobians: the residual function's tangent blocks times PoseMinusJacobian.
+#pragma once
+
+#include <ceres/sized_cost_function.h>
+
+#include "lvicalib/lie.h"
+
+namespace lvicalib {
+
+class LidarImuPoseFactor final : public ceres::SizedCostFunction<6, 7, 7, 7> {
+ public:
+  LidarImuPoseFactor(const Pose& z_T_L1_Lk, const Mat6& covariance);
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+
+ private:
+  Pose z_;
+  Mat6 sqrt_info_;
+};
+
+}  // namespace lvicalib

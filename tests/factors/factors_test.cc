@@ -1,0 +1,283 @@
+// The Ceres factors: manifold invariants, every factor's Jacobians against
+// numeric differentiation through its manifolds (ceres::GradientChecker),
+// and the preintegration against direct integration and re-integration.
+#include <random>
+
+#include <ceres/manifold_test_utils.h>
+#include <ceres/sphere_manifold.h>
+#include <gtest/gtest.h>
+
+#include "factors/bias_random_walk_factor.h"
+#include "factors/camera_imu_reprojection_factor.h"
+#include "factors/camera_lidar_plane_factor.h"
+#include "factors/extrinsic_prior_factor.h"
+#include "factors/imu_preintegration_factor.h"
+#include "factors/lidar_imu_pose_factor.h"
+#include "factors/right_quaternion_manifold.h"
+#include "lvicalib/imu_integration.h"
+
+namespace lvicalib {
+namespace {
+
+std::mt19937 rng(11);
+double N() { return std::normal_distribution<double>(0.0, 1.0)(rng); }
+Vec3 RandomVec(double s) { return Vec3(N(), N(), N()) * s; }
+Pose RandomPose(double angle = 1.0, double t = 1.0) {
+  return Pose(ExpQuat<double>(RandomVec(angle)), RandomVec(t));
+}
+std::vector<double> Block(const Pose& T) {
+  std::vector<double> b(7);
+  PoseToBlock(T, b.data());
+  return b;
+}
+
+TEST(RightQuaternionManifold, InvariantsHold) {
+  using namespace ceres;  // NOLINT: the macro names Ceres' helpers unqualified
+  const RightQuaternionManifold m;
+  for (int i = 0; i < 50; ++i) {
+    // y within pi of x (q and -q are one rotation; Minus returns the shorter way).
+    const Quat x = ExpQuat<double>(RandomVec(1.0));
+    const Quat y = x * ExpQuat<double>(Vec3(RandomVec(1.0).normalized() * (3.0 * std::abs(std::sin(N())))));
+    const Vec3 d = RandomVec(0.3);
+    EXPECT_THAT_MANIFOLD_INVARIANTS_HOLD(m, Eigen::Vector4d(x.coeffs()), Vec3(d), Eigen::Vector4d(y.coeffs()), 1e-9);
+  }
+  // Edge cases: tiny deltas and rotations just below pi.
+  const Quat x = ExpQuat<double>(Vec3(0.3, -0.2, 0.1));
+  const Quat y = x * ExpQuat<double>(Vec3(M_PI - 1e-6, 0, 0));
+  EXPECT_THAT_MANIFOLD_INVARIANTS_HOLD(m, Eigen::Vector4d(x.coeffs()), Vec3(1e-9, 0, 0), Eigen::Vector4d(y.coeffs()),
+                                       1e-6);
+}
+
+TEST(RightQuaternionManifold, PoseManifoldInvariantsHold) {
+  using namespace ceres;  // NOLINT
+  const PoseManifold pm;
+  Eigen::Matrix<double, 7, 1> px, py;
+  PoseToBlock(RandomPose(), px.data());
+  PoseToBlock(RandomPose(), py.data());
+  Vec6 dp;
+  dp << RandomVec(0.2), RandomVec(0.2);
+  EXPECT_THAT_MANIFOLD_INVARIANTS_HOLD(pm, px, dp, py, 1e-9);
+}
+
+TEST(RightQuaternionManifold, IsTheRightPerturbationOfLie) {
+  const RightQuaternionManifold m;
+  const Quat q = ExpQuat<double>(RandomVec(1.0));
+  const Vec3 d(0.01, -0.02, 0.03);
+  Quat out;
+  m.Plus(q.coeffs().data(), d.data(), out.coeffs().data());
+  EXPECT_LT(AngleBetween(out, q * ExpQuat<double>(d)), 1e-12);
+  EXPECT_GT(AngleBetween(out, ExpQuat<double>(d) * q), 1e-6);  // not the left perturbation
+}
+
+// Jacobian check of a cost function at the given blocks: the analytic
+// ambient Jacobians it hands Ceres, taken to the tangent by each manifold's
+// PlusJacobian, against tangent-space central differences through the
+// manifold's Plus, (r(Plus(x, h e_i)) - r(Plus(x, -h e_i))) / 2h. An entry is
+// bad when it is off by more than `precision` relative to its block's
+// largest entry. (ceres::GradientChecker, tried first, differentiates the
+// ambient quaternion coefficients and reported 0.3 % errors on rotation
+// columns that this tangent check and residuals_test confirm to 1e-9.)
+void ExpectJacobiansCorrect(const ceres::CostFunction& f, std::vector<std::vector<double>> blocks,
+                            const std::vector<const ceres::Manifold*>& manifolds, double precision = 1e-6) {
+  const int m = f.num_residuals();
+  std::vector<double*> ptrs;
+  for (auto& b : blocks) ptrs.push_back(b.data());
+  std::vector<std::vector<double>> ambient(blocks.size());
+  std::vector<double*> jac;
+  for (size_t b = 0; b < blocks.size(); ++b) {
+    ambient[b].resize(m * blocks[b].size());
+    jac.push_back(ambient[b].data());
+  }
+  std::vector<double> r0(m);
+  ASSERT_TRUE(f.Evaluate(ptrs.data(), r0.data(), jac.data())) << "the cost function failed to evaluate";
+  for (size_t b = 0; b < blocks.size(); ++b) {
+    const int n = static_cast<int>(blocks[b].size());
+    const int k = manifolds[b] ? manifolds[b]->TangentSize() : n;
+    Eigen::MatrixXd P = Eigen::MatrixXd::Identity(n, k);
+    if (manifolds[b]) {
+      Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> Pr(n, k);
+      manifolds[b]->PlusJacobian(blocks[b].data(), Pr.data());
+      P = Pr;
+    }
+    const Eigen::MatrixXd user =
+        Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(ambient[b].data(), m, n) * P;
+    Eigen::MatrixXd numeric(m, k);
+    const double h = 1e-6;
+    const std::vector<double> x0 = blocks[b];
+    for (int i = 0; i < k; ++i) {
+      std::vector<double> rp(m), rm(m), d(k, 0.0);
+      for (double sign : {1.0, -1.0}) {
+        d[i] = sign * h;
+        if (manifolds[b]) {
+          manifolds[b]->Plus(x0.data(), d.data(), blocks[b].data());
+        } else {
+          blocks[b] = x0;
+          blocks[b][i] += sign * h;
+        }
+        ASSERT_TRUE(f.Evaluate(ptrs.data(), sign > 0 ? rp.data() : rm.data(), nullptr));
+      }
+      blocks[b] = x0;
+      for (int j = 0; j < m; ++j) numeric(j, i) = (rp[j] - rm[j]) / (2 * h);
+    }
+    const double scale = std::max(1.0, user.cwiseAbs().maxCoeff());
+    EXPECT_LE((user - numeric).cwiseAbs().maxCoeff(), precision * scale)
+        << "block " << b << "\nanalytic:\n" << user << "\nnumeric:\n" << numeric;
+  }
+}
+
+const PoseManifold kPose;
+const ceres::SphereManifold<3> kSphere;
+
+TEST(Factors, CameraImuReprojectionJacobians) {
+  PinholeIntrinsics k;
+  k.fu = 800;
+  k.fv = 790;
+  k.cu = 400;
+  k.cv = 300;
+  k.distortion = DistortionModel::kRadTan;
+  k.coeffs = {-0.1, 0.05, 1e-4, -1e-4};
+  k.width = 800;
+  k.height = 600;
+  const CameraModel cam(k);
+  for (int i = 0; i < 100; ++i) {
+    const Pose T_I_C = RandomPose(1.0, 0.1);
+    const Pose T_W_I = RandomPose(1.0, 0.5);
+    // A point 2 m in front of the camera.
+    const Vec3 X_W = (T_W_I * T_I_C) * Vec3(0.3 * N(), 0.2 * N(), 2.0);
+    const CameraImuReprojectionFactor f(&cam, X_W, Eigen::Vector2d(400 + N(), 300 + N()), 0.5);
+    ExpectJacobiansCorrect(f, {Block(T_W_I), Block(T_I_C)}, {&kPose, &kPose}, 1e-6);
+  }
+}
+
+TEST(Factors, LidarImuPoseJacobians) {
+  for (int i = 0; i < 100; ++i) {
+    Mat6 A = Mat6::Random() * 0.01;
+    const Pose T1 = RandomPose(), Tk = RandomPose(), L = RandomPose(1.0, 0.2);
+    Vec6 noise;
+    noise << RandomVec(0.05), RandomVec(0.05);
+    const Pose z = Plus(L.Inverse() * T1.Inverse() * Tk * L, noise);
+    const LidarImuPoseFactor f(z, A * A.transpose() + Mat6::Identity() * 1e-4);
+    ExpectJacobiansCorrect(f, {Block(T1), Block(Tk), Block(L)}, {&kPose, &kPose, &kPose}, 1e-6);
+  }
+}
+
+TEST(Factors, CameraLidarPlaneJacobians) {
+  for (int i = 0; i < 100; ++i) {
+    const PlaneObservation pl{RandomVec(1).normalized(), 2.0 + N() * 0.1};
+    const PlaneObservation pc{RandomVec(1).normalized(), 1.5 + N() * 0.1};
+    const Pose Ti = RandomPose(), Tj = RandomPose(), L = RandomPose(1, 0.2), C = RandomPose(1, 0.2);
+    const CameraLidarPlaneFactor f(pl, pc, PlaneNoise{0.002, 0.003, 0.001, 0.001}, Ti, Tj, L, C);
+    ExpectJacobiansCorrect(f, {Block(Ti), Block(Tj), Block(L), Block(C)}, {&kPose, &kPose, &kPose, &kPose}, 1e-6);
+  }
+}
+
+TEST(Factors, PriorAndBiasWalkJacobians) {
+  for (int i = 0; i < 100; ++i) {
+    Vec6 s;
+    s << 0.01, 0.02, 0.03, 0.01, 0.02, 0.05;
+    const Pose prior = RandomPose();
+    Vec6 d;
+    d << RandomVec(0.3), RandomVec(0.1);
+    const ExtrinsicPriorFactor f(prior, s);
+    ExpectJacobiansCorrect(f, {Block(Plus(prior, d))}, {&kPose}, 1e-6);
+    const BiasRandomWalkFactor b(0.05, 5e-6, 5e-5);
+    std::vector<double> vb_i(9), vb_j(9);
+    for (auto* v : {&vb_i, &vb_j}) {
+      for (double& x : *v) x = 0.01 * N();
+    }
+    ExpectJacobiansCorrect(b, {vb_i, vb_j}, {nullptr, nullptr});
+  }
+}
+
+// A smooth IMU stream at 400 Hz (rates and specific forces as sinusoids).
+std::vector<ImuSample> Stream(double seconds) {
+  std::vector<ImuSample> s;
+  const Vec3 a0 = RandomVec(1.0), w0 = RandomVec(0.5), ph = RandomVec(3.0);
+  for (int k = 0; k <= static_cast<int>(seconds * 400); ++k) {
+    const double t = k / 400.0;
+    ImuSample x;
+    x.t_ns = SecondsToNs(100.0 + t);
+    for (int i = 0; i < 3; ++i) {
+      x.omega_I(i) = w0(i) + 0.8 * std::sin(1.3 * (i + 1) * t + ph(i));
+      x.accel_I(i) = a0(i) + 2.0 * std::sin(0.9 * (i + 1) * t + ph(i)) + (i == 2 ? 9.81 : 0.0);
+    }
+    s.push_back(x);
+  }
+  return s;
+}
+
+TEST(ImuPreintegration, AgreesWithDirectIntegrationAndReintegration) {
+  const auto s = Stream(2.0);
+  const ImuNoiseDensities noise{1e-4, 1.4e-3, 5e-6, 5e-5};
+  const Vec3 g(0, 0, -9.81), b_g(0.002, -0.003, 0.001), b_a(0.05, -0.04, 0.08);
+  const int64_t t_i = s[37].t_ns + 1234567, t_j = s[300].t_ns + 765432;  // between samples
+  auto p = ImuPreintegration::Create(s, t_i, t_j, b_g, b_a, noise);
+  ASSERT_TRUE(p.ok()) << p.status().message();
+  // Direct integration from a random state, through interpolated end samples.
+  NavState x{RandomPose(), RandomVec(1.0)};
+  const NavState x_i = x;
+  auto lerp = [&](int64_t t) {
+    size_t k = 0;
+    while (s[k + 1].t_ns < t) ++k;
+    ImuSample m = s[k];
+    const double w = NsToSeconds(t - s[k].t_ns) / NsToSeconds(s[k + 1].t_ns - s[k].t_ns);
+    m.omega_I += w * (s[k + 1].omega_I - s[k].omega_I);
+    m.accel_I += w * (s[k + 1].accel_I - s[k].accel_I);
+    m.t_ns = t;
+    return m;
+  };
+  std::vector<ImuSample> span{lerp(t_i)};
+  for (const auto& m : s) {
+    if (m.t_ns > t_i && m.t_ns < t_j) span.push_back(m);
+  }
+  span.push_back(lerp(t_j));
+  for (size_t k = 0; k + 1 < span.size(); ++k) x = IntegrateImu(x, span[k], span[k + 1], g, b_g, b_a);
+  Eigen::Matrix<double, 9, 1> vb_i, vb_j;
+  vb_i << x_i.v_W, b_g, b_a;
+  vb_j << x.v_W, b_g, b_a;
+  const auto r = ImuPreintegrationFactor::Residual(*p, x_i.T_W_I, vb_i, x.T_W_I, vb_j, g, nullptr, nullptr,
+                                                   nullptr, nullptr, nullptr);
+  std::printf("preintegration vs direct integration over %.3f s: %.2e rad, %.2e m/s, %.2e m\n", p->dt(),
+              r.head<3>().norm(), r.segment<3>(3).norm(), r.tail<3>().norm());
+  EXPECT_LT(r.head<3>().norm(), 1e-5);
+  EXPECT_LT(r.segment<3>(3).norm(), 1e-6);
+  EXPECT_LT(r.tail<3>().norm(), 1e-5);
+  // Bias Jacobians against re-integration: the first-order correction's
+  // error is second order in the bias change.
+  for (double scale : {1e-3, 1e-2}) {
+    const Vec3 dbg = RandomVec(scale * 0.1), dba = RandomVec(scale);
+    ImuPreintegration q = *p;
+    q.Reintegrate(b_g + dbg, b_a + dba);
+    const double eR = AngleBetween(p->DeltaR(b_g + dbg), q.DeltaR(b_g + dbg));
+    const double eV = (p->DeltaV(b_g + dbg, b_a + dba) - q.DeltaV(b_g + dbg, b_a + dba)).norm();
+    const double eP = (p->DeltaP(b_g + dbg, b_a + dba) - q.DeltaP(b_g + dbg, b_a + dba)).norm();
+    const double uncorrected = (p->DeltaV(b_g, b_a) - q.DeltaV(b_g + dbg, b_a + dba)).norm();
+    EXPECT_LT(eV, 0.02 * uncorrected) << scale;
+    EXPECT_LT(eR, 10 * scale * scale + 1e-9) << scale;
+    EXPECT_LT(eP, 10 * scale * scale + 1e-9) << scale;
+  }
+}
+
+TEST(ImuPreintegration, FactorJacobians) {
+  const auto s = Stream(1.0);
+  const ImuNoiseDensities noise{1e-4, 1.4e-3, 5e-6, 5e-5};
+  for (int i = 0; i < 100; ++i) {
+    const Vec3 b_g0 = RandomVec(0.003), b_a0 = RandomVec(0.05);
+    auto p = ImuPreintegration::Create(s, s[10].t_ns, s[10 + 20 + i].t_ns, b_g0, b_a0, noise);
+    ASSERT_TRUE(p.ok());
+    const ImuPreintegrationFactor f(&*p);
+    std::vector<double> vb_i(9), vb_j(9);
+    for (int k = 0; k < 9; ++k) {
+      vb_i[k] = (k < 3 ? 1.0 : 0.01) * N();
+      vb_j[k] = (k < 3 ? 1.0 : 0.01) * N();
+    }
+    // Biases far from the linearization point too.
+    if (i % 10 == 0) vb_i[3] += 0.05;
+    const Vec3 g = Vec3(0.1 * N(), 0.1 * N(), -1).normalized() * 9.81;
+    ExpectJacobiansCorrect(f, {Block(RandomPose()), vb_i, Block(RandomPose()), vb_j, {g.x(), g.y(), g.z()}},
+                           {&kPose, nullptr, &kPose, nullptr, &kSphere}, 1e-6);
+  }
+}
+
+}  // namespace
+}  // namespace lvicalib
