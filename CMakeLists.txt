@@ -152,8 +152,10 @@ add_library(lvicalib_calib
   src/calib/lidar_odometry.cc
   src/calib/extrinsic_init.cc
   src/calib/extrinsic_filter_run.cc
-  src/calib/calibration_report.cc)
-target_link_libraries(lvicalib_calib PUBLIC lvicalib_frontend lvicalib_ekf lvicalib_io lvicalib_config)
+  src/calib/calibration_report.cc
+  src/calib/batch_refinement.cc)
+target_link_libraries(lvicalib_calib PUBLIC lvicalib_frontend lvicalib_ekf lvicalib_io lvicalib_config
+  PRIVATE lvicalib_factors)
 
 # lvicalib_cli: the subcommands (flags live here only).
 add_library(lvicalib_cli

@@ -73,6 +73,42 @@ void WriteSolution(std::ostream& y, const std::string& indent, const ReportedSol
     y << indent << "updates: {corners: " << s.filter->corner_updates << ", scans: " << s.filter->scan_updates
       << ", planes: " << s.filter->plane_updates << ", gated: " << s.filter->rejected << "}\n";
   }
+  if (s.batch) {
+    const BatchSolution& b = *s.batch;
+    auto matrix6 = [&](const char* key, const Mat6& M) {
+      y << indent << key << ":\n";
+      for (int r = 0; r < 6; ++r) {
+        y << indent << "  - [";
+        for (int c = 0; c < 6; ++c) y << M(r, c) << (c < 5 ? ", " : "]\n");
+      }
+    };
+    y << indent << "# ceres::Covariance, tangent of the right perturbation, [rotation (rad); translation (m)]\n";
+    y << indent << "covariance_ok: " << (b.covariance_ok ? "true" : "false") << "\n";
+    if (s.has_I_L) matrix6("covariance_I_L", b.covariance.block<6, 6>(6, 6));
+    if (s.has_I_C) matrix6("covariance_I_C", b.covariance.block<6, 6>(0, 0));
+    if (s.has_I_L && s.has_I_C) matrix6("covariance_I_L_I_C", b.covariance.block<6, 6>(6, 0));
+    y << indent << "weak_directions:" << (b.weak_directions.empty() ? " []\n" : "\n");
+    for (const auto& w : b.weak_directions) y << indent << "  - \"" << w << "\"\n";
+    y << indent << "residual_rms: {pixels: " << b.rms.pixels << ", pose_rotation_deg: " << b.rms.pose_rotation_deg
+      << ", pose_translation_m: " << b.rms.pose_translation_m << ", plane_angle_deg: " << b.rms.plane_angle_deg
+      << ", plane_distance_m: " << b.rms.plane_distance_m << "}\n";
+    Vector3(y, indent, "gravity_W", b.g_W);
+    if (!b.nodes.empty()) {
+      Vector3(y, indent, "gyro_bias", b.nodes.back().b_g);
+      Vector3(y, indent, "accel_bias", b.nodes.back().b_a);
+    }
+    y << indent << "solver: {linear_solver: " << b.linear_solver << ", nodes: " << b.nodes.size()
+      << ", residual_blocks: " << b.residual_blocks << ", parameters: " << b.parameters
+      << ", covariance_s: " << b.covariance_s << ", wall_s: " << b.wall_s << "}\n";
+    y << indent << "outer_iterations:\n";
+    for (const auto& it : b.iterations) {
+      y << indent << "  - {ceres_iterations: " << it.ceres_iterations << ", solve_s: " << it.solve_s
+        << ", initial_cost: " << it.initial_cost << ", final_cost: " << it.final_cost
+        << ", scans: " << it.scans_matched << ", planes: " << it.plane_pairs << ", change_I_C: ["
+        << it.change_I_C_deg << ", " << it.change_I_C_m << "], change_I_L: [" << it.change_I_L_deg << ", "
+        << it.change_I_L_m << "]}\n";
+    }
+  }
   if (truth) {
     y << indent << "error_vs_truth:  # [rotation deg, translation m]\n";
     for (const Extrinsic& e : ExtrinsicsOf(s)) {
@@ -117,6 +153,29 @@ ReportedSolution CombineIndividual(const FilterSolution& camera_imu, const Filte
   return r;
 }
 
+ReportedSolution FromBatch(const std::string& label, const BatchSolution& s) {
+  ReportedSolution r;
+  r.label = label;
+  r.has_I_C = UsesCamera(s.mode);
+  r.has_I_L = UsesLidar(s.mode);
+  r.T_I_C = s.T_I_C;
+  r.T_I_L = s.T_I_L;
+  r.covariance = s.covariance;
+  r.batch = &s;
+  return r;
+}
+
+ReportedSolution CombineIndividual(const BatchSolution& camera_imu, const BatchSolution& lidar_imu) {
+  ReportedSolution r;
+  r.label = "individual";
+  r.has_I_C = r.has_I_L = true;
+  r.T_I_C = camera_imu.T_I_C;
+  r.T_I_L = lidar_imu.T_I_L;
+  r.covariance.block<6, 6>(0, 0) = camera_imu.covariance.block<6, 6>(0, 0);
+  r.covariance.block<6, 6>(6, 6) = lidar_imu.covariance.block<6, 6>(6, 6);
+  return r;
+}
+
 Status WriteResultsYaml(const std::string& path, const CalibrationReport& report) {
   std::ostringstream y;
   y.precision(12);
@@ -125,6 +184,24 @@ Status WriteResultsYaml(const std::string& path, const CalibrationReport& report
     << "# same units, of the right perturbation (rotation) and the translation.\n"
     << "filtered:\n  mode: " << report.mode << "\n";
   WriteSolution(y, "  ", report.filtered, report.truth);
+  if (report.smoothed) {
+    y << "smoothed:\n  mode: " << report.mode << "\n";
+    WriteSolution(y, "  ", FromBatch("", *report.smoothed), report.truth);
+  }
+  auto chained = [&](const char* key, const ReportedSolution& both) {
+    const ChainedExtrinsic c = ChainCameraLidar(both.T_I_C, both.T_I_L, both.covariance);
+    y << "  " << key << ":\n    T_C_L:\n";
+    const Eigen::Matrix4d M = c.T_C_L.Matrix();
+    for (int r = 0; r < 4; ++r) {
+      y << "      - [" << M(r, 0) << ", " << M(r, 1) << ", " << M(r, 2) << ", " << M(r, 3) << "]\n";
+    }
+    Vector(y, "    ", "rpy_xyz_C_L", RpyXyz(c.T_C_L));
+    Vector(y, "    ", "sigma_C_L", SigmaUnits(c.covariance));
+    if (report.truth) {
+      const PoseError e = ErrorOf(c.T_C_L, report.truth->T_C_L);
+      y << "    error_vs_truth:\n      C_L: [" << e.rotation_deg << ", " << e.translation_m << "]\n";
+    }
+  };
   if (report.camera_imu || report.lidar_imu) {
     y << "individual:\n";
     if (report.camera_imu) {
@@ -137,19 +214,18 @@ Status WriteResultsYaml(const std::string& path, const CalibrationReport& report
     }
     if (report.camera_imu && report.lidar_imu) {
       // The daisy chain of the two individual results, T_I_C^-1 T_I_L.
-      const ChainedExtrinsic c = ChainCameraLidar(report.camera_imu->T_I_C, report.lidar_imu->T_I_L,
-                                                  CombineIndividual(*report.camera_imu, *report.lidar_imu).covariance);
-      y << "  chained:\n    T_C_L:\n";
-      const Eigen::Matrix4d M = c.T_C_L.Matrix();
-      for (int r = 0; r < 4; ++r) {
-        y << "      - [" << M(r, 0) << ", " << M(r, 1) << ", " << M(r, 2) << ", " << M(r, 3) << "]\n";
-      }
-      Vector(y, "    ", "rpy_xyz_C_L", RpyXyz(c.T_C_L));
-      Vector(y, "    ", "sigma_C_L", SigmaUnits(c.covariance));
-      if (report.truth) {
-        const PoseError e = ErrorOf(c.T_C_L, report.truth->T_C_L);
-        y << "    error_vs_truth:\n      C_L: [" << e.rotation_deg << ", " << e.translation_m << "]\n";
-      }
+      chained("chained", CombineIndividual(*report.camera_imu, *report.lidar_imu));
+    }
+    if (report.smoothed_camera_imu) {
+      y << "  camera_imu_smoothed:\n";
+      WriteSolution(y, "    ", FromBatch("", *report.smoothed_camera_imu), report.truth);
+    }
+    if (report.smoothed_lidar_imu) {
+      y << "  lidar_imu_smoothed:\n";
+      WriteSolution(y, "    ", FromBatch("", *report.smoothed_lidar_imu), report.truth);
+    }
+    if (report.smoothed_camera_imu && report.smoothed_lidar_imu) {
+      chained("chained_smoothed", CombineIndividual(*report.smoothed_camera_imu, *report.smoothed_lidar_imu));
     }
   }
   const std::string tmp = path + ".tmp";
@@ -183,15 +259,26 @@ Status WriteFilterHistoryCsv(const std::string& path, const FilterSolution& s) {
 }
 
 std::string FormatCalibrationTable(const CalibrationReport& report) {
+  // Rows in order: each individual mode filtered then smoothed, their chain,
+  // the requested mode filtered then smoothed.
   std::vector<ReportedSolution> rows;
-  if (report.camera_imu) rows.push_back(FromFilter("individual camera-IMU", *report.camera_imu));
-  if (report.lidar_imu) rows.push_back(FromFilter("individual LiDAR-IMU", *report.lidar_imu));
-  std::optional<ReportedSolution> chained;
+  if (report.camera_imu) rows.push_back(FromFilter("camera-IMU filtered", *report.camera_imu));
+  if (report.smoothed_camera_imu) rows.push_back(FromBatch("camera-IMU smoothed", *report.smoothed_camera_imu));
+  if (report.lidar_imu) rows.push_back(FromFilter("LiDAR-IMU filtered", *report.lidar_imu));
+  if (report.smoothed_lidar_imu) rows.push_back(FromBatch("LiDAR-IMU smoothed", *report.smoothed_lidar_imu));
   if (report.camera_imu && report.lidar_imu) {
-    chained = CombineIndividual(*report.camera_imu, *report.lidar_imu);
-    chained->label = "individual, chained";
+    rows.push_back(CombineIndividual(*report.camera_imu, *report.lidar_imu));
+    rows.back().label = "chained filtered";
+  }
+  if (report.smoothed_camera_imu && report.smoothed_lidar_imu) {
+    rows.push_back(CombineIndividual(*report.smoothed_camera_imu, *report.smoothed_lidar_imu));
+    rows.back().label = "chained smoothed";
   }
   rows.push_back(report.filtered);
+  if (report.smoothed) {
+    rows.push_back(FromBatch(report.mode == "joint" ? "joint smoothed" : report.mode + " smoothed",
+                             *report.smoothed));
+  }
   std::ostringstream out;
   char head[200];
   for (const char* name : {"I_L", "I_C", "C_L"}) {
@@ -199,6 +286,8 @@ std::string FormatCalibrationTable(const CalibrationReport& report) {
                   "yaw deg", "x mm", "y mm", "z mm");
     std::string block;
     auto add = [&](const ReportedSolution& s) {
+      // The chain of the individual results only matters for T_C_L.
+      if (s.label.rfind("chained", 0) == 0 && std::string(name) != "C_L") return;
       for (const Extrinsic& e : ExtrinsicsOf(s)) {
         if (std::string(e.name) != name) continue;
         block += Row(s.label, RpyXyz(e.T)) + "\n" + Row("  1-sigma", SigmaUnits(e.P)) + "\n";
@@ -214,10 +303,7 @@ std::string FormatCalibrationTable(const CalibrationReport& report) {
         }
       }
     };
-    for (const auto& s : rows) {
-      if (std::string(name) == "C_L" && &s == &rows.back() && chained) add(*chained);
-      add(s);
-    }
+    for (const auto& s : rows) add(s);
     if (block.empty()) continue;
     out << head << block;
     if (report.truth) {

@@ -55,6 +55,37 @@ Vec6 ThreeSigma(const Mat6& P) {
   return s;
 }
 
+}  // namespace
+
+void CameraPlaneNoise(const CameraFrame& f, const FilterRunOptions& o, double* s_a, double* s_d) {
+  const Mat6& C = f.board.covariance;
+  const Mat3 R = f.board.T_C_B.R();
+  const double var_a = std::max({(R.col(0).transpose() * C.block<3, 3>(0, 0) * R.col(0))(0),
+                                 (R.col(1).transpose() * C.block<3, 3>(0, 0) * R.col(1))(0), 0.0});
+  const double var_d = std::max(0.0, (f.n_C.transpose() * C.block<3, 3>(3, 3) * f.n_C)(0));
+  *s_a = std::max(o.camera_plane_angle_deg * kDeg, std::sqrt(var_a));
+  *s_d = std::max(o.camera_plane_distance_m, std::sqrt(var_d));
+}
+
+void LidarPlaneNoise(const LidarBoardPlane& plane, const BoardExtent& e, const FilterRunOptions& o, double* s_a,
+                     double* s_d) {
+  const double n = static_cast<double>(std::max<size_t>(1, plane.inliers.size()));
+  const double half = 0.25 * (e.width() + e.height());
+  *s_d = std::max(o.lidar_plane_distance_m, plane.rms_m / std::sqrt(n));
+  *s_a = std::max(o.lidar_plane_angle_deg * kDeg, plane.rms_m / (half * std::sqrt(n)));
+}
+
+Mat6 ScanCovariance(const Mat6& information, const FilterRunOptions& o) {
+  Mat6 info = information;
+  info.diagonal().array() += 1e-6;
+  Mat6 cov = o.scan_covariance_scale * info.inverse();
+  cov.diagonal().head<3>().array() += std::pow(o.scan_rotation_floor_deg * kDeg, 2);
+  cov.diagonal().tail<3>().array() += std::pow(o.scan_translation_floor_m, 2);
+  return 0.5 * (cov + cov.transpose());
+}
+
+namespace {
+
 // Drives the EKF through the recording in time order.
 class FilterDriver {
  public:
@@ -99,17 +130,18 @@ class FilterDriver {
     std::optional<Pose> predicted;
     if (ekf_.has_first_scan()) predicted = T_I_L.Inverse() * ekf_.T_W_I1().Inverse() * T_W_Ik * T_I_L;
     const ScanMatch m = matcher->Add(t_k, FilterScan(scan, d_.scan_filter), predicted);
+    int node = -1;
     if (m.accepted) {
       ++out->scans_matched;
       if (!ekf_.has_first_scan()) {
         ekf_.UpdateScanPose(Pose(), Mat6::Identity());  // clones T_W_I1
+        node = AddNode();
+        first_scan_node = node;
       } else {
-        Mat6 info = m.information;
-        info.diagonal().array() += 1e-6;
-        Mat6 cov = o_.scan_covariance_scale * info.inverse();
-        cov.diagonal().head<3>().array() += std::pow(o_.scan_rotation_floor_deg * kDeg, 2);
-        cov.diagonal().tail<3>().array() += std::pow(o_.scan_translation_floor_m, 2);
-        ekf_.UpdateScanPose(m.T_L1_Lk, cov);
+        const Mat6 cov = ScanCovariance(m.information, o_);
+        const bool used = ekf_.UpdateScanPose(m.T_L1_Lk, cov);
+        node = AddNode();
+        if (used) scan_poses.push_back({node, m.T_L1_Lk, cov});
       }
     } else {
       ++refused_[m.reason.substr(0, m.reason.find_first_of("0123456789"))];
@@ -124,13 +156,15 @@ class FilterDriver {
       auto plane = ExtractBoardPlane(pts, PredictBoard(T_Lk_B, Pose(), *d_.board_extent), BoardPlaneOptions{});
       if (plane.ok()) {
         ++out->planes_found;
-        const double n = static_cast<double>(plane->inliers.size());
-        // The fit's own uncertainty: distance rms / sqrt(n); tilt about
-        // rms / (half the board size * sqrt(n)).
-        const double half = 0.25 * (d_.board_extent->width() + d_.board_extent->height());
-        const double s_d = std::max(o_.lidar_plane_distance_m, plane->rms_m / std::sqrt(n));
-        const double s_a = std::max(o_.lidar_plane_angle_deg * kDeg, plane->rms_m / (half * std::sqrt(n)));
+        double s_a, s_d;
+        LidarPlaneNoise(*plane, *d_.board_extent, o_, &s_a, &s_d);
         ekf_.HoldScanPlane({plane->n_L, plane->d_L}, s_a, s_d);
+        if (node < 0) node = AddNode();
+        pending_plane_ = PlanePairObservation{};
+        pending_plane_.scan_node = node;
+        pending_plane_.plane_L = {plane->n_L, plane->d_L};
+        pending_plane_.lidar_angle_rad = s_a;
+        pending_plane_.lidar_distance_m = s_d;
       } else {
         ++planes_missed_;
       }
@@ -144,6 +178,10 @@ class FilterDriver {
   }
 
   std::vector<FilterHistoryRow> history;
+  std::vector<TrajectoryNode> nodes;
+  int first_scan_node = -1;
+  std::vector<ScanPoseObservation> scan_poses;
+  std::vector<PlanePairObservation> plane_pairs;
   std::map<std::string, int64_t> refused_;
   int64_t deskew_failed_ = 0, planes_missed_ = 0;
 
@@ -185,18 +223,33 @@ class FilterDriver {
   void HandleFrame(const CameraFrame& f) {
     if (!UsesCamera(mode_)) return;
     ekf_.UpdateCorners(*d_.camera, d_.corners_B, f.corners_px);
+    const int node = AddNode();
+    nodes[node].frame = static_cast<int>(next_frame_ - 1);
     if (mode_ == CalibrationMode::kJoint) {
-      // The camera's plane noise from the PnP covariance (rotation about the
-      // board's in-plane axes, translation along the normal), floored.
-      const Mat6& C = f.board.covariance;
-      const Mat3 R = f.board.T_C_B.R();
-      const double var_a = std::max({(R.col(0).transpose() * C.block<3, 3>(0, 0) * R.col(0))(0),
-                                     (R.col(1).transpose() * C.block<3, 3>(0, 0) * R.col(1))(0), 0.0});
-      const double var_d = std::max(0.0, (f.n_C.transpose() * C.block<3, 3>(3, 3) * f.n_C)(0));
-      ekf_.UpdatePlanePair({f.n_C, f.d_C}, std::max(o_.camera_plane_angle_deg * kDeg, std::sqrt(var_a)),
-                           std::max(o_.camera_plane_distance_m, std::sqrt(var_d)));
+      double s_a, s_d;
+      CameraPlaneNoise(f, o_, &s_a, &s_d);
+      if (ekf_.UpdatePlanePair({f.n_C, f.d_C}, s_a, s_d) && pending_plane_.scan_node >= 0) {
+        pending_plane_.frame_node = node;
+        pending_plane_.plane_C = {f.n_C, f.d_C};
+        pending_plane_.camera_angle_rad = s_a;
+        pending_plane_.camera_distance_m = s_d;
+        plane_pairs.push_back(pending_plane_);
+      }
+      pending_plane_ = PlanePairObservation{};
     }
     Record();
+  }
+
+  // The node at the filter's current time (one per distinct stamp).
+  int AddNode() {
+    const ImuState& x = ekf_.imu();
+    if (nodes.empty() || nodes.back().t_ns != last_.t_ns) {
+      nodes.push_back(TrajectoryNode{last_.t_ns, x.nav.T_W_I, x.nav.v_W, x.b_g, x.b_a, -1});
+    } else {
+      const int frame = nodes.back().frame;
+      nodes.back() = TrajectoryNode{last_.t_ns, x.nav.T_W_I, x.nav.v_W, x.b_g, x.b_a, frame};
+    }
+    return static_cast<int>(nodes.size()) - 1;
   }
 
   void Record(bool force = false) {
@@ -218,6 +271,7 @@ class FilterDriver {
   int64_t t0_;
   size_t next_frame_ = 0;
   std::deque<StampedPose> recent_;
+  PlanePairObservation pending_plane_;
 };
 
 }  // namespace
@@ -330,6 +384,10 @@ StatusOr<FilterSolution> RunExtrinsicFilter(const CalibrationData& d, Calibratio
   out.plane_updates = ekf.plane_updates();
   out.rejected = ekf.rejected();
   out.history = std::move(driver.history);
+  out.nodes = std::move(driver.nodes);
+  out.first_scan_node = driver.first_scan_node;
+  out.scan_poses = std::move(driver.scan_poses);
+  out.plane_pairs = std::move(driver.plane_pairs);
   if (!out.T_I_C.Matrix().allFinite() || !out.T_I_L.Matrix().allFinite() || !out.covariance.allFinite()) {
     return Status::Error("the filter diverged (non-finite state) in mode " + CalibrationModeName(mode));
   }

@@ -9,6 +9,7 @@
 #include <gflags/gflags.h>
 
 #include "common_flags.h"
+#include "lvicalib/calib/batch_refinement.h"
 #include "lvicalib/calib/calibration_report.h"
 #include "lvicalib/calib/extrinsic_filter_run.h"
 #include "lvicalib/calib/extrinsic_init.h"
@@ -23,6 +24,10 @@ DEFINE_bool(compare_individual, false, "Also run the individual camera-imu and l
 DEFINE_string(ground_truth, "", "gt.yaml of a simulated recording: adds error rows.");
 DEFINE_double(camera_rate, 10.0, "Camera frames per second used (0: all).");
 DEFINE_double(init_window, 20.0, "Seconds of motion used for the hand-eye rotation of the LiDAR.");
+DEFINE_bool(no_batch, false, "Skip the Ceres batch refinement (filtered solution only).");
+DEFINE_string(linear_solver, "", "Batch linear solver: sparse_normal_cholesky or sparse_schur (default: the rig's "
+                                 "solver.linear_solver).");
+DEFINE_int32(outer_iterations, 3, "Batch outer iterations (re-deskew and re-match the sweeps, re-solve).");
 
 namespace lvicalib::cli {
 namespace {
@@ -239,6 +244,59 @@ int RunCalibrate() {
     }
   }
   report.filtered = FromFilter(*mode == CalibrationMode::kJoint ? "joint filtered" : report.mode + " filtered", *main);
+
+  // The batch refinement of every filtered solution.
+  if (!FLAGS_no_batch) {
+    BatchOptions bo;
+    bo.linear_solver = FLAGS_linear_solver.empty() ? in.rig.solver.linear_solver : FLAGS_linear_solver;
+    bo.loss = in.rig.solver.loss;
+    bo.loss_scale_px = in.rig.solver.loss_scale_px;
+    bo.max_iterations = in.rig.solver.max_iterations;
+    bo.threads = FLAGS_threads > 0 ? FLAGS_threads : in.rig.solver.threads;
+    bo.max_outer_iterations = FLAGS_outer_iterations;
+    if (in.rig.prior_T_I_C) {
+      bo.prior_T_I_C = in.rig.prior_T_I_C->T_I_X;
+      bo.prior_sigma_I_C = in.rig.prior_T_I_C->sigma;
+    }
+    if (in.rig.prior_T_I_L) {
+      bo.prior_T_I_L = in.rig.prior_T_I_L->T_I_X;
+      bo.prior_sigma_I_L = in.rig.prior_T_I_L->sigma;
+    }
+    auto refine = [&](const FilterSolution& f) -> StatusOr<BatchSolution> {
+      auto b = RefineBatch(data, f.mode, f, fo, bo);
+      if (!b.ok()) return b.status().WithContext(FLAGS_bag);
+      double solve = 0;
+      int its = 0;
+      for (const auto& it : b->iterations) {
+        solve += it.solve_s;
+        its += it.ceres_iterations;
+      }
+      std::printf("batch (%s): %zu nodes, %d residual blocks, %zu outer iterations, %d Ceres iterations, "
+                  "solve %.1f s, covariance %.1f s%s\n",
+                  CalibrationModeName(f.mode).c_str(), b->nodes.size(), b->residual_blocks, b->iterations.size(), its,
+                  solve, b->covariance_s, b->covariance_ok ? "" : " (rank-deficient)");
+      for (const auto& w : b->weak_directions) {
+        LOG(WARNING) << CalibrationModeName(f.mode) << " smoothed, weakly observed: " << w;
+      }
+      return b;
+    };
+    auto sm = refine(*main);
+    if (!sm.ok()) return Fail(sm.status());
+    report.smoothed = std::move(sm).value();
+    if (compare) {
+      for (CalibrationMode m : {CalibrationMode::kCameraImu, CalibrationMode::kLidarImu}) {
+        std::optional<BatchSolution>& slot =
+            m == CalibrationMode::kCameraImu ? report.smoothed_camera_imu : report.smoothed_lidar_imu;
+        if (m == *mode) {
+          slot = report.smoothed;
+          continue;
+        }
+        auto b = refine(m == CalibrationMode::kCameraImu ? *report.camera_imu : *report.lidar_imu);
+        if (!b.ok()) return Fail(b.status());
+        slot = std::move(b).value();
+      }
+    }
+  }
 
   std::system(("mkdir -p '" + FLAGS_out + "'").c_str());
   if (Status st = WriteResultsYaml(FLAGS_out + "/results.yaml", report); !st.ok()) return Fail(st);

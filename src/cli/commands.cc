@@ -41,12 +41,13 @@ const std::vector<Command>& Commands() {
         "max_reproj_px", "method", "cache_dir", "overlays"},
        &RunDetect},
       {"calibrate",
-       "Calibrate T_I_L and T_I_C: front-ends, initialization without a guess, the EKF (filtered solution).",
+       "Calibrate T_I_L and T_I_C: front-ends, initialization without a guess, the EKF (filtered) and the Ceres "
+       "batch (smoothed) with covariances.",
        "--bag FILE|DIR --imu imu.yaml --out DIR [--cam camchain.yaml --target target.yaml] [--lidar-topic TOPIC] "
        "[--rig rig.yaml] [--mode joint|camera-imu|lidar-imu] [--compare-individual] [--ground-truth gt.yaml] "
-       "[--camera-rate HZ]",
+       "[--camera-rate HZ] [--no-batch] [--linear-solver sparse_normal_cholesky|sparse_schur] [--outer-iterations N]",
        {"bag", "cam", "imu", "target", "rig", "lidar_topic", "out", "mode", "compare_individual", "ground_truth",
-        "camera_rate", "init_window", "cache_dir"},
+        "camera_rate", "init_window", "cache_dir", "no_batch", "linear_solver", "outer_iterations", "threads"},
        &RunCalibrate},
   };
   return kCommands;

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "lvicalib/calib/batch_refinement.h"
 #include "lvicalib/calib/extrinsic_filter_run.h"
 #include "lvicalib/config/ground_truth.h"
 
@@ -19,21 +20,26 @@ struct ReportedSolution {
   Pose T_I_C, T_I_L;
   Mat12 covariance = Mat12::Zero();  ///< [dT_I_C; dT_I_L]
   const FilterSolution* filter = nullptr;  ///< biases, gravity, counts (if from a filter)
+  const BatchSolution* batch = nullptr;    ///< covariances, residuals, iterations (if from the batch)
 };
 
 ReportedSolution FromFilter(const std::string& label, const FilterSolution& s);
 /// The individual solutions side by side: T_I_C of the camera-IMU run, T_I_L
 /// of the LiDAR-IMU run, independent (block-diagonal covariance).
 ReportedSolution CombineIndividual(const FilterSolution& camera_imu, const FilterSolution& lidar_imu);
+ReportedSolution FromBatch(const std::string& label, const BatchSolution& s);
+ReportedSolution CombineIndividual(const BatchSolution& camera_imu, const BatchSolution& lidar_imu);
 
 struct CalibrationReport {
   std::string mode;
   ReportedSolution filtered;
   std::optional<FilterSolution> camera_imu, lidar_imu;  ///< --compare-individual
+  std::optional<BatchSolution> smoothed;                ///< unless --no-batch
+  std::optional<BatchSolution> smoothed_camera_imu, smoothed_lidar_imu;
   std::optional<GroundTruth> truth;
 };
 
-/// results.yaml (the keys of issue 5: filtered, individual).
+/// results.yaml: filtered, smoothed, individual.
 Status WriteResultsYaml(const std::string& path, const CalibrationReport& report);
 /// t_s, then per DoF of T_I_C and T_I_L the value and its 3-sigma bound
 /// (degrees for roll/pitch/yaw, metres for x/y/z).

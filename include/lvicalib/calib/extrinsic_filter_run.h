@@ -63,7 +63,7 @@ struct FilterRunOptions {
   double scan_translation_floor_m = 0.003;
   /// Board-plane noise in the LiDAR (floors on the fit's own uncertainty)
   /// and in the camera (floors on the PnP covariance).
-  double lidar_plane_angle_deg = 0.15, lidar_plane_distance_m = 0.003;
+  double lidar_plane_angle_deg = 0.5, lidar_plane_distance_m = 0.003;
   double camera_plane_angle_deg = 0.03, camera_plane_distance_m = 0.0005;
   /// A sweep's board plane is searched only with an accepted image this near.
   double plane_image_window_s = 0.1;
@@ -78,6 +78,28 @@ struct FilterHistoryRow {
   Vec6 I_C, I_L, three_sigma_I_C, three_sigma_I_L;
 };
 
+/// The filter's state at a measurement time: the nodes of the batch problem.
+struct TrajectoryNode {
+  int64_t t_ns = 0;
+  Pose T_W_I;
+  Vec3 v_W = Vec3::Zero(), b_g = Vec3::Zero(), b_a = Vec3::Zero();
+  int frame = -1;  ///< index into CalibrationData::frames, if an image was used here
+};
+
+/// A sweep's scan-matching pose against the first sweep (node indices).
+struct ScanPoseObservation {
+  int node = -1;
+  Pose T_L1_Lk;
+  Mat6 covariance = Mat6::Identity();
+};
+
+/// A sweep's board plane and the next image's (node indices), with 1-sigma.
+struct PlanePairObservation {
+  int scan_node = -1, frame_node = -1;
+  PlaneObservation plane_L, plane_C;
+  double lidar_angle_rad = 0, lidar_distance_m = 0, camera_angle_rad = 0, camera_distance_m = 0;
+};
+
 struct FilterSolution {
   CalibrationMode mode = CalibrationMode::kJoint;
   Pose T_I_C, T_I_L;
@@ -88,11 +110,30 @@ struct FilterSolution {
   std::vector<std::string> warnings;  ///< weakly observed directions, skipped data
   std::vector<FilterHistoryRow> history;
   double wall_s = 0;
+  // What the batch refinement starts from.
+  std::vector<TrajectoryNode> nodes;
+  int first_scan_node = -1;  ///< the node of the first matched sweep (frame L1)
+  std::vector<ScanPoseObservation> scan_poses;
+  std::vector<PlanePairObservation> plane_pairs;
 
   ChainedExtrinsic T_C_L() const { return ChainCameraLidar(T_I_C, T_I_L, covariance); }
   Vec6 SigmaI_C() const { return covariance.block<6, 6>(0, 0).diagonal().cwiseSqrt(); }
   Vec6 SigmaI_L() const { return covariance.block<6, 6>(6, 6).diagonal().cwiseSqrt(); }
 };
+
+/// The covariance given to a scan-matching pose: the matcher's (inverse of
+/// its information) scaled, plus the floors of `options`.
+Mat6 ScanCovariance(const Mat6& information, const FilterRunOptions& options);
+
+/// Board-plane noise (1-sigma) of an image, from its PnP covariance
+/// (rotation about the board's in-plane axes, translation along the normal),
+/// floored by the options.
+void CameraPlaneNoise(const CameraFrame& frame, const FilterRunOptions& options, double* sigma_angle_rad,
+                      double* sigma_distance_m);
+/// Board-plane noise of a sweep's plane fit: distance rms / sqrt(n), tilt
+/// rms / (half the board's size sqrt(n)), floored by the options.
+void LidarPlaneNoise(const LidarBoardPlane& plane, const BoardExtent& extent, const FilterRunOptions& options,
+                     double* sigma_angle_rad, double* sigma_distance_m);
 
 /// Fails, saying what is missing, when the mode's data is not there (no
 /// accepted images, no LiDAR topic) or the filter diverges (NaN).

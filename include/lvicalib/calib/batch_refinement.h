@@ -1,0 +1,82 @@
+// The batch refinement (DESIGN.md section 6): the EKF's states initialise a
+// Ceres problem over the whole recording, with nodes at every image used and
+// every sweep (the filter's TrajectoryNode list), IMU preintegration and bias
+// random-walk factors between consecutive nodes, the three residual
+// families (factors/), optional extrinsic priors, then ceres::Covariance on
+// the extrinsics. Outer iterations re-deskew and re-match the sweeps and
+// re-extract the board planes with the smoothed trajectory and T_I_L, and
+// re-solve, until the extrinsics move less than a tolerance.
+//
+// Gauge: with the camera, W is the board frame (fixed by the corners);
+// LiDAR-IMU alone, the first node is held constant. Gravity lives on
+// SphereManifold<3> with its magnitude from the rig YAML.
+// The Ceres types stay in the .cc (STYLE.md section 5).
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "lvicalib/calib/extrinsic_filter_run.h"
+
+namespace lvicalib {
+
+struct BatchOptions {
+  std::string linear_solver = "sparse_normal_cholesky";  ///< or "sparse_schur"
+  std::string loss = "huber";                            ///< "huber", "cauchy" or "none"
+  double loss_scale_px = 1.0;                            ///< robust-loss scale for pixels
+  double loss_scale_sigma = 3.0;  ///< for scan poses and planes, in their sigmas
+  int max_iterations = 50;
+  int threads = 0;  ///< 0: all cores
+  int max_outer_iterations = 3;
+  double outer_tolerance_deg = 0.002, outer_tolerance_m = 2e-4;
+  /// Re-integrate a preintegration when its node's bias moved further.
+  double reintegrate_gyro_bias = 2e-3, reintegrate_accel_bias = 2e-2;
+  /// Priors from the rig YAML (optional), [rotation rad; translation m].
+  std::optional<Pose> prior_T_I_C, prior_T_I_L;
+  Vec6 prior_sigma_I_C = Vec6::Ones(), prior_sigma_I_L = Vec6::Ones();
+  /// A direction of the extrinsics whose 1-sigma from the data alone
+  /// (priors left out) exceeds these is reported as weakly observed.
+  double weak_rotation_deg = 0.2, weak_translation_m = 0.01;
+  bool progress = true;
+};
+
+struct BatchIteration {
+  int ceres_iterations = 0;
+  double solve_s = 0;
+  double initial_cost = 0, final_cost = 0;
+  /// How far the extrinsics moved in this outer iteration.
+  double change_I_C_deg = 0, change_I_C_m = 0, change_I_L_deg = 0, change_I_L_m = 0;
+  int scans_matched = 0, plane_pairs = 0;  ///< observations the solve used
+};
+
+struct ResidualRms {
+  double pixels = 0;                              ///< corner reprojection, px
+  double pose_rotation_deg = 0, pose_translation_m = 0;  ///< LiDAR-IMU
+  double plane_angle_deg = 0, plane_distance_m = 0;      ///< camera-LiDAR
+};
+
+struct BatchSolution {
+  CalibrationMode mode = CalibrationMode::kJoint;
+  Pose T_I_C, T_I_L;
+  Mat12 covariance = Mat12::Zero();  ///< [dT_I_C; dT_I_L] from ceres::Covariance
+  bool covariance_ok = false;
+  std::vector<std::string> weak_directions;  ///< from the data's marginal information
+  Vec3 g_W = Vec3::Zero();
+  std::vector<TrajectoryNode> nodes;  ///< the smoothed trajectory
+  ResidualRms rms;
+  std::vector<BatchIteration> iterations;
+  std::string linear_solver;
+  int residual_blocks = 0, parameters = 0;
+  double covariance_s = 0, wall_s = 0;
+
+  ChainedExtrinsic T_C_L() const { return ChainCameraLidar(T_I_C, T_I_L, covariance); }
+};
+
+/// Fails (with the reason) when the problem cannot be built or solved; a
+/// rank-deficient covariance is not a failure: covariance_ok is false and
+/// weak_directions names the unobservable directions.
+StatusOr<BatchSolution> RefineBatch(const CalibrationData& data, CalibrationMode mode, const FilterSolution& filter,
+                                    const FilterRunOptions& filter_options, const BatchOptions& options);
+
+}  // namespace lvicalib

@@ -1,0 +1,547 @@
+#include "lvicalib/calib/batch_refinement.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <thread>
+
+#include <ceres/ceres.h>
+#include <ceres/covariance.h>
+#include <ceres/sphere_manifold.h>
+
+#include <Eigen/Dense>
+#include <Eigen/SparseCholesky>
+
+#include "factors/bias_random_walk_factor.h"
+#include "factors/camera_imu_reprojection_factor.h"
+#include "factors/camera_lidar_plane_factor.h"
+#include "factors/extrinsic_prior_factor.h"
+#include "factors/imu_preintegration_factor.h"
+#include "factors/lidar_imu_pose_factor.h"
+#include "factors/right_quaternion_manifold.h"
+#include "lvicalib/imu_integration.h"
+#include "lvicalib/logging.h"
+#include "lvicalib/progress.h"
+#include "lvicalib/residuals/camera_imu_reprojection.h"
+#include "lvicalib/residuals/lidar_imu_pose.h"
+
+namespace lvicalib {
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+
+using Vec9 = Eigen::Matrix<double, 9, 1>;
+
+struct Observations {
+  int first_scan_node = -1;
+  std::vector<ScanPoseObservation> scans;
+  std::vector<PlanePairObservation> planes;
+};
+
+ceres::LossFunction* MakeLoss(const std::string& kind, double scale) {
+  if (kind == "huber") return new ceres::HuberLoss(scale);
+  if (kind == "cauchy") return new ceres::CauchyLoss(scale);
+  return nullptr;
+}
+
+// The state of the problem: one block per node and the shared blocks.
+struct State {
+  std::vector<std::array<double, 7>> pose;
+  std::vector<std::array<double, 9>> vb;
+  std::array<double, 7> T_I_C, T_I_L;
+  std::array<double, 3> g;
+
+  void From(const std::vector<TrajectoryNode>& nodes, const Pose& C, const Pose& L, const Vec3& g_W) {
+    pose.resize(nodes.size());
+    vb.resize(nodes.size());
+    for (size_t k = 0; k < nodes.size(); ++k) {
+      PoseToBlock(nodes[k].T_W_I, pose[k].data());
+      Eigen::Map<Vec9> v(vb[k].data());
+      v << nodes[k].v_W, nodes[k].b_g, nodes[k].b_a;
+    }
+    PoseToBlock(C, T_I_C.data());
+    PoseToBlock(L, T_I_L.data());
+    Eigen::Map<Vec3>{g.data()} = g_W;
+  }
+  Pose NodePose(size_t k) const { return PoseFromBlock(pose[k].data()); }
+  Vec3 V(size_t k) const { return Eigen::Map<const Vec3>(vb[k].data()); }
+  Vec3 Bg(size_t k) const { return Eigen::Map<const Vec3>(vb[k].data() + 3); }
+  Vec3 Ba(size_t k) const { return Eigen::Map<const Vec3>(vb[k].data() + 6); }
+  Pose C() const { return PoseFromBlock(T_I_C.data()); }
+  Pose L() const { return PoseFromBlock(T_I_L.data()); }
+  Vec3 G() const { return Eigen::Map<const Vec3>(g.data()); }
+};
+
+// The smoothed trajectory at IMU rate: from each node, its state integrated
+// to the next node with its biases.
+StatusOr<PoseTrajectory> SmoothedTrajectory(const State& s, const std::vector<TrajectoryNode>& nodes,
+                                            const std::vector<ImuSample>& imu) {
+  std::vector<StampedPose> poses;
+  size_t j = 0;
+  for (size_t k = 0; k < nodes.size(); ++k) {
+    const int64_t t0 = nodes[k].t_ns;
+    poses.push_back({t0, s.NodePose(k)});
+    const int64_t t1 = k + 1 < nodes.size() ? nodes[k + 1].t_ns : imu.back().t_ns;
+    NavState x{s.NodePose(k), s.V(k)};
+    while (j + 1 < imu.size() && imu[j + 1].t_ns <= t0) ++j;
+    ImuSample a = imu[j];
+    if (a.t_ns < t0 && j + 1 < imu.size()) {
+      const double w = NsToSeconds(t0 - a.t_ns) / NsToSeconds(imu[j + 1].t_ns - a.t_ns);
+      a.omega_I += w * (imu[j + 1].omega_I - a.omega_I);
+      a.accel_I += w * (imu[j + 1].accel_I - a.accel_I);
+      a.t_ns = t0;
+    }
+    for (size_t i = j + 1; i < imu.size() && imu[i].t_ns < t1; ++i) {
+      if (imu[i].t_ns <= a.t_ns) continue;
+      x = IntegrateImu(x, a, imu[i], s.G(), s.Bg(k), s.Ba(k));
+      a = imu[i];
+      poses.push_back({a.t_ns, x.T_W_I});
+    }
+  }
+  return PoseTrajectory::Create(std::move(poses));
+}
+
+// Re-deskews and re-matches every sweep with the smoothed trajectory and
+// T_I_L, and re-extracts the board planes, onto the existing nodes.
+StatusOr<Observations> Rematch(const CalibrationData& d, CalibrationMode mode, const State& s,
+                               const std::vector<TrajectoryNode>& nodes, int first_scan_node,
+                               const FilterRunOptions& fo, bool progress_on) {
+  auto traj = SmoothedTrajectory(s, nodes, *d.imu);
+  if (!traj.ok()) return traj.status();
+  Observations out;
+  ScanToMapMatcher matcher{ScanMatcherOptions{}};
+  const Pose T_I_L = s.L();
+  const int64_t t_first = nodes[first_scan_node].t_ns;
+  int64_t total = 0;
+  for (const auto& t : d.source->Topics()) {
+    if (t.name == d.lidar_topic) total = t.message_count;
+  }
+  Progress progress("re-matching sweeps", total, progress_on && Progress::DefaultEnabled());
+  int64_t seen = 0;
+  StreamRequest req;
+  req.lidar_topic = d.lidar_topic;
+  req.lidar_time = d.lidar_time;
+  StreamHandlers h;
+  h.on_scan = [&](LidarScan&& scan) {
+    progress.Update(++seen);
+    if (scan.stamp_ns < t_first || scan.points.empty()) return;
+    auto it = std::lower_bound(nodes.begin(), nodes.end(), scan.stamp_ns,
+                               [](const TrajectoryNode& n, int64_t t) { return n.t_ns < t; });
+    if (it == nodes.end() || it->t_ns != scan.stamp_ns) return;
+    const int node = static_cast<int>(it - nodes.begin());
+    if (out.first_scan_node < 0 && node != first_scan_node) return;
+    if (!DeskewScan(*traj, T_I_L, &scan).ok()) return;
+    const Pose T_W_Ik = s.NodePose(node);
+    std::optional<Pose> predicted;
+    if (out.first_scan_node >= 0) predicted = T_I_L.Inverse() * s.NodePose(first_scan_node).Inverse() * T_W_Ik * T_I_L;
+    const ScanMatch m = matcher.Add(scan.stamp_ns, FilterScan(scan, d.scan_filter), predicted);
+    if (out.first_scan_node < 0) {
+      if (!m.accepted) return;
+      out.first_scan_node = node;
+    } else if (m.accepted) {
+      out.scans.push_back({node, m.T_L1_Lk, ScanCovariance(m.information, fo)});
+    }
+    if (mode != CalibrationMode::kJoint || !d.board_extent ||
+        NearestFrame(d.frames, scan.stamp_ns, SecondsToNs(fo.plane_image_window_s)) == nullptr) {
+      return;
+    }
+    int partner = -1;
+    for (size_t k = node + 1; k < nodes.size(); ++k) {
+      if (nodes[k].frame >= 0) {
+        partner = static_cast<int>(k);
+        break;
+      }
+    }
+    if (partner < 0) return;
+    std::vector<Vec3> pts;
+    pts.reserve(scan.points.size());
+    for (const auto& p : scan.points) pts.push_back(p.p_L.cast<double>());
+    const Pose T_Lk_B = T_I_L.Inverse() * T_W_Ik.Inverse();
+    auto plane = ExtractBoardPlane(pts, PredictBoard(T_Lk_B, Pose(), *d.board_extent), BoardPlaneOptions{});
+    if (!plane.ok()) return;
+    PlanePairObservation pp;
+    pp.scan_node = node;
+    pp.frame_node = partner;
+    pp.plane_L = {plane->n_L, plane->d_L};
+    LidarPlaneNoise(*plane, *d.board_extent, fo, &pp.lidar_angle_rad, &pp.lidar_distance_m);
+    const CameraFrame& f = *d.frames[nodes[partner].frame];
+    pp.plane_C = {f.n_C, f.d_C};
+    CameraPlaneNoise(f, fo, &pp.camera_angle_rad, &pp.camera_distance_m);
+    out.planes.push_back(pp);
+  };
+  const Status st = d.source->Read(req, h, nullptr);
+  progress.Finish();
+  LVICALIB_RETURN_IF_ERROR(st);
+  return out;
+}
+
+// Rotation angle (deg) and translation distance (m) between two poses.
+std::pair<double, double> ErrorOfPoses(const Pose& a, const Pose& b) {
+  return {AngleBetween(a.q, b.q) / kDeg, (a.t - b.t).norm()};
+}
+
+const char* DofName(int i) {
+  static const char* kNames[6] = {"rotation about x", "rotation about y", "rotation about z",
+                                  "translation along x", "translation along y", "translation along z"};
+  return kNames[i];
+}
+
+class BatchProblem {
+ public:
+  BatchProblem(const CalibrationData& d, CalibrationMode mode, const BatchOptions& o, const FilterRunOptions& fo)
+      : d_(d), mode_(mode), o_(o), fo_(fo) {}
+
+  Status Preintegrate(const std::vector<TrajectoryNode>& nodes, const State& s) {
+    pre_.clear();
+    const ImuNoiseDensities n{d_.noise.gyroscope_noise_density, d_.noise.accelerometer_noise_density,
+                              d_.noise.gyroscope_random_walk, d_.noise.accelerometer_random_walk};
+    for (size_t k = 0; k + 1 < nodes.size(); ++k) {
+      auto p = ImuPreintegration::Create(*d_.imu, nodes[k].t_ns, nodes[k + 1].t_ns, s.Bg(k), s.Ba(k), n);
+      if (!p.ok()) return p.status().WithContext("node " + std::to_string(k));
+      pre_.push_back(std::make_unique<ImuPreintegration>(std::move(p).value()));
+    }
+    return Status::Ok();
+  }
+
+  int Reintegrate(const State& s) {
+    int count = 0;
+    for (size_t k = 0; k < pre_.size(); ++k) {
+      if ((s.Bg(k) - pre_[k]->b_g0()).norm() > o_.reintegrate_gyro_bias ||
+          (s.Ba(k) - pre_[k]->b_a0()).norm() > o_.reintegrate_accel_bias) {
+        pre_[k]->Reintegrate(s.Bg(k), s.Ba(k));
+        ++count;
+      }
+    }
+    return count;
+  }
+
+  // Builds the problem over `s` (which must outlive it).
+  void Build(State* s, const std::vector<TrajectoryNode>& nodes, const Observations& obs) {
+    ceres::Problem::Options po;
+    po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    po.loss_function_ownership = ceres::TAKE_OWNERSHIP;
+    problem_ = std::make_unique<ceres::Problem>(po);
+    data_blocks_.clear();
+    auto& P = *problem_;
+    for (size_t k = 0; k < nodes.size(); ++k) {
+      P.AddParameterBlock(s->pose[k].data(), 7, &pose_manifold_);
+      P.AddParameterBlock(s->vb[k].data(), 9);
+    }
+    P.AddParameterBlock(s->g.data(), 3, &sphere_);
+    const bool cam = UsesCamera(mode_), lidar = UsesLidar(mode_);
+    if (cam) P.AddParameterBlock(s->T_I_C.data(), 7, &pose_manifold_);
+    if (lidar) P.AddParameterBlock(s->T_I_L.data(), 7, &pose_manifold_);
+    for (size_t k = 0; k + 1 < nodes.size(); ++k) {
+      data_blocks_.push_back(P.AddResidualBlock(new ImuPreintegrationFactor(pre_[k].get()), nullptr,
+                                                s->pose[k].data(), s->vb[k].data(), s->pose[k + 1].data(),
+                                                s->vb[k + 1].data(), s->g.data()));
+      data_blocks_.push_back(P.AddResidualBlock(
+          new BiasRandomWalkFactor(pre_[k]->dt(), d_.noise.gyroscope_random_walk, d_.noise.accelerometer_random_walk),
+          nullptr, s->vb[k].data(), s->vb[k + 1].data()));
+    }
+    if (cam) {
+      for (size_t k = 0; k < nodes.size(); ++k) {
+        if (nodes[k].frame < 0) continue;
+        const CameraFrame& f = *d_.frames[nodes[k].frame];
+        for (size_t i = 0; i < f.corners_px.size() && i < d_.corners_B.size(); ++i) {
+          data_blocks_.push_back(P.AddResidualBlock(
+              new CameraImuReprojectionFactor(d_.camera, d_.corners_B[i], f.corners_px[i], fo_.pixel_sigma),
+              MakeLoss(o_.loss, o_.loss_scale_px / fo_.pixel_sigma), s->pose[k].data(), s->T_I_C.data()));
+        }
+      }
+    }
+    if (lidar) {
+      for (const auto& m : obs.scans) {
+        data_blocks_.push_back(P.AddResidualBlock(new LidarImuPoseFactor(m.T_L1_Lk, m.covariance),
+                                                  MakeLoss(o_.loss, o_.loss_scale_sigma),
+                                                  s->pose[obs.first_scan_node].data(), s->pose[m.node].data(),
+                                                  s->T_I_L.data()));
+      }
+    }
+    if (mode_ == CalibrationMode::kJoint) {
+      for (const auto& pp : obs.planes) {
+        const PlaneNoise n{pp.lidar_angle_rad, pp.lidar_distance_m, pp.camera_angle_rad, pp.camera_distance_m};
+        data_blocks_.push_back(P.AddResidualBlock(
+            new CameraLidarPlaneFactor(pp.plane_L, pp.plane_C, n, s->NodePose(pp.scan_node),
+                                       s->NodePose(pp.frame_node), s->L(), s->C()),
+            MakeLoss(o_.loss, o_.loss_scale_sigma), s->pose[pp.scan_node].data(), s->pose[pp.frame_node].data(),
+            s->T_I_L.data(), s->T_I_C.data()));
+      }
+    }
+    if (cam && o_.prior_T_I_C) {
+      P.AddResidualBlock(new ExtrinsicPriorFactor(*o_.prior_T_I_C, o_.prior_sigma_I_C), nullptr, s->T_I_C.data());
+    }
+    if (lidar && o_.prior_T_I_L) {
+      P.AddResidualBlock(new ExtrinsicPriorFactor(*o_.prior_T_I_L, o_.prior_sigma_I_L), nullptr, s->T_I_L.data());
+    }
+    // Gauge: the board fixes W with the camera; without it, the first node.
+    if (!cam) P.SetParameterBlockConstant(s->pose[0].data());
+  }
+
+  ceres::Solver::Summary Solve() {
+    ceres::Solver::Options so;
+    so.linear_solver_type =
+        o_.linear_solver == "sparse_schur" ? ceres::SPARSE_SCHUR : ceres::SPARSE_NORMAL_CHOLESKY;
+    so.num_threads = Threads();
+    so.max_num_iterations = o_.max_iterations;
+    so.function_tolerance = 1e-9;
+    so.parameter_tolerance = 1e-10;
+    so.minimizer_progress_to_stdout = false;
+    so.logging_type = ceres::SILENT;
+    ceres::Solver::Summary summary;
+    ceres::Solve(so, problem_.get(), &summary);
+    return summary;
+  }
+
+  int Threads() const {
+    return o_.threads > 0 ? o_.threads : std::max(1u, std::thread::hardware_concurrency());
+  }
+
+  // ceres::Covariance of the extrinsic blocks, in the manifold's tangent.
+  bool Covariance(State* s, Mat12* out) {
+    ceres::Covariance::Options co;
+    co.num_threads = Threads();
+    co.algorithm_type = ceres::SPARSE_QR;
+    ceres::Covariance cov(co);
+    std::vector<std::pair<const double*, const double*>> pairs;
+    const double* C = s->T_I_C.data();
+    const double* L = s->T_I_L.data();
+    const bool cam = UsesCamera(mode_), lidar = UsesLidar(mode_);
+    if (cam) pairs.push_back({C, C});
+    if (lidar) pairs.push_back({L, L});
+    if (cam && lidar) pairs.push_back({C, L});
+    if (!cov.Compute(pairs, problem_.get())) return false;
+    out->setZero();
+    // The joint covariance of the blocks listed, in their tangents, row-major.
+    std::vector<const double*> list;
+    if (cam) list.push_back(C);
+    if (lidar) list.push_back(L);
+    const int n = 6 * static_cast<int>(list.size());
+    std::vector<double> b(n * n);
+    if (!cov.GetCovarianceMatrixInTangentSpace(list, b.data())) return false;
+    const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> M(b.data(), n, n);
+    if (cam && lidar) {
+      *out = M;
+    } else if (cam) {
+      out->block<6, 6>(0, 0) = M;
+    } else {
+      out->block<6, 6>(6, 6) = M;
+    }
+    return out->allFinite();
+  }
+
+  // The extrinsics' marginal information from the data alone (priors left
+  // out): Schur complement of the Gauss-Newton Hessian onto the extrinsic
+  // blocks. Its weak eigen-directions are reported.
+  std::vector<std::string> WeakDirections(State* s) {
+    std::vector<double*> blocks;
+    problem_->GetParameterBlocks(&blocks);
+    std::vector<double*> ext;
+    const bool cam = UsesCamera(mode_), lidar = UsesLidar(mode_);
+    if (cam) ext.push_back(s->T_I_C.data());
+    if (lidar) ext.push_back(s->T_I_L.data());
+    std::vector<double*> order;
+    for (double* b : blocks) {
+      if (std::find(ext.begin(), ext.end(), b) == ext.end()) order.push_back(b);
+    }
+    for (double* b : ext) order.push_back(b);
+    ceres::Problem::EvaluateOptions eo;
+    eo.parameter_blocks = order;
+    eo.residual_blocks = data_blocks_;
+    eo.num_threads = Threads();
+    ceres::CRSMatrix crs;
+    if (!problem_->Evaluate(eo, nullptr, nullptr, nullptr, &crs)) return {"the Jacobian could not be evaluated"};
+    std::vector<Eigen::Triplet<double>> trips;
+    trips.reserve(crs.values.size());
+    for (int r = 0; r < crs.num_rows; ++r) {
+      for (int k = crs.rows[r]; k < crs.rows[r + 1]; ++k) trips.emplace_back(r, crs.cols[k], crs.values[k]);
+    }
+    Eigen::SparseMatrix<double> J(crs.num_rows, crs.num_cols);
+    J.setFromTriplets(trips.begin(), trips.end());
+    const Eigen::SparseMatrix<double> H = (J.transpose() * J).pruned();
+    const int ne = 6 * static_cast<int>(ext.size());
+    const int nn = crs.num_cols - ne;
+    Eigen::SparseMatrix<double> Hnn = H.topLeftCorner(nn, nn);
+    double max_diag = 0;
+    for (int i = 0; i < nn; ++i) max_diag = std::max(max_diag, Hnn.coeff(i, i));
+    for (int i = 0; i < nn; ++i) Hnn.coeffRef(i, i) += 1e-12 * max_diag + 1e-12;
+    const Eigen::MatrixXd Hne = Eigen::MatrixXd(H.topRightCorner(nn, ne));
+    const Eigen::MatrixXd Hee = Eigen::MatrixXd(H.bottomRightCorner(ne, ne));
+    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(Hnn);
+    if (ldlt.info() != Eigen::Success) return {"the Hessian of the trajectory could not be factorised"};
+    const Eigen::MatrixXd S = Hee - Hne.transpose() * ldlt.solve(Hne);
+    // In units of the thresholds: a direction is weak when its sigma there exceeds 1.
+    Eigen::VectorXd D(ne);
+    for (int i = 0; i < ne; ++i) D(i) = (i % 6) < 3 ? o_.weak_rotation_deg * kDeg : o_.weak_translation_m;
+    const Eigen::MatrixXd Ss = D.asDiagonal() * S * D.asDiagonal();
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(0.5 * (Ss + Ss.transpose()));
+    std::vector<std::string> weak;
+    for (int i = 0; i < ne; ++i) {
+      const double lambda = es.eigenvalues()(i);
+      if (lambda >= 1.0) continue;
+      const Eigen::VectorXd v = es.eigenvectors().col(i);
+      int dom = 0;
+      v.cwiseAbs().maxCoeff(&dom);
+      const bool is_C = cam && dom < 6;
+      const std::string name = std::string(is_C ? "T_I_C " : "T_I_L ") + DofName(dom % 6) +
+                               ((dom % 6) < 3 ? (is_C ? " of C" : " of L") : " of I");
+      const double sigma = lambda > 0 ? 1.0 / std::sqrt(lambda) : INFINITY;
+      char buf[256];
+      std::snprintf(buf, sizeof(buf), "%s: 1-sigma from the data %s the %s threshold (share %.0f%%)", name.c_str(),
+                    std::isfinite(sigma) ? (std::to_string(sigma) + " x").c_str() : "unbounded,",
+                    (dom % 6) < 3 ? (std::to_string(o_.weak_rotation_deg) + " deg").c_str()
+                                  : (std::to_string(o_.weak_translation_m) + " m").c_str(),
+                    100.0 * v(dom) * v(dom));
+      weak.push_back(buf);
+    }
+    return weak;
+  }
+
+  ResidualRms Rms(const State& s, const std::vector<TrajectoryNode>& nodes, const Observations& obs) const {
+    ResidualRms r;
+    double px = 0, rot = 0, tr = 0, ang = 0, dist = 0;
+    int npx = 0;
+    if (UsesCamera(mode_)) {
+      for (size_t k = 0; k < nodes.size(); ++k) {
+        if (nodes[k].frame < 0) continue;
+        const CameraFrame& f = *d_.frames[nodes[k].frame];
+        for (size_t i = 0; i < f.corners_px.size() && i < d_.corners_B.size(); ++i) {
+          Eigen::Vector2d e;
+          if (CameraImuReprojectionResidual(*d_.camera, d_.corners_B[i], f.corners_px[i], s.NodePose(k), s.C(), &e)) {
+            px += e.squaredNorm();
+            ++npx;
+          }
+        }
+      }
+      r.pixels = npx ? std::sqrt(px / npx) : 0;
+    }
+    if (UsesLidar(mode_) && !obs.scans.empty()) {
+      for (const auto& m : obs.scans) {
+        const Vec6 e = LidarImuPoseResidual(m.T_L1_Lk, s.NodePose(obs.first_scan_node), s.NodePose(m.node), s.L());
+        rot += e.head<3>().squaredNorm();
+        tr += e.tail<3>().squaredNorm();
+      }
+      r.pose_rotation_deg = std::sqrt(rot / obs.scans.size()) / kDeg;
+      r.pose_translation_m = std::sqrt(tr / obs.scans.size());
+    }
+    if (mode_ == CalibrationMode::kJoint && !obs.planes.empty()) {
+      for (const auto& pp : obs.planes) {
+        const Vec4 e = CameraLidarPlaneResidual(pp.plane_L, pp.plane_C, s.NodePose(pp.scan_node),
+                                                s.NodePose(pp.frame_node), s.L(), s.C());
+        ang += e.head<3>().squaredNorm();
+        dist += e(3) * e(3);
+      }
+      r.plane_angle_deg = std::sqrt(ang / obs.planes.size()) / kDeg;
+      r.plane_distance_m = std::sqrt(dist / obs.planes.size());
+    }
+    return r;
+  }
+
+  int residual_blocks() const { return problem_->NumResidualBlocks(); }
+  int parameters() const { return problem_->NumParameters(); }
+
+ private:
+  const CalibrationData& d_;
+  CalibrationMode mode_;
+  const BatchOptions& o_;
+  const FilterRunOptions& fo_;
+  PoseManifold pose_manifold_;
+  ceres::SphereManifold<3> sphere_;
+  std::vector<std::unique_ptr<ImuPreintegration>> pre_;
+  std::unique_ptr<ceres::Problem> problem_;
+  std::vector<ceres::ResidualBlockId> data_blocks_;
+};
+
+}  // namespace
+
+StatusOr<BatchSolution> RefineBatch(const CalibrationData& d, CalibrationMode mode, const FilterSolution& filter,
+                                    const FilterRunOptions& fo, const BatchOptions& o) {
+  const auto wall0 = std::chrono::steady_clock::now();
+  if (filter.nodes.size() < 3) return Status::Error("the batch needs at least 3 nodes from the filter");
+  if (o.linear_solver != "sparse_normal_cholesky" && o.linear_solver != "sparse_schur") {
+    return Status::Error("solver.linear_solver should be sparse_normal_cholesky or sparse_schur, but is '" +
+                         o.linear_solver + "'");
+  }
+  if (o.loss != "huber" && o.loss != "cauchy" && o.loss != "none") {
+    return Status::Error("solver.loss should be huber, cauchy or none, but is '" + o.loss + "'");
+  }
+  if (UsesLidar(mode) && filter.first_scan_node < 0) return Status::Error("the filter matched no sweep");
+  BatchSolution out;
+  out.mode = mode;
+  out.linear_solver = o.linear_solver;
+  std::vector<TrajectoryNode> nodes = filter.nodes;
+  State s;
+  s.From(nodes, filter.T_I_C, filter.T_I_L, filter.g_W);
+  Observations obs{filter.first_scan_node, filter.scan_poses, filter.plane_pairs};
+  BatchProblem bp(d, mode, o, fo);
+  LVICALIB_RETURN_IF_ERROR(bp.Preintegrate(nodes, s));
+  const int outer = UsesLidar(mode) ? std::max(1, o.max_outer_iterations) : 1;
+  for (int it = 0; it < outer; ++it) {
+    if (it > 0) {
+      auto re = Rematch(d, mode, s, nodes, obs.first_scan_node, fo, o.progress);
+      if (!re.ok()) return re.status();
+      if (re->first_scan_node != obs.first_scan_node) {
+        LOG(WARNING) << "the first sweep did not match again; keeping the previous observations";
+      } else {
+        obs = std::move(re).value();
+      }
+    }
+    const int reint = bp.Reintegrate(s);
+    if (reint > 0) LOG(INFO) << "re-integrated " << reint << " preintegrations (bias moved)";
+    const Pose C0 = s.C(), L0 = s.L();
+    bp.Build(&s, nodes, obs);
+    const auto t0 = std::chrono::steady_clock::now();
+    const ceres::Solver::Summary summary = bp.Solve();
+    BatchIteration bi;
+    bi.solve_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    bi.ceres_iterations = static_cast<int>(summary.iterations.size());
+    bi.initial_cost = summary.initial_cost;
+    bi.final_cost = summary.final_cost;
+    bi.scans_matched = static_cast<int>(obs.scans.size());
+    bi.plane_pairs = static_cast<int>(obs.planes.size());
+    if (summary.termination_type == ceres::FAILURE || !std::isfinite(summary.final_cost)) {
+      return Status::Error("the batch solve failed (" + CalibrationModeName(mode) + "): " + summary.message);
+    }
+    const auto dC = ErrorOfPoses(s.C(), C0), dL = ErrorOfPoses(s.L(), L0);
+    bi.change_I_C_deg = dC.first;
+    bi.change_I_C_m = dC.second;
+    bi.change_I_L_deg = dL.first;
+    bi.change_I_L_m = dL.second;
+    out.iterations.push_back(bi);
+    LOG(INFO) << "batch (" << CalibrationModeName(mode) << ") outer " << it + 1 << ": " << bi.ceres_iterations
+              << " iterations, " << bi.solve_s << " s, cost " << bi.initial_cost << " -> " << bi.final_cost
+              << "; T_I_C moved " << bi.change_I_C_deg << " deg " << bi.change_I_C_m * 1e3 << " mm, T_I_L "
+              << bi.change_I_L_deg << " deg " << bi.change_I_L_m * 1e3 << " mm";
+    for (size_t k = 0; k < nodes.size(); ++k) {
+      nodes[k].T_W_I = s.NodePose(k);
+      nodes[k].v_W = s.V(k);
+      nodes[k].b_g = s.Bg(k);
+      nodes[k].b_a = s.Ba(k);
+    }
+    if (it > 0 && bi.change_I_C_deg < o.outer_tolerance_deg && bi.change_I_C_m < o.outer_tolerance_m &&
+        bi.change_I_L_deg < o.outer_tolerance_deg && bi.change_I_L_m < o.outer_tolerance_m) {
+      break;
+    }
+  }
+  out.T_I_C = s.C();
+  out.T_I_L = s.L();
+  out.g_W = s.G();
+  out.nodes = nodes;
+  out.rms = bp.Rms(s, nodes, obs);
+  out.residual_blocks = bp.residual_blocks();
+  out.parameters = bp.parameters();
+  const auto c0 = std::chrono::steady_clock::now();
+  out.covariance_ok = bp.Covariance(&s, &out.covariance);
+  out.weak_directions = bp.WeakDirections(&s);
+  out.covariance_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - c0).count();
+  if (!out.covariance_ok) {
+    std::string msg = "the covariance is rank-deficient (ceres::Covariance failed): unobservable directions";
+    for (const auto& w : out.weak_directions) msg += "; " + w;
+    LOG(WARNING) << msg;
+  }
+  out.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  return out;
+}
+
+}  // namespace lvicalib
