@@ -77,7 +77,8 @@ TEST(CalibrateCommand, JointAndIndividualModesOnTheShortSuite) {
   CliRun c = RunCli("calibrate " + args + " --out " + dir + "/out --compare-individual --ground-truth " + dir +
                     "/sim/gt.yaml");
   ASSERT_EQ(c.exit_code, 0) << c.output;
-  for (const char* row : {"individual camera-IMU", "individual LiDAR-IMU", "individual, chained", "joint filtered"}) {
+  for (const char* row : {"camera-IMU filtered", "camera-IMU smoothed", "LiDAR-IMU filtered", "LiDAR-IMU smoothed",
+                          "chained filtered", "chained smoothed", "joint filtered", "joint smoothed"}) {
     EXPECT_NE(c.output.find(row), std::string::npos) << row << "\n" << c.output;
   }
   auto gt = LoadGroundTruth(dir + "/sim/gt.yaml");
@@ -104,6 +105,35 @@ TEST(CalibrateCommand, JointAndIndividualModesOnTheShortSuite) {
   }
   ExpectTruthInside3Sigma(y["individual"]["camera_imu"], "I_C", gt->T_I_C);
   ExpectTruthInside3Sigma(y["individual"]["lidar_imu"], "I_L", gt->T_I_L);
+  // The smoothed solution: bounds, at least as accurate as the filtered one
+  // (within 0.002 degree and 0.3 mm: on 12 s both are at their noise level,
+  // 1-sigma about 0.01 degree and 1 mm), the truth inside 3 sigma of the
+  // Ceres covariance.
+  const YAML::Node sm = y["smoothed"];
+  ASSERT_TRUE(sm["T_I_L"]) << "no smoothed solution";
+  EXPECT_TRUE(sm["covariance_ok"].as<bool>());
+  const PoseError s_C = ErrorOf(PoseOf(sm["T_I_C"]), gt->T_I_C);
+  const PoseError s_L = ErrorOf(PoseOf(sm["T_I_L"]), gt->T_I_L);
+  std::printf("joint smoothed, short suite: T_I_C %.4f deg %.2f mm, T_I_L %.4f deg %.2f mm\n", s_C.rotation_deg,
+              1e3 * s_C.translation_m, s_L.rotation_deg, 1e3 * s_L.translation_m);
+  EXPECT_LT(s_C.rotation_deg, 0.05);
+  EXPECT_LT(s_C.translation_m, 3e-3);
+  EXPECT_LT(s_L.rotation_deg, 0.05);
+  EXPECT_LT(s_L.translation_m, 4e-3);
+  EXPECT_LE(s_C.rotation_deg, e_C.rotation_deg + 0.002);
+  EXPECT_LE(s_C.translation_m, e_C.translation_m + 3e-4);
+  EXPECT_LE(s_L.rotation_deg, e_L.rotation_deg + 0.002);
+  EXPECT_LE(s_L.translation_m, e_L.translation_m + 3e-4);
+  for (const auto& [name, truth] : {std::pair<const char*, Pose>{"I_C", gt->T_I_C}, {"I_L", gt->T_I_L}}) {
+    ExpectTruthInside3Sigma(sm, name, truth);
+  }
+  ASSERT_TRUE(sm["covariance_I_L_I_C"]);
+  ASSERT_TRUE(sm["residual_rms"]);
+  EXPECT_LT(sm["residual_rms"]["pixels"].as<double>(), 0.5);
+  EXPECT_GE(sm["outer_iterations"].size(), 2u);
+  ExpectTruthInside3Sigma(y["individual"]["camera_imu_smoothed"], "I_C", gt->T_I_C);
+  ExpectTruthInside3Sigma(y["individual"]["lidar_imu_smoothed"], "I_L", gt->T_I_L);
+
   // The 12x12 covariance is symmetric positive definite.
   Eigen::Matrix<double, 12, 12> P;
   for (int r = 0; r < 12; ++r) {
@@ -181,6 +211,42 @@ TEST(CalibrateCommand, DegenerateAndBadInputsSayWhatIsMissing) {
   EXPECT_EQ(y.exit_code, 1);
   EXPECT_NE(y.output.find("fewer than two axes"), std::string::npos) << y.output;
   EXPECT_EQ(y.output.find("nan"), std::string::npos);
+}
+
+TEST(CalibrateCommand, LowExcitationFlagsTheWeakDirections) {
+  // Yaw only, no translation: hand-eye cannot give the rotations, so the rig
+  // YAML carries rough priors (2 degrees and 5 cm off the truth, sigma 3
+  // degrees and 10 cm); the covariance must name what the data leave open.
+  const std::string dir = testing::TempDir("calibrate_low");
+  const std::string args = Simulate(
+      dir + "/sim", Variant(dir + "/cfg", {{"translation_amplitude_m: [0.25, 0.25, 0.15]", "translation_amplitude_m: [0, 0, 0]"},
+                                           {"rotation_amplitude_deg: [18, 15, 20]", "rotation_amplitude_deg: [0, 0, 20]"}}));
+  auto gt = LoadGroundTruth(dir + "/sim/gt.yaml");
+  ASSERT_TRUE(gt.ok());
+  auto prior = [](const char* name, const Pose& T) {
+    const Pose off = Plus(T, (Vec6() << 0.02, -0.02, 0.02, 0.05, -0.03, 0.04).finished());
+    const Vec3 rpy = RpyFromRotation(off.R()) * 180.0 / M_PI;
+    char buf[300];
+    std::snprintf(buf, sizeof(buf), "  %s: {rpy_deg: [%.6f, %.6f, %.6f], xyz_m: [%.6f, %.6f, %.6f], "
+                  "sigma_rpy_deg: [3, 3, 3], sigma_xyz_m: [0.1, 0.1, 0.1]}\n", name, rpy.x(), rpy.y(), rpy.z(),
+                  off.t.x(), off.t.y(), off.t.z());
+    return std::string(buf);
+  };
+  std::ofstream(dir + "/sim/rig.yaml", std::ios::app) << "priors:\n" << prior("T_I_L", gt->T_I_L) << prior("T_I_C", gt->T_I_C);
+  CliRun c = RunCli("calibrate " + args + " --out " + dir + "/out");
+  ASSERT_EQ(c.exit_code, 0) << c.output;
+  EXPECT_NE(c.output.find("prior instead"), std::string::npos) << c.output;
+  EXPECT_NE(c.output.find("weakly observed"), std::string::npos) << c.output;
+  const YAML::Node y = YAML::LoadFile(dir + "/out/results.yaml");
+  const YAML::Node weak = y["smoothed"]["weak_directions"];
+  ASSERT_TRUE(weak.IsSequence());
+  EXPECT_GE(weak.size(), 1u);
+  std::string all;
+  for (const auto& w : weak) all += w.as<std::string>() + "\n";
+  std::printf("low excitation, weak directions:\n%s", all.c_str());
+  // Yaw only: the translations along the yaw axis cannot be seen.
+  EXPECT_NE(all.find("translation"), std::string::npos) << all;
+  EXPECT_EQ(c.output.find("nan"), std::string::npos);
 }
 
 }  // namespace
