@@ -1,2 +1,4 @@
 add_executable(io_benchmark io_benchmark.cc)
 target_link_libraries(io_benchmark PRIVATE lvicalib_io benchmark::benchmark)
+add_executable(factors_benchmark factors_benchmark.cc)
+target_link_libraries(factors_benchmark PRIVATE lvicalib_factors benchmark::benchmark)
