@@ -289,8 +289,22 @@ class BatchProblem {
     so.parameter_tolerance = 1e-10;
     so.minimizer_progress_to_stdout = false;
     so.logging_type = ceres::SILENT;
+    // Progress: Ceres iterations against the iteration limit.
+    struct Callback : public ceres::IterationCallback {
+      explicit Callback(Progress* p) : progress(p) {}
+      ceres::CallbackReturnType operator()(const ceres::IterationSummary& it) override {
+        progress->Update(it.iteration);
+        return ceres::SOLVER_CONTINUE;
+      }
+      Progress* progress;
+    };
+    Progress progress("batch solve (" + CalibrationModeName(mode_) + ")", o_.max_iterations,
+                      o_.progress && Progress::DefaultEnabled());
+    Callback callback(&progress);
+    so.callbacks.push_back(&callback);
     ceres::Solver::Summary summary;
     ceres::Solve(so, problem_.get(), &summary);
+    progress.Finish();
     return summary;
   }
 

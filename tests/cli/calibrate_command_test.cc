@@ -161,6 +161,13 @@ TEST(CalibrateCommand, JointAndIndividualModesOnTheShortSuite) {
   EXPECT_LT(column(last, 2 + 2 * 9), 0.5 * column(first, 2 + 2 * 9));  // I_L x 3-sigma
   EXPECT_EQ(c.output.find("nan"), std::string::npos);
 
+  // --no-batch: the filtered solution only.
+  CliRun nb = RunCli("calibrate " + args + " --out " + dir + "/out_nb --mode camera-imu --no-batch");
+  ASSERT_EQ(nb.exit_code, 0) << nb.output;
+  const YAML::Node ynb = YAML::LoadFile(dir + "/out_nb/results.yaml");
+  EXPECT_TRUE(ynb["filtered"]["T_I_C"]);
+  EXPECT_FALSE(ynb["smoothed"]);
+
   // The LiDAR-IMU mode alone needs neither camera files nor the board.
   CliRun l = RunCli("calibrate --bag " + dir + "/sim/data.bag --imu " + dir + "/sim/imu.yaml --rig " + dir +
                     "/sim/rig.yaml --mode lidar-imu --quiet --out " + dir + "/out_l");
