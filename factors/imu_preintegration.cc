@@ -5,15 +5,6 @@
 namespace lvicalib {
 namespace {
 
-ImuSample Lerp(const ImuSample& a, const ImuSample& b, int64_t t_ns) {
-  ImuSample m = a;
-  const double w = NsToSeconds(t_ns - a.t_ns) / std::max(1e-12, NsToSeconds(b.t_ns - a.t_ns));
-  m.omega_I += w * (b.omega_I - a.omega_I);
-  m.accel_I += w * (b.accel_I - a.accel_I);
-  m.t_ns = t_ns;
-  return m;
-}
-
 }  // namespace
 
 StatusOr<ImuPreintegration> ImuPreintegration::Create(const std::vector<ImuSample>& s, int64_t t_i, int64_t t_j,
@@ -28,13 +19,13 @@ StatusOr<ImuPreintegration> ImuPreintegration::Create(const std::vector<ImuSampl
   p.noise_ = noise;
   auto it = std::upper_bound(s.begin(), s.end(), t_i, [](int64_t t, const ImuSample& x) { return t < x.t_ns; });
   // it: first sample after t_i; it - 1 at or before it.
-  p.samples_.push_back(Lerp(*(it - 1), *it, t_i));
+  p.samples_.push_back(InterpolateImu(*(it - 1), *it, t_i));
   for (; it != s.end() && it->t_ns < t_j; ++it) {
     if (it->t_ns > t_i) p.samples_.push_back(*it);
   }
   const ImuSample& before = p.samples_.back();
   const ImuSample& after = it != s.end() ? *it : s.back();
-  p.samples_.push_back(after.t_ns == t_j ? after : Lerp(before, after, t_j));
+  p.samples_.push_back(after.t_ns == t_j ? after : InterpolateImu(before, after, t_j));
   p.Reintegrate(b_g0, b_a0);
   return p;
 }

@@ -20,6 +20,17 @@ struct ImuSample {
   Eigen::Vector3d accel_I = Eigen::Vector3d::Zero();  ///< specific force, m/s^2
 };
 
+/// The sample at t_ns between a and b (rate and specific force linear in time).
+inline ImuSample InterpolateImu(const ImuSample& a, const ImuSample& b, int64_t t_ns) {
+  ImuSample m = a;
+  const double span = static_cast<double>(b.t_ns - a.t_ns);
+  const double w = span > 0 ? static_cast<double>(t_ns - a.t_ns) / span : 0.0;
+  m.omega_I += w * (b.omega_I - a.omega_I);
+  m.accel_I += w * (b.accel_I - a.accel_I);
+  m.t_ns = t_ns;
+  return m;
+}
+
 /// One LiDAR return in the LiDAR frame L, at its own firing time.
 struct LidarPoint {
   Eigen::Vector3f p_L = Eigen::Vector3f::Zero();  ///< metres, in L at the firing time

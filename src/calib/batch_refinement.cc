@@ -86,12 +86,7 @@ StatusOr<PoseTrajectory> SmoothedTrajectory(const State& s, const std::vector<Tr
     NavState x{s.NodePose(k), s.V(k)};
     while (j + 1 < imu.size() && imu[j + 1].t_ns <= t0) ++j;
     ImuSample a = imu[j];
-    if (a.t_ns < t0 && j + 1 < imu.size()) {
-      const double w = NsToSeconds(t0 - a.t_ns) / NsToSeconds(imu[j + 1].t_ns - a.t_ns);
-      a.omega_I += w * (imu[j + 1].omega_I - a.omega_I);
-      a.accel_I += w * (imu[j + 1].accel_I - a.accel_I);
-      a.t_ns = t0;
-    }
+    if (a.t_ns < t0 && j + 1 < imu.size()) a = InterpolateImu(a, imu[j + 1], t0);
     for (size_t i = j + 1; i < imu.size() && imu[i].t_ns < t1; ++i) {
       if (imu[i].t_ns <= a.t_ns) continue;
       x = IntegrateImu(x, a, imu[i], s.G(), s.Bg(k), s.Ba(k));
@@ -113,18 +108,7 @@ StatusOr<Observations> Rematch(const CalibrationData& d, CalibrationMode mode, c
   ScanToMapMatcher matcher{ScanMatcherOptions{}};
   const Pose T_I_L = s.L();
   const int64_t t_first = nodes[first_scan_node].t_ns;
-  int64_t total = 0;
-  for (const auto& t : d.source->Topics()) {
-    if (t.name == d.lidar_topic) total = t.message_count;
-  }
-  Progress progress("re-matching sweeps", total, progress_on && Progress::DefaultEnabled());
-  int64_t seen = 0;
-  StreamRequest req;
-  req.lidar_topic = d.lidar_topic;
-  req.lidar_time = d.lidar_time;
-  StreamHandlers h;
-  h.on_scan = [&](LidarScan&& scan) {
-    progress.Update(++seen);
+  auto on_scan = [&](LidarScan&& scan) {
     if (scan.stamp_ns < t_first || scan.points.empty()) return;
     auto it = std::lower_bound(nodes.begin(), nodes.end(), scan.stamp_ns,
                                [](const TrajectoryNode& n, int64_t t) { return n.t_ns < t; });
@@ -170,9 +154,7 @@ StatusOr<Observations> Rematch(const CalibrationData& d, CalibrationMode mode, c
     CameraPlaneNoise(f, fo, &pp.camera_angle_rad, &pp.camera_distance_m);
     out.planes.push_back(pp);
   };
-  const Status st = d.source->Read(req, h, nullptr);
-  progress.Finish();
-  LVICALIB_RETURN_IF_ERROR(st);
+  LVICALIB_RETURN_IF_ERROR(d.ForEachSweep("re-matching sweeps", progress_on, on_scan));
   return out;
 }
 

@@ -130,7 +130,10 @@ std::string Row(const std::string& name, const Vec6& v, bool units_mm = true) {
 
 }  // namespace
 
-ReportedSolution FromFilter(const std::string& label, const FilterSolution& s) {
+namespace {
+
+template <typename Solution>
+ReportedSolution From(const std::string& label, const Solution& s) {
   ReportedSolution r;
   r.label = label;
   r.has_I_C = UsesCamera(s.mode);
@@ -138,43 +141,35 @@ ReportedSolution FromFilter(const std::string& label, const FilterSolution& s) {
   r.T_I_C = s.T_I_C;
   r.T_I_L = s.T_I_L;
   r.covariance = s.covariance;
+  return r;
+}
+
+template <typename Solution>
+ReportedSolution Combine(const Solution& camera_imu, const Solution& lidar_imu) {
+  ReportedSolution r;
+  r.label = "individual";
+  r.has_I_C = r.has_I_L = true;
+  r.T_I_C = camera_imu.T_I_C;
+  r.T_I_L = lidar_imu.T_I_L;
+  r.covariance.block<6, 6>(0, 0) = camera_imu.covariance.template block<6, 6>(0, 0);
+  r.covariance.block<6, 6>(6, 6) = lidar_imu.covariance.template block<6, 6>(6, 6);
+  return r;
+}
+
+}  // namespace
+
+ReportedSolution FromFilter(const std::string& label, const FilterSolution& s) {
+  ReportedSolution r = From(label, s);
   r.filter = &s;
   return r;
 }
-
-ReportedSolution CombineIndividual(const FilterSolution& camera_imu, const FilterSolution& lidar_imu) {
-  ReportedSolution r;
-  r.label = "individual";
-  r.has_I_C = r.has_I_L = true;
-  r.T_I_C = camera_imu.T_I_C;
-  r.T_I_L = lidar_imu.T_I_L;
-  r.covariance.block<6, 6>(0, 0) = camera_imu.covariance.block<6, 6>(0, 0);
-  r.covariance.block<6, 6>(6, 6) = lidar_imu.covariance.block<6, 6>(6, 6);
-  return r;
-}
-
 ReportedSolution FromBatch(const std::string& label, const BatchSolution& s) {
-  ReportedSolution r;
-  r.label = label;
-  r.has_I_C = UsesCamera(s.mode);
-  r.has_I_L = UsesLidar(s.mode);
-  r.T_I_C = s.T_I_C;
-  r.T_I_L = s.T_I_L;
-  r.covariance = s.covariance;
+  ReportedSolution r = From(label, s);
   r.batch = &s;
   return r;
 }
-
-ReportedSolution CombineIndividual(const BatchSolution& camera_imu, const BatchSolution& lidar_imu) {
-  ReportedSolution r;
-  r.label = "individual";
-  r.has_I_C = r.has_I_L = true;
-  r.T_I_C = camera_imu.T_I_C;
-  r.T_I_L = lidar_imu.T_I_L;
-  r.covariance.block<6, 6>(0, 0) = camera_imu.covariance.block<6, 6>(0, 0);
-  r.covariance.block<6, 6>(6, 6) = lidar_imu.covariance.block<6, 6>(6, 6);
-  return r;
-}
+ReportedSolution CombineIndividual(const FilterSolution& c, const FilterSolution& l) { return Combine(c, l); }
+ReportedSolution CombineIndividual(const BatchSolution& c, const BatchSolution& l) { return Combine(c, l); }
 
 Status WriteResultsYaml(const std::string& path, const CalibrationReport& report) {
   std::ostringstream y;

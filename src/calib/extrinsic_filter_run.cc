@@ -34,15 +34,6 @@ namespace {
 
 constexpr double kDeg = M_PI / 180.0;
 
-ImuSample Lerp(const ImuSample& a, const ImuSample& b, int64_t t_ns) {
-  ImuSample m = a;
-  const double w = NsToSeconds(t_ns - a.t_ns) / std::max(1e-12, NsToSeconds(b.t_ns - a.t_ns));
-  m.omega_I += w * (b.omega_I - a.omega_I);
-  m.accel_I += w * (b.accel_I - a.accel_I);
-  m.t_ns = t_ns;
-  return m;
-}
-
 Vec6 RpyXyz(const Pose& T) {
   Vec6 v;
   v << RpyFromRotation(T.R()) / kDeg, T.t;
@@ -56,6 +47,24 @@ Vec6 ThreeSigma(const Mat6& P) {
 }
 
 }  // namespace
+
+Status CalibrationData::ForEachSweep(const std::string& stage, bool progress_on,
+                                     const std::function<void(LidarScan&&)>& on_scan) const {
+  const TopicInfo* topic = FindTopic(source->Topics(), lidar_topic);
+  Progress progress(stage, topic ? topic->message_count : 0, progress_on && Progress::DefaultEnabled());
+  int64_t seen = 0;
+  StreamRequest req;
+  req.lidar_topic = lidar_topic;
+  req.lidar_time = lidar_time;
+  StreamHandlers h;
+  h.on_scan = [&](LidarScan&& scan) {
+    progress.Update(++seen);
+    on_scan(std::move(scan));
+  };
+  const Status st = source->Read(req, h, nullptr);
+  progress.Finish();
+  return st;
+}
 
 void CameraPlaneNoise(const CameraFrame& f, const FilterRunOptions& o, double* s_a, double* s_d) {
   const Mat6& C = f.board.covariance;
@@ -193,7 +202,7 @@ class FilterDriver {
       recent_.push_back({last_.t_ns, ekf_.imu().nav.T_W_I});
     }
     if (t_ns > last_.t_ns && k_ + 1 < imu_.size()) {
-      const ImuSample m = Lerp(last_, imu_[k_ + 1], t_ns);
+      const ImuSample m = InterpolateImu(last_, imu_[k_ + 1], t_ns);
       ekf_.Propagate(last_, m);
       last_ = m;
       recent_.push_back({last_.t_ns, ekf_.imu().nav.T_W_I});
@@ -305,7 +314,7 @@ StatusOr<FilterSolution> RunExtrinsicFilter(const CalibrationData& d, Calibratio
     // Gravity in I at the first image, carried from the still start by the gyro.
     Quat q_I0_I = Quat::Identity();
     for (size_t k = 0; k + 1 < imu.size() && imu[k].t_ns < t0; ++k) {
-      ImuSample b = imu[k + 1].t_ns > t0 ? Lerp(imu[k], imu[k + 1], t0) : imu[k + 1];
+      ImuSample b = imu[k + 1].t_ns > t0 ? InterpolateImu(imu[k], imu[k + 1], t0) : imu[k + 1];
       NavState n;
       n.T_W_I.q = q_I0_I;
       q_I0_I = IntegrateImu(n, imu[k], b, Vec3::Zero(), d.still.b_g, Vec3::Zero()).T_W_I.q;
@@ -330,7 +339,7 @@ StatusOr<FilterSolution> RunExtrinsicFilter(const CalibrationData& d, Calibratio
   }
   size_t k = 0;
   while (k + 1 < imu.size() && imu[k + 1].t_ns <= t0) ++k;
-  const ImuSample start = imu[k].t_ns == t0 ? imu[k] : Lerp(imu[k], imu[k + 1], t0);
+  const ImuSample start = imu[k].t_ns == t0 ? imu[k] : InterpolateImu(imu[k], imu[k + 1], t0);
   P0.diagonal().head<29>() << s_theta.cwiseAbs2(), s_p.cwiseAbs2(), s_v.cwiseAbs2(), Vec3::Constant(1e-6),
       Vec3::Constant(0.04), Eigen::Vector2d::Constant(s_gravity * s_gravity), d.sigma_I_C0.cwiseAbs2(),
       d.sigma_I_L0.cwiseAbs2();
@@ -342,23 +351,8 @@ StatusOr<FilterSolution> RunExtrinsicFilter(const CalibrationData& d, Calibratio
   out.mode = mode;
   if (UsesLidar(mode)) {
     ScanToMapMatcher matcher{ScanMatcherOptions{}};
-    int64_t total = 0;
-    for (const auto& t : d.source->Topics()) {
-      if (t.name == d.lidar_topic) total = t.message_count;
-    }
-    Progress progress("filter (" + CalibrationModeName(mode) + ")", total, o.progress && Progress::DefaultEnabled());
-    int64_t seen = 0;
-    StreamRequest req;
-    req.lidar_topic = d.lidar_topic;
-    req.lidar_time = d.lidar_time;
-    StreamHandlers h;
-    h.on_scan = [&](LidarScan&& scan) {
-      progress.Update(++seen);
-      driver.HandleScan(std::move(scan), &matcher, &out);
-    };
-    const Status st = d.source->Read(req, h, nullptr);
-    progress.Finish();
-    LVICALIB_RETURN_IF_ERROR(st);
+    LVICALIB_RETURN_IF_ERROR(d.ForEachSweep("filter (" + CalibrationModeName(mode) + ")", o.progress,
+                                            [&](LidarScan&& scan) { driver.HandleScan(std::move(scan), &matcher, &out); }));
     if (out.scans_matched < 10) {
       return Status::Error(d.source->path() + " '" + d.lidar_topic + "': only " + std::to_string(out.scans_matched) +
                            " of " + std::to_string(out.scans) +

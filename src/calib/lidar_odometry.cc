@@ -30,10 +30,8 @@ StatusOr<LidarOdometry> RunLidarOdometry(SensorSource& source, const std::string
                                          const std::function<void(const LidarScan&)>& on_deskewed) {
   const bool deskew = gyro != nullptr && T_I_L != nullptr;
   LidarOdometry out;
-  int64_t total = 0;
-  for (const auto& t : source.Topics()) {
-    if (t.name == topic) total = t.message_count;
-  }
+  const TopicInfo* info = FindTopic(source.Topics(), topic);
+  const int64_t total = info ? info->message_count : 0;
   ScanToMapMatcher matcher(options.matcher);
   std::optional<Pose> first_R;  // gyro pose at the first scan
   std::optional<Pose> last;

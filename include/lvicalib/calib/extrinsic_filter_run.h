@@ -11,6 +11,7 @@
 // are a gauge: held by a tight prior).
 #pragma once
 
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -51,6 +52,10 @@ struct CalibrationData {
   // Initial extrinsics and their 1-sigma ([rotation rad; translation m]).
   Pose T_I_C0, T_I_L0;
   Vec6 sigma_I_C0 = Vec6::Constant(0.3), sigma_I_L0 = Vec6::Constant(0.3);
+
+  /// Streams every sweep of the LiDAR topic to `on_scan`, with progress
+  /// under `stage` on a terminal.
+  Status ForEachSweep(const std::string& stage, bool progress, const std::function<void(LidarScan&&)>& on_scan) const;
 };
 
 struct FilterRunOptions {
