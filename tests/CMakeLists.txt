@@ -44,4 +44,4 @@ lvicalib_test(calibrate_command_test SOURCES cli/calibrate_command_test.cc io/te
               LIBS lvicalib_io lvicalib_config yaml-cpp)
 add_dependencies(calibrate_command_test lvicalib)
 lvicalib_test(calib_test SOURCES calib/extrinsic_chain_test.cc LIBS lvicalib_calib)
-lvicalib_test(factors_test SOURCES factors/factors_test.cc LIBS lvicalib_factors GTest::gmock)
+lvicalib_test(factors_test SOURCES factors/factors_test.cc LIBS lvicalib_factors lvicalib_sim GTest::gmock)

@@ -15,6 +15,9 @@
 #include "factors/lidar_imu_pose_factor.h"
 #include "factors/right_quaternion_manifold.h"
 #include "lvicalib/imu_integration.h"
+#include "lvicalib/sim/rig_motion.h"
+#include "lvicalib/sim/scenario.h"
+#include "lvicalib/sim/sensors.h"
 
 namespace lvicalib {
 namespace {
@@ -277,6 +280,86 @@ TEST(ImuPreintegration, FactorJacobians) {
     ExpectJacobiansCorrect(f, {Block(RandomPose()), vb_i, Block(RandomPose()), vb_j, {g.x(), g.y(), g.z()}},
                            {&kPose, nullptr, &kPose, nullptr, &kSphere}, 1e-6);
   }
+}
+
+// The simulator's exact IMU (noise-free, no bias) of the default suite's
+// analytic motion: the factor's residual at the true states is the
+// preintegration's own integration error.
+TEST(ImuPreintegration, ZeroResidualAtTheSimulatorsTruth) {
+  auto loaded = sim::LoadScenario(std::string(LVICALIB_SOURCE_DIR) + "/configs/sim/paper_suite.yaml");
+  ASSERT_TRUE(loaded.ok()) << loaded.status().message();
+  sim::Scenario s = *loaded;
+  s.imu.gyroscope_noise_density = s.imu.accelerometer_noise_density = 0;
+  s.imu.gyroscope_random_walk = s.imu.accelerometer_random_walk = 0;
+  s.imu.initial_gyro_bias.setZero();
+  s.imu.initial_accel_bias.setZero();
+  s.duration_s = 12.0;
+  const sim::Timeline tl(s);
+  const sim::RigMotion motion(s);
+  sim::ImuSimulator sim_imu(s, tl, motion);
+  std::vector<ImuSample> samples;
+  for (int k = 0; k < tl.imu_samples; ++k) samples.push_back(sim_imu.Next());
+  const int64_t t0 = samples.front().t_ns;
+  const Vec3 g(0, 0, -s.gravity_m_s2);
+  const ImuNoiseDensities noise{1e-4, 1.4e-3, 5e-6, 5e-5};
+  double worst_R = 0, worst_v = 0, worst_p = 0;
+  for (double start : {4.0, 6.3, 9.1}) {
+    for (double span : {0.05, 0.5, 1.0}) {
+      const int64_t t_i = t0 + SecondsToNs(start) + 1234567, t_j = t_i + SecondsToNs(span);
+      auto p = ImuPreintegration::Create(samples, t_i, t_j, Vec3::Zero(), Vec3::Zero(), noise);
+      ASSERT_TRUE(p.ok());
+      const sim::RigState xi = motion.At(NsToSeconds(t_i - t0)), xj = motion.At(NsToSeconds(t_j - t0));
+      Eigen::Matrix<double, 9, 1> vb_i = Eigen::Matrix<double, 9, 1>::Zero(), vb_j = vb_i;
+      vb_i.head<3>() = xi.v_W;
+      vb_j.head<3>() = xj.v_W;
+      const auto r = ImuPreintegrationFactor::Residual(*p, xi.T_W_I, vb_i, xj.T_W_I, vb_j, g, nullptr, nullptr,
+                                                       nullptr, nullptr, nullptr);
+      worst_R = std::max(worst_R, r.head<3>().norm());
+      worst_v = std::max(worst_v, r.segment<3>(3).norm());
+      worst_p = std::max(worst_p, r.tail<3>().norm());
+    }
+  }
+  std::printf("preintegration at the simulator's truth (spans up to 1 s): %.2e rad, %.2e m/s, %.2e m\n", worst_R,
+              worst_v, worst_p);
+  EXPECT_LT(worst_R, 1e-5);  // 3e-6 rad measured over 1 s (0.0002 degree)
+  EXPECT_LT(worst_v, 1e-4);
+  EXPECT_LT(worst_p, 2e-5);
+}
+
+// The preintegrated covariance against Monte Carlo: white noise of the
+// configured densities on a fixed stream, residual spread at the truth.
+TEST(ImuPreintegration, CovarianceMatchesMonteCarlo) {
+  const auto clean = Stream(1.0);
+  const ImuNoiseDensities noise{2e-3, 2e-2, 0, 0};
+  const double rate = 400.0;
+  const int64_t t_i = clean[10].t_ns, t_j = clean[210].t_ns;
+  auto p0 = ImuPreintegration::Create(clean, t_i, t_j, Vec3::Zero(), Vec3::Zero(), noise);
+  ASSERT_TRUE(p0.ok());
+  // The noise-free deltas are the "truth" here.
+  const Quat R0 = p0->DeltaR(Vec3::Zero());
+  const Vec3 v0 = p0->DeltaV(Vec3::Zero(), Vec3::Zero()), q0 = p0->DeltaP(Vec3::Zero(), Vec3::Zero());
+  Mat9 sample = Mat9::Zero();
+  const int kRuns = 2000;
+  for (int run = 0; run < kRuns; ++run) {
+    std::vector<ImuSample> noisy = clean;
+    for (auto& m : noisy) {
+      m.omega_I += RandomVec(noise.gyro * std::sqrt(rate));
+      m.accel_I += RandomVec(noise.accel * std::sqrt(rate));
+    }
+    auto p = ImuPreintegration::Create(noisy, t_i, t_j, Vec3::Zero(), Vec3::Zero(), noise);
+    Eigen::Matrix<double, 9, 1> e;
+    e << LogQuat<double>(R0.conjugate() * p->DeltaR(Vec3::Zero())), p->DeltaV(Vec3::Zero(), Vec3::Zero()) - v0,
+        p->DeltaP(Vec3::Zero(), Vec3::Zero()) - q0;
+    sample += e * e.transpose() / kRuns;
+  }
+  for (int i = 0; i < 9; ++i) {
+    const double predicted = std::sqrt(p0->covariance()(i, i)), measured = std::sqrt(sample(i, i));
+    EXPECT_NEAR(measured, predicted, 0.1 * predicted) << "state " << i;
+  }
+  std::printf("preintegration covariance vs Monte Carlo (%d runs): rotation sd %.3e vs %.3e rad, velocity %.3e vs "
+              "%.3e m/s, position %.3e vs %.3e m\n",
+              kRuns, std::sqrt(p0->covariance()(0, 0)), std::sqrt(sample(0, 0)), std::sqrt(p0->covariance()(3, 3)),
+              std::sqrt(sample(3, 3)), std::sqrt(p0->covariance()(6, 6)), std::sqrt(sample(6, 6)));
 }
 
 }  // namespace
