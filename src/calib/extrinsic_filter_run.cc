@@ -231,6 +231,12 @@ class FilterDriver {
 
   void HandleFrame(const CameraFrame& f) {
     if (!UsesCamera(mode_)) return;
+    // While T_I_C's translation is still uncertain (it starts at zero), the
+    // corners enter with at least the start noise: a sub-pixel sigma on a
+    // state 10 cm off linearises badly and the gate then refuses the rest.
+    const double s_t = std::sqrt(ekf_.P().block<3, 3>(ExtrinsicEkf::kC + 3, ExtrinsicEkf::kC + 3).diagonal().maxCoeff());
+    ekf_.set_pixel_sigma(s_t > o_.settled_translation_m ? std::max(o_.pixel_sigma, o_.start_pixel_sigma)
+                                                        : o_.pixel_sigma);
     ekf_.UpdateCorners(*d_.camera, d_.corners_B, f.corners_px);
     const int node = AddNode();
     nodes[node].frame = static_cast<int>(next_frame_ - 1);

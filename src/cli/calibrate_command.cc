@@ -2,6 +2,7 @@
 // (modes joint, camera-imu, lidar-imu; --compare-individual runs the
 // individual modes beside the joint one), results.yaml, the history CSV and
 // the terminal table.
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -24,6 +25,8 @@ DEFINE_bool(compare_individual, false, "Also run the individual camera-imu and l
 DEFINE_string(ground_truth, "", "gt.yaml of a simulated recording: adds error rows.");
 DEFINE_double(camera_rate, 10.0, "Camera frames per second used (0: all).");
 DEFINE_double(init_window, 20.0, "Seconds of motion used for the hand-eye rotation of the LiDAR.");
+DEFINE_double(pixel_sigma, 0.0, "Corner noise (px, 1-sigma); 0: from the detections (1.5 x the median PnP RMS, "
+                                "at least 0.05 px).");
 DEFINE_bool(no_batch, false, "Skip the Ceres batch refinement (filtered solution only).");
 DEFINE_string(linear_solver, "", "Batch linear solver: sparse_normal_cholesky or sparse_schur (default: the rig's "
                                  "solver.linear_solver).");
@@ -215,6 +218,17 @@ int RunCalibrate() {
 
   // The filter(s).
   FilterRunOptions fo;
+  if (FLAGS_pixel_sigma > 0) {
+    fo.pixel_sigma = FLAGS_pixel_sigma;
+  } else if (!data.frames.empty()) {
+    // The corners' noise as the detections show it: their PnP fits leave
+    // this much (the pose absorbs 6 of the 2 N residuals, a small share).
+    std::vector<double> rms;
+    for (const CameraFrame* f : data.frames) rms.push_back(f->board.rms_px);
+    std::nth_element(rms.begin(), rms.begin() + rms.size() / 2, rms.end());
+    fo.pixel_sigma = std::max(0.05, 1.5 * rms[rms.size() / 2]);
+  }
+  if (need_camera) std::printf("corner noise: %.3f px (1-sigma)\n", fo.pixel_sigma);
   auto run = [&](CalibrationMode m) -> StatusOr<FilterSolution> {
     auto s = RunExtrinsicFilter(data, m, fo);
     if (!s.ok()) return s.status().WithContext(FLAGS_bag);

@@ -47,7 +47,7 @@ const std::vector<Command>& Commands() {
        "[--rig rig.yaml] [--mode joint|camera-imu|lidar-imu] [--compare-individual] [--ground-truth gt.yaml] "
        "[--camera-rate HZ] [--no-batch] [--linear-solver sparse_normal_cholesky|sparse_schur] [--outer-iterations N]",
        {"bag", "cam", "imu", "target", "rig", "lidar_topic", "out", "mode", "compare_individual", "ground_truth",
-        "camera_rate", "init_window", "cache_dir", "no_batch", "linear_solver", "outer_iterations", "threads"},
+        "camera_rate", "init_window", "cache_dir", "no_batch", "linear_solver", "outer_iterations", "threads", "pixel_sigma"},
        &RunCalibrate},
   };
   return kCommands;

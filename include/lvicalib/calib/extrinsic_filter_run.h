@@ -60,6 +60,9 @@ struct CalibrationData {
 
 struct FilterRunOptions {
   double pixel_sigma = 0.5;  ///< corner noise, px
+  /// Until T_I_C's translation 1-sigma drops below settled_translation_m,
+  /// corners use at least start_pixel_sigma.
+  double start_pixel_sigma = 0.5, settled_translation_m = 0.01;
   /// Scan-pose noise: the matcher's covariance (inverse of its information)
   /// times `scan_covariance_scale`, plus these floors (1-sigma) for what the
   /// matcher cannot see: the map's own error and residual distortion.

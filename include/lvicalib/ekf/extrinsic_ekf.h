@@ -64,6 +64,8 @@ class ExtrinsicEkf {
   const Pose& T_I_C() const { return T_I_C_; }
   Vec3 g_W() const { return g_norm_ * u_; }
   const MatX& P() const { return P_; }
+  /// The corner noise of the next updates, px.
+  void set_pixel_sigma(double sigma_px) { options_.pixel_sigma = sigma_px; }
   /// The first scan's IMU pose T_W_I1 (the reference of L1), once cloned.
   bool has_first_scan() const { return cloned_; }
   const Pose& T_W_I1() const { return T_W_I1_; }
