@@ -45,7 +45,8 @@ const std::vector<Command>& Commands() {
        "batch (smoothed) with covariances.",
        "--bag FILE|DIR --imu imu.yaml --out DIR [--cam camchain.yaml --target target.yaml] [--lidar-topic TOPIC] "
        "[--rig rig.yaml] [--mode joint|camera-imu|lidar-imu] [--compare-individual] [--ground-truth gt.yaml] "
-       "[--camera-rate HZ] [--no-batch] [--linear-solver sparse_normal_cholesky|sparse_schur] [--outer-iterations N]",
+       "[--camera-rate HZ] [--pixel-sigma PX] [--no-batch] [--linear-solver sparse_normal_cholesky|sparse_schur] "
+       "[--outer-iterations N]",
        {"bag", "cam", "imu", "target", "rig", "lidar_topic", "out", "mode", "compare_individual", "ground_truth",
         "camera_rate", "init_window", "cache_dir", "no_batch", "linear_solver", "outer_iterations", "threads", "pixel_sigma"},
        &RunCalibrate},
