@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <memory>
+#include <optional>
 #include <thread>
 
 #include <ceres/ceres.h>
@@ -105,7 +106,7 @@ StatusOr<Observations> Rematch(const CalibrationData& d, CalibrationMode mode, c
   auto traj = SmoothedTrajectory(s, nodes, *d.imu);
   if (!traj.ok()) return traj.status();
   Observations out;
-  ScanToMapMatcher matcher{ScanMatcherOptions{}};
+  std::optional<ScanToMapMatcher> matcher;
   const Pose T_I_L = s.L();
   const int64_t t_first = nodes[first_scan_node].t_ns;
   auto on_scan = [&](LidarScan&& scan) {
@@ -119,7 +120,8 @@ StatusOr<Observations> Rematch(const CalibrationData& d, CalibrationMode mode, c
     const Pose T_W_Ik = s.NodePose(node);
     std::optional<Pose> predicted;
     if (out.first_scan_node >= 0) predicted = T_I_L.Inverse() * s.NodePose(first_scan_node).Inverse() * T_W_Ik * T_I_L;
-    const ScanMatch m = matcher.Add(scan.stamp_ns, FilterScan(scan, d.scan_filter), predicted);
+    if (!matcher) matcher.emplace(MatcherOptionsFor(scan));
+    const ScanMatch m = matcher->Add(scan.stamp_ns, FilterScan(scan, d.scan_filter), predicted);
     if (out.first_scan_node < 0) {
       if (!m.accepted) return;
       out.first_scan_node = node;

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <deque>
 #include <map>
+#include <optional>
 
 #include <Eigen/Dense>
 
@@ -118,7 +119,7 @@ class FilterDriver {
   }
 
   /// Deskews, matches and (joint mode) searches the board plane of one sweep.
-  void HandleScan(LidarScan&& scan, ScanToMapMatcher* matcher, FilterSolution* out) {
+  void HandleScan(LidarScan&& scan, std::optional<ScanToMapMatcher>* matcher, FilterSolution* out) {
     const int64_t t_k = scan.stamp_ns;
     if (t_k <= last_.t_ns || scan.points.empty()) return;  // before the filter's start
     int32_t dt_min = 0, dt_max = 0;
@@ -138,7 +139,8 @@ class FilterDriver {
     const Pose& T_I_L = ekf_.T_I_L();
     std::optional<Pose> predicted;
     if (ekf_.has_first_scan()) predicted = T_I_L.Inverse() * ekf_.T_W_I1().Inverse() * T_W_Ik * T_I_L;
-    const ScanMatch m = matcher->Add(t_k, FilterScan(scan, d_.scan_filter), predicted);
+    if (!*matcher) matcher->emplace(MatcherOptionsFor(scan));
+    const ScanMatch m = (*matcher)->Add(t_k, FilterScan(scan, d_.scan_filter), predicted);
     int node = -1;
     if (m.accepted) {
       ++out->scans_matched;
@@ -356,7 +358,7 @@ StatusOr<FilterSolution> RunExtrinsicFilter(const CalibrationData& d, Calibratio
   FilterSolution out;
   out.mode = mode;
   if (UsesLidar(mode)) {
-    ScanToMapMatcher matcher{ScanMatcherOptions{}};
+    std::optional<ScanToMapMatcher> matcher;
     LVICALIB_RETURN_IF_ERROR(d.ForEachSweep("filter (" + CalibrationModeName(mode) + ")", o.progress,
                                             [&](LidarScan&& scan) { driver.HandleScan(std::move(scan), &matcher, &out); }));
     if (out.scans_matched < 10) {

@@ -32,7 +32,7 @@ StatusOr<LidarOdometry> RunLidarOdometry(SensorSource& source, const std::string
   LidarOdometry out;
   const TopicInfo* info = FindTopic(source.Topics(), topic);
   const int64_t total = info ? info->message_count : 0;
-  ScanToMapMatcher matcher(options.matcher);
+  std::optional<ScanToMapMatcher> matcher;  // made at the first sweep, for its density
   std::optional<Pose> first_R;  // gyro pose at the first scan
   std::optional<Pose> last;
   std::deque<std::pair<int64_t, Vec3>> history;  // IMU origin in L1 at recent matches
@@ -69,7 +69,8 @@ StatusOr<LidarOdometry> RunLidarOdometry(SensorSource& source, const std::string
     }
     if (on_deskewed) on_deskewed(scan);
     const auto t0 = std::chrono::steady_clock::now();
-    const ScanMatch m = matcher.Add(scan.stamp_ns, FilterScan(scan, options.filter), predicted);
+    if (!matcher) matcher.emplace(MatcherOptionsFor(scan, options.matcher));
+    const ScanMatch m = matcher->Add(scan.stamp_ns, FilterScan(scan, options.filter), predicted);
     out.match_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
     if (!m.accepted) {
       ++out.refused[m.reason.substr(0, m.reason.find_first_of("0123456789"))];

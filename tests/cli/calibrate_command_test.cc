@@ -220,6 +220,29 @@ TEST(CalibrateCommand, DegenerateAndBadInputsSayWhatIsMissing) {
   EXPECT_EQ(y.output.find("nan"), std::string::npos);
 }
 
+TEST(CalibrateCommand, SparseVelodyneLayoutAndCompressedImages) {
+  // The VLP-16 variant (16 rings, unorganized Velodyne cloud with `time`,
+  // 640x480 PNG CompressedImage): every sweep must match (the 1 m cells of
+  // MatcherOptionsFor), and the joint solution hold its bounds.
+  const std::string dir = testing::TempDir("calibrate_vlp");
+  const std::string args =
+      Simulate(dir + "/sim", std::string(LVICALIB_SOURCE_DIR) + "/configs/sim/vlp16.yaml", "--duration 20");
+  CliRun c = RunCli("calibrate " + args + " --out " + dir + "/out --outer-iterations 2");
+  ASSERT_EQ(c.exit_code, 0) << c.output;
+  EXPECT_NE(c.output.find("199 of 199 sweeps matched"), std::string::npos) << c.output;
+  auto gt = LoadGroundTruth(dir + "/sim/gt.yaml");
+  ASSERT_TRUE(gt.ok());
+  const YAML::Node y = YAML::LoadFile(dir + "/out/results.yaml");
+  const PoseError e_L = ErrorOf(PoseOf(y["smoothed"]["T_I_L"]), gt->T_I_L);
+  const PoseError e_C = ErrorOf(PoseOf(y["smoothed"]["T_I_C"]), gt->T_I_C);
+  std::printf("VLP-16 variant, 20 s, joint smoothed: T_I_L %.4f deg %.2f mm, T_I_C %.4f deg %.2f mm\n",
+              e_L.rotation_deg, 1e3 * e_L.translation_m, e_C.rotation_deg, 1e3 * e_C.translation_m);
+  EXPECT_LT(e_L.rotation_deg, 0.15);
+  EXPECT_LT(e_L.translation_m, 5e-3);
+  EXPECT_LT(e_C.rotation_deg, 0.05);
+  EXPECT_LT(e_C.translation_m, 3e-3);
+}
+
 TEST(CalibrateCommand, LowExcitationFlagsTheWeakDirections) {
   // Yaw only, no translation: hand-eye cannot give the rotations, so the rig
   // YAML carries rough priors (2 degrees and 5 cm off the truth, sigma 3

@@ -51,6 +51,12 @@ struct ScanMatcherOptions {
   double max_jump_deg = 10.0;
 };
 
+/// Options for a LiDAR of this scan's density: with fewer than 24 rings
+/// (VLP-16-like), 0.3 m cells rarely hold two rings, so most cells are lines,
+/// not planes, and sweeps are refused; 1 m cells and a 0.3 inlier share
+/// match all 299 sweeps of the simulated VLP-16 (measured; at 0.3 m, 24).
+ScanMatcherOptions MatcherOptionsFor(const LidarScan& scan, ScanMatcherOptions base = ScanMatcherOptions{});
+
 struct ScanMatch {
   int64_t stamp_ns = 0;
   Pose T_L1_Lk;

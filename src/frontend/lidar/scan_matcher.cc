@@ -1,5 +1,6 @@
 #include "lvicalib/frontend/scan_matcher.h"
 
+#include <algorithm>
 #include <cmath>
 #include <unordered_map>
 
@@ -14,6 +15,17 @@
 #include "lvicalib/logging.h"
 
 namespace lvicalib {
+
+ScanMatcherOptions MatcherOptionsFor(const LidarScan& scan, ScanMatcherOptions o) {
+  uint16_t max_ring = 0;
+  for (const auto& p : scan.points) max_ring = std::max(max_ring, p.ring);
+  const int rings = std::max<int>(max_ring + 1, static_cast<int>(scan.height));
+  if (rings < 24) {
+    o.plane_cell_m = std::max(o.plane_cell_m, 1.0);
+    o.min_inlier_fraction = std::min(o.min_inlier_fraction, 0.3);
+  }
+  return o;
+}
 
 std::string MatcherKindName(MatcherKind k) {
   switch (k) {
