@@ -128,10 +128,7 @@ StatusOr<Observations> Rematch(const CalibrationData& d, CalibrationMode mode, c
     } else if (m.accepted) {
       out.scans.push_back({node, m.T_L1_Lk, ScanCovariance(m.information, fo)});
     }
-    if (mode != CalibrationMode::kJoint || !d.board_extent ||
-        NearestFrame(d.frames, scan.stamp_ns, SecondsToNs(fo.plane_image_window_s)) == nullptr) {
-      return;
-    }
+    if (mode != CalibrationMode::kJoint) return;
     int partner = -1;
     for (size_t k = node + 1; k < nodes.size(); ++k) {
       if (nodes[k].frame >= 0) {
@@ -139,18 +136,10 @@ StatusOr<Observations> Rematch(const CalibrationData& d, CalibrationMode mode, c
         break;
       }
     }
-    if (partner < 0) return;
-    std::vector<Vec3> pts;
-    pts.reserve(scan.points.size());
-    for (const auto& p : scan.points) pts.push_back(p.p_L.cast<double>());
-    const Pose T_Lk_B = T_I_L.Inverse() * T_W_Ik.Inverse();
-    auto plane = ExtractBoardPlane(pts, PredictBoard(T_Lk_B, Pose(), *d.board_extent), BoardPlaneOptions{});
-    if (!plane.ok()) return;
     PlanePairObservation pp;
+    if (partner < 0 || !FindSweepBoardPlane(d, fo, scan, T_W_Ik, T_I_L, &pp)) return;
     pp.scan_node = node;
     pp.frame_node = partner;
-    pp.plane_L = {plane->n_L, plane->d_L};
-    LidarPlaneNoise(*plane, *d.board_extent, fo, &pp.lidar_angle_rad, &pp.lidar_distance_m);
     const CameraFrame& f = *d.frames[nodes[partner].frame];
     pp.plane_C = {f.n_C, f.d_C};
     CameraPlaneNoise(f, fo, &pp.camera_angle_rad, &pp.camera_distance_m);

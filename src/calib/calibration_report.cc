@@ -26,6 +26,11 @@ struct Extrinsic {
   Mat6 P;
 };
 
+// The true extrinsic named "I_L", "I_C" or "C_L".
+const Pose& TruthOf(const GroundTruth& truth, const std::string& name) {
+  return name == "I_L" ? truth.T_I_L : name == "I_C" ? truth.T_I_C : truth.T_C_L;
+}
+
 std::vector<Extrinsic> ExtrinsicsOf(const ReportedSolution& s) {
   std::vector<Extrinsic> out;
   if (s.has_I_L) out.push_back({"I_L", s.T_I_L, s.covariance.block<6, 6>(6, 6)});
@@ -112,10 +117,7 @@ void WriteSolution(std::ostream& y, const std::string& indent, const ReportedSol
   if (truth) {
     y << indent << "error_vs_truth:  # [rotation deg, translation m]\n";
     for (const Extrinsic& e : ExtrinsicsOf(s)) {
-      const Pose& t = std::string(e.name) == "I_L" ? truth->T_I_L
-                      : std::string(e.name) == "I_C" ? truth->T_I_C
-                                                     : truth->T_C_L;
-      const PoseError err = ErrorOf(e.T, t);
+      const PoseError err = ErrorOf(e.T, TruthOf(*truth, e.name));
       y << indent << "  " << e.name << ": [" << err.rotation_deg << ", " << err.translation_m << "]\n";
     }
   }
@@ -287,10 +289,7 @@ std::string FormatCalibrationTable(const CalibrationReport& report) {
         if (std::string(e.name) != name) continue;
         block += Row(s.label, RpyXyz(e.T)) + "\n" + Row("  1-sigma", SigmaUnits(e.P)) + "\n";
         if (report.truth) {
-          const Pose& t = std::string(name) == "I_L"   ? report.truth->T_I_L
-                          : std::string(name) == "I_C" ? report.truth->T_I_C
-                                                       : report.truth->T_C_L;
-          const PoseError err = ErrorOf(e.T, t);
+          const PoseError err = ErrorOf(e.T, TruthOf(*report.truth, name));
           char buf[160];
           std::snprintf(buf, sizeof(buf), "    error vs truth: %.4f deg, %.2f mm\n", err.rotation_deg,
                         1e3 * err.translation_m);
@@ -302,10 +301,7 @@ std::string FormatCalibrationTable(const CalibrationReport& report) {
     if (block.empty()) continue;
     out << head << block;
     if (report.truth) {
-      const Pose& t = std::string(name) == "I_L"   ? report.truth->T_I_L
-                      : std::string(name) == "I_C" ? report.truth->T_I_C
-                                                   : report.truth->T_C_L;
-      out << Row("truth", RpyXyz(t)) << "\n";
+      out << Row("truth", RpyXyz(TruthOf(*report.truth, name))) << "\n";
     }
   }
   return out.str();

@@ -77,6 +77,20 @@ void CameraPlaneNoise(const CameraFrame& f, const FilterRunOptions& o, double* s
   *s_d = std::max(o.camera_plane_distance_m, std::sqrt(var_d));
 }
 
+bool FindSweepBoardPlane(const CalibrationData& d, const FilterRunOptions& o, const LidarScan& scan,
+                         const Pose& T_W_Ik, const Pose& T_I_L, PlanePairObservation* out) {
+  if (!d.board_extent || NearestFrame(d.frames, scan.stamp_ns, SecondsToNs(o.plane_image_window_s)) == nullptr) {
+    return false;
+  }
+  const Pose T_Lk_B = T_I_L.Inverse() * T_W_Ik.Inverse();
+  auto plane = ExtractBoardPlane(ScanPointsL(scan), PredictBoard(T_Lk_B, Pose(), *d.board_extent),
+                                 BoardPlaneOptions{});
+  if (!plane.ok()) return false;
+  out->plane_L = {plane->n_L, plane->d_L};
+  LidarPlaneNoise(*plane, *d.board_extent, o, &out->lidar_angle_rad, &out->lidar_distance_m);
+  return true;
+}
+
 void LidarPlaneNoise(const LidarBoardPlane& plane, const BoardExtent& e, const FilterRunOptions& o, double* s_a,
                      double* s_d) {
   const double n = static_cast<double>(std::max<size_t>(1, plane.inliers.size()));
@@ -157,28 +171,12 @@ class FilterDriver {
     } else {
       ++refused_[m.reason.substr(0, m.reason.find_first_of("0123456789"))];
     }
-    if (mode_ == CalibrationMode::kJoint && d_.board_extent &&
-        NearestFrame(d_.frames, t_k, SecondsToNs(o_.plane_image_window_s)) != nullptr) {
-      // W is the board frame: T_Lk_B = T_I_L^-1 T_W_Ik^-1.
-      const Pose T_Lk_B = T_I_L.Inverse() * T_W_Ik.Inverse();
-      std::vector<Vec3> pts;
-      pts.reserve(scan.points.size());
-      for (const auto& p : scan.points) pts.push_back(p.p_L.cast<double>());
-      auto plane = ExtractBoardPlane(pts, PredictBoard(T_Lk_B, Pose(), *d_.board_extent), BoardPlaneOptions{});
-      if (plane.ok()) {
-        ++out->planes_found;
-        double s_a, s_d;
-        LidarPlaneNoise(*plane, *d_.board_extent, o_, &s_a, &s_d);
-        ekf_.HoldScanPlane({plane->n_L, plane->d_L}, s_a, s_d);
-        if (node < 0) node = AddNode();
-        pending_plane_ = PlanePairObservation{};
-        pending_plane_.scan_node = node;
-        pending_plane_.plane_L = {plane->n_L, plane->d_L};
-        pending_plane_.lidar_angle_rad = s_a;
-        pending_plane_.lidar_distance_m = s_d;
-      } else {
-        ++planes_missed_;
-      }
+    PlanePairObservation plane;
+    if (mode_ == CalibrationMode::kJoint && FindSweepBoardPlane(d_, o_, scan, T_W_Ik, T_I_L, &plane)) {
+      ++out->planes_found;
+      ekf_.HoldScanPlane(plane.plane_L, plane.lidar_angle_rad, plane.lidar_distance_m);
+      plane.scan_node = node < 0 ? AddNode() : node;
+      pending_plane_ = plane;
     }
     Record();
   }
@@ -194,7 +192,7 @@ class FilterDriver {
   std::vector<ScanPoseObservation> scan_poses;
   std::vector<PlanePairObservation> plane_pairs;
   std::map<std::string, int64_t> refused_;
-  int64_t deskew_failed_ = 0, planes_missed_ = 0;
+  int64_t deskew_failed_ = 0;
 
  private:
   void PropagateTo(int64_t t_ns) {
@@ -320,13 +318,10 @@ StatusOr<FilterSolution> RunExtrinsicFilter(const CalibrationData& d, Calibratio
     t0 = f0.stamp_ns;
     x0.nav.T_W_I = f0.board.T_C_B.Inverse() * d.T_I_C0.Inverse();
     // Gravity in I at the first image, carried from the still start by the gyro.
-    Quat q_I0_I = Quat::Identity();
-    for (size_t k = 0; k + 1 < imu.size() && imu[k].t_ns < t0; ++k) {
-      ImuSample b = imu[k + 1].t_ns > t0 ? InterpolateImu(imu[k], imu[k + 1], t0) : imu[k + 1];
-      NavState n;
-      n.T_W_I.q = q_I0_I;
-      q_I0_I = IntegrateImu(n, imu[k], b, Vec3::Zero(), d.still.b_g, Vec3::Zero()).T_W_I.q;
+    if (d.gyro == nullptr || !d.gyro->Covers(t0) || !d.gyro->Covers(imu.front().t_ns)) {
+      return Status::Error("the camera modes need the gyro's orientation over the recording (CalibrationData::gyro)");
     }
+    const Quat q_I0_I = d.gyro->At(imu.front().t_ns).q.conjugate() * d.gyro->At(t0).q;
     g_W = x0.nav.T_W_I.q * (q_I0_I.conjugate() * g_I_still);
     const bool still = NsToSeconds(t0 - imu.front().t_ns) < d.still.duration_s;
     s_theta = Vec3::Constant(2 * kDeg);

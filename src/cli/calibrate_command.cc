@@ -153,6 +153,7 @@ int RunCalibrate() {
   CalibrationData data;
   data.imu = &imu;
   data.still = *still;
+  data.gyro = &*gyro;
   data.noise = ImuNoise{in.imu_cfg.gyroscope_noise_density, in.imu_cfg.gyroscope_random_walk,
                         in.imu_cfg.accelerometer_noise_density, in.imu_cfg.accelerometer_random_walk};
   // Translations from the rig's priors, else zero with 0.3 m; rotations by hand-eye.

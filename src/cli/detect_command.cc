@@ -147,10 +147,8 @@ Status RunLidar(SensorSource& source, const std::vector<CameraFrame>& frames) {
       rel = gyro->At(scan.stamp_ns).Inverse() * gyro->At(best->stamp_ns);
     }
     const Pose T_Lk_Cj = rig.prior_T_I_L->T_I_X.Inverse() * rel * rig.prior_T_I_C->T_I_X;
-    std::vector<Vec3> pts;
-    pts.reserve(scan.points.size());
-    for (const auto& p : scan.points) pts.push_back(p.p_L.cast<double>());
-    auto plane = ExtractBoardPlane(pts, PredictBoard(T_Lk_Cj, best->board.T_C_B, extent), BoardPlaneOptions{});
+    auto plane = ExtractBoardPlane(ScanPointsL(scan), PredictBoard(T_Lk_Cj, best->board.T_C_B, extent),
+                                   BoardPlaneOptions{});
     if (plane.ok()) {
       ++plane_found;
       std::fprintf(plane_out, "%lld,%lld,%.9f,%.9f,%.9f,%.6f,%zu,%.5f\n", static_cast<long long>(scan.stamp_ns),

@@ -44,6 +44,7 @@ struct CalibrationData {
   const std::vector<ImuSample>* imu = nullptr;
   ImuNoise noise;
   StillStart still;
+  const PoseTrajectory* gyro = nullptr;  ///< IntegrateGyro at still.b_g (carries gravity to the first image)
   // LiDAR (modes with the LiDAR).
   SensorSource* source = nullptr;
   std::string lidar_topic;
@@ -142,6 +143,13 @@ void CameraPlaneNoise(const CameraFrame& frame, const FilterRunOptions& options,
 /// rms / (half the board's size sqrt(n)), floored by the options.
 void LidarPlaneNoise(const LidarBoardPlane& plane, const BoardExtent& extent, const FilterRunOptions& options,
                      double* sigma_angle_rad, double* sigma_distance_m);
+
+/// The board plane of a deskewed sweep whose IMU pose is T_W_Ik (W = the
+/// board frame, so the board is predicted at T_I_L^-1 T_W_Ik^-1), searched
+/// only when the board's outline is known and an accepted image lies within
+/// plane_image_window_s. On success fills `out`'s plane_L and LiDAR sigmas.
+bool FindSweepBoardPlane(const CalibrationData& data, const FilterRunOptions& options, const LidarScan& scan,
+                         const Pose& T_W_Ik, const Pose& T_I_L, PlanePairObservation* out);
 
 /// Fails, saying what is missing, when the mode's data is not there (no
 /// accepted images, no LiDAR topic) or the filter diverges (NaN).

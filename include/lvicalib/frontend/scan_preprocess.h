@@ -48,6 +48,9 @@ PointsL FilterScan(const LidarScan& scan, const ScanFilterOptions& options);
 /// occupied neighbours among the 26 around it.
 PointsL RemoveIsolatedPoints(const PointsL& points, double voxel_m, int min_neighbours);
 
+/// The scan's points in L as doubles (for plane fits).
+std::vector<Vec3> ScanPointsL(const LidarScan& scan);
+
 /// Voxel-grid centroids of arbitrary points.
 PointsL VoxelDownsample(const PointsL& points, double voxel_m, int min_points_per_voxel = 1);
 

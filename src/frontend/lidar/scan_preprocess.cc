@@ -122,4 +122,11 @@ PointsL FilterScan(const LidarScan& scan, const ScanFilterOptions& o) {
                               o.min_neighbours);
 }
 
+std::vector<Vec3> ScanPointsL(const LidarScan& scan) {
+  std::vector<Vec3> pts;
+  pts.reserve(scan.points.size());
+  for (const auto& p : scan.points) pts.push_back(p.p_L.cast<double>());
+  return pts;
+}
+
 }  // namespace lvicalib
