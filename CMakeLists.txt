@@ -151,6 +151,7 @@ target_include_directories(lvicalib_factors PUBLIC ${CMAKE_SOURCE_DIR})
 add_library(lvicalib_calib
   src/calib/lidar_odometry.cc
   src/calib/extrinsic_init.cc
+  src/calib/time_offset_init.cc
   src/calib/extrinsic_filter_run.cc
   src/calib/calibration_report.cc
   src/calib/batch_refinement.cc)

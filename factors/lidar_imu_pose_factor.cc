@@ -7,21 +7,28 @@
 
 namespace lvicalib {
 
-LidarImuPoseFactor::LidarImuPoseFactor(const Pose& z, const Mat6& covariance) : z_(z) {
+LidarImuPoseFactor::LidarImuPoseFactor(const Pose& z, const Mat6& covariance, const ClockShift& shift_1,
+                                       const ClockShift& shift_k)
+    : z_(z), shift_1_(shift_1), shift_k_(shift_k) {
   Mat6 info = covariance.inverse();
   info = 0.5 * (info + info.transpose());
   sqrt_info_ = Eigen::LLT<Mat6>(info).matrixL().transpose();
 }
 
 bool LidarImuPoseFactor::Evaluate(double const* const* x, double* residuals, double** jacobians) const {
-  const Pose T_W_I1 = PoseFromBlock(x[0]), T_W_Ik = PoseFromBlock(x[1]), T_I_L = PoseFromBlock(x[2]);
+  const Pose node_1 = PoseFromBlock(x[0]), node_k = PoseFromBlock(x[1]), T_I_L = PoseFromBlock(x[2]);
+  const double dt_I_L = x[3][0];
+  Mat6 S1, Sk;
+  Vec6 D1, Dk;
+  const Pose T_W_I1 = shift_1_.At(node_1, dt_I_L, &S1, &D1), T_W_Ik = shift_k_.At(node_k, dt_I_L, &Sk, &Dk);
   LidarImuPoseJacobians J;
   const Vec6 r = LidarImuPoseResidual(z_, T_W_I1, T_W_Ik, T_I_L, jacobians ? &J : nullptr);
   Eigen::Map<Vec6>{residuals} = sqrt_info_ * r;
   if (jacobians == nullptr) return true;
   using Row = Eigen::Matrix<double, 6, 7, Eigen::RowMajor>;
-  if (jacobians[0]) Eigen::Map<Row>{jacobians[0]} = sqrt_info_ * J.d_r_d_T_W_I1 * PoseMinusJacobian(T_W_I1);
-  if (jacobians[1]) Eigen::Map<Row>{jacobians[1]} = sqrt_info_ * J.d_r_d_T_W_Ik * PoseMinusJacobian(T_W_Ik);
+  if (jacobians[0]) Eigen::Map<Row>{jacobians[0]} = sqrt_info_ * J.d_r_d_T_W_I1 * S1 * PoseMinusJacobian(node_1);
+  if (jacobians[1]) Eigen::Map<Row>{jacobians[1]} = sqrt_info_ * J.d_r_d_T_W_Ik * Sk * PoseMinusJacobian(node_k);
+  if (jacobians[3]) Eigen::Map<Vec6>{jacobians[3]} = sqrt_info_ * (J.d_r_d_T_W_I1 * D1 + J.d_r_d_T_W_Ik * Dk);
   if (jacobians[2]) Eigen::Map<Row>{jacobians[2]} = sqrt_info_ * J.d_r_d_T_I_L * PoseMinusJacobian(T_I_L);
   return true;
 }

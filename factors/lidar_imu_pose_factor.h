@@ -5,24 +5,32 @@
 //   Prediction: h = T_I_L^-1 T_W_I1^-1 T_W_Ik T_I_L; residual (6) =
 //   S (h minus z) on SO(3) x R^3, S^T S = Sigma_z^-1 (the rotation's
 //   Jr^-1 of the small residual taken as I in the whitening).
-//   Parameter blocks: T_W_I1, T_W_Ik, T_I_L (7 / 6 each, PoseManifold).
-//   Jacobians: the residual function's tangent blocks times PoseMinusJacobian.
+//   Both sweeps were taken at their stamps plus dt_I_L; nodes 1 and k hold
+//   the poses at the stamps plus the offsets they were placed with
+//   (residuals/time_offset.h): T_W_I1 and T_W_Ik enter through
+//   ClockShift::At(., dt_I_L).
+//   Parameter blocks: T_W_I1, T_W_Ik, T_I_L (7 / 6 each, PoseManifold), dt_I_L (1, s).
+//   Jacobians: the residual function's tangent blocks (through the shifts)
+//   times PoseMinusJacobian; d r / d dt_I_L sums both shifts.
 #pragma once
 
 #include <ceres/sized_cost_function.h>
 
 #include "lvicalib/lie.h"
+#include "lvicalib/residuals/time_offset.h"
 
 namespace lvicalib {
 
-class LidarImuPoseFactor final : public ceres::SizedCostFunction<6, 7, 7, 7> {
+class LidarImuPoseFactor final : public ceres::SizedCostFunction<6, 7, 7, 7, 1> {
  public:
-  LidarImuPoseFactor(const Pose& z_T_L1_Lk, const Mat6& covariance);
+  LidarImuPoseFactor(const Pose& z_T_L1_Lk, const Mat6& covariance, const ClockShift& shift_1 = ClockShift{},
+                     const ClockShift& shift_k = ClockShift{});
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
 
  private:
   Pose z_;
   Mat6 sqrt_info_;
+  ClockShift shift_1_, shift_k_;
 };
 
 }  // namespace lvicalib

@@ -4,11 +4,13 @@
 #include <chrono>
 #include <cmath>
 #include <memory>
+#include <map>
 #include <optional>
 #include <thread>
 
 #include <ceres/ceres.h>
 #include <ceres/covariance.h>
+#include <ceres/normal_prior.h>
 #include <ceres/sphere_manifold.h>
 
 #include <Eigen/Dense>
@@ -26,6 +28,7 @@
 #include "lvicalib/progress.h"
 #include "lvicalib/residuals/camera_imu_reprojection.h"
 #include "lvicalib/residuals/lidar_imu_pose.h"
+#include "lvicalib/residuals/time_offset.h"
 
 namespace lvicalib {
 namespace {
@@ -52,8 +55,12 @@ struct State {
   std::vector<std::array<double, 9>> vb;
   std::array<double, 7> T_I_C, T_I_L;
   std::array<double, 3> g;
+  double dt_I_C = 0, dt_I_L = 0;  // s, t_I = t_S + dt_I_S
 
-  void From(const std::vector<TrajectoryNode>& nodes, const Pose& C, const Pose& L, const Vec3& g_W) {
+  void From(const std::vector<TrajectoryNode>& nodes, const Pose& C, const Pose& L, const Vec3& g_W, double dt_C,
+            double dt_L) {
+    dt_I_C = dt_C;
+    dt_I_L = dt_L;
     pose.resize(nodes.size());
     vb.resize(nodes.size());
     for (size_t k = 0; k < nodes.size(); ++k) {
@@ -74,11 +81,30 @@ struct State {
   Vec3 G() const { return Eigen::Map<const Vec3>(g.data()); }
 };
 
+// How a node's pose moves with a clock offset (residuals/time_offset.h):
+// it was placed at the sensor's stamp plus dt0 = t_ns - stamp.
+ClockShift ShiftOf(const TrajectoryNode& n, int64_t stamp_ns) {
+  return ClockShift{ImuRate{n.omega_I, n.v_W}, NsToSeconds(n.t_ns - stamp_ns)};
+}
+ClockShift FrameShift(const CalibrationData& d, const TrajectoryNode& n) {
+  return ShiftOf(n, d.frames[n.frame]->stamp_ns);
+}
+ClockShift ScanShift(const TrajectoryNode& n) { return ShiftOf(n, n.scan_stamp_ns >= 0 ? n.scan_stamp_ns : n.t_ns); }
+
 // The smoothed trajectory at IMU rate: from each node, its state integrated
 // to the next node with its biases.
 StatusOr<PoseTrajectory> SmoothedTrajectory(const State& s, const std::vector<TrajectoryNode>& nodes,
                                             const std::vector<ImuSample>& imu) {
   std::vector<StampedPose> poses;
+  // A short stretch before the first node, at its rate: a sweep placed there
+  // with an offset that has since moved earlier still deskews (first order,
+  // residuals/time_offset.h; the offsets move by a few ms at most after the
+  // initialisation).
+  const int64_t kBefore = 20000000;  // ns
+  if (!nodes.empty()) {
+    const ClockShift back{ImuRate{nodes[0].omega_I, s.V(0)}, 0.0};
+    poses.push_back({nodes[0].t_ns - kBefore, back.At(s.NodePose(0), -NsToSeconds(kBefore))});
+  }
   size_t j = 0;
   for (size_t k = 0; k < nodes.size(); ++k) {
     const int64_t t0 = nodes[k].t_ns;
@@ -108,20 +134,30 @@ StatusOr<Observations> Rematch(const CalibrationData& d, CalibrationMode mode, c
   Observations out;
   std::optional<ScanToMapMatcher> matcher;
   const Pose T_I_L = s.L();
-  const int64_t t_first = nodes[first_scan_node].t_ns;
+  // Sweeps by their LiDAR stamps onto the nodes the filter placed them at.
+  std::map<int64_t, int> node_of_stamp;
+  for (size_t k = 0; k < nodes.size(); ++k) {
+    if (nodes[k].scan_stamp_ns >= 0) node_of_stamp[nodes[k].scan_stamp_ns] = static_cast<int>(k);
+  }
+  const int64_t dt_L = SecondsToNs(s.dt_I_L), dt_C = SecondsToNs(s.dt_I_C);
   auto on_scan = [&](LidarScan&& scan) {
-    if (scan.stamp_ns < t_first || scan.points.empty()) return;
-    auto it = std::lower_bound(nodes.begin(), nodes.end(), scan.stamp_ns,
-                               [](const TrajectoryNode& n, int64_t t) { return n.t_ns < t; });
-    if (it == nodes.end() || it->t_ns != scan.stamp_ns) return;
-    const int node = static_cast<int>(it - nodes.begin());
+    if (scan.points.empty()) return;
+    auto it = node_of_stamp.find(scan.stamp_ns);
+    if (it == node_of_stamp.end()) return;
+    const int node = it->second;
+    if (node < first_scan_node) return;
     if (out.first_scan_node < 0 && node != first_scan_node) return;
+    const int64_t stamp = scan.stamp_ns;
+    scan.stamp_ns += dt_L;  // deskewed into the frame at the current offset
     if (!DeskewScan(*traj, T_I_L, &scan).ok()) return;
-    const Pose T_W_Ik = s.NodePose(node);
+    const Pose T_W_Ik = ScanShift(nodes[node]).At(s.NodePose(node), s.dt_I_L);
     std::optional<Pose> predicted;
-    if (out.first_scan_node >= 0) predicted = T_I_L.Inverse() * s.NodePose(first_scan_node).Inverse() * T_W_Ik * T_I_L;
+    if (out.first_scan_node >= 0) {
+      const Pose T_W_I1 = ScanShift(nodes[first_scan_node]).At(s.NodePose(first_scan_node), s.dt_I_L);
+      predicted = T_I_L.Inverse() * T_W_I1.Inverse() * T_W_Ik * T_I_L;
+    }
     if (!matcher) matcher.emplace(MatcherOptionsFor(scan));
-    const ScanMatch m = matcher->Add(scan.stamp_ns, FilterScan(scan, d.scan_filter), predicted);
+    const ScanMatch m = matcher->Add(stamp, FilterScan(scan, d.scan_filter), predicted);
     if (out.first_scan_node < 0) {
       if (!m.accepted) return;
       out.first_scan_node = node;
@@ -137,7 +173,7 @@ StatusOr<Observations> Rematch(const CalibrationData& d, CalibrationMode mode, c
       }
     }
     PlanePairObservation pp;
-    if (partner < 0 || !FindSweepBoardPlane(d, fo, scan, T_W_Ik, T_I_L, &pp)) return;
+    if (partner < 0 || !FindSweepBoardPlane(d, fo, scan, T_W_Ik, T_I_L, dt_C, &pp)) return;
     pp.scan_node = node;
     pp.frame_node = partner;
     const CameraFrame& f = *d.frames[nodes[partner].frame];
@@ -205,6 +241,15 @@ class BatchProblem {
     const bool cam = UsesCamera(mode_), lidar = UsesLidar(mode_);
     if (cam) P.AddParameterBlock(s->T_I_C.data(), 7, &pose_manifold_);
     if (lidar) P.AddParameterBlock(s->T_I_L.data(), 7, &pose_manifold_);
+    // Clock offsets: free with a prior width, held at their values when it is 0.
+    if (cam) {
+      P.AddParameterBlock(&s->dt_I_C, 1);
+      if (!(d_.sigma_dt_I_C0 > 0)) P.SetParameterBlockConstant(&s->dt_I_C);
+    }
+    if (lidar) {
+      P.AddParameterBlock(&s->dt_I_L, 1);
+      if (!(d_.sigma_dt_I_L0 > 0)) P.SetParameterBlockConstant(&s->dt_I_L);
+    }
     for (size_t k = 0; k + 1 < nodes.size(); ++k) {
       data_blocks_.push_back(P.AddResidualBlock(new ImuPreintegrationFactor(pre_[k].get()), nullptr,
                                                 s->pose[k].data(), s->vb[k].data(), s->pose[k + 1].data(),
@@ -219,27 +264,31 @@ class BatchProblem {
         const CameraFrame& f = *d_.frames[nodes[k].frame];
         for (size_t i = 0; i < f.corners_px.size() && i < d_.corners_B.size(); ++i) {
           data_blocks_.push_back(P.AddResidualBlock(
-              new CameraImuReprojectionFactor(d_.camera, d_.corners_B[i], f.corners_px[i], fo_.pixel_sigma),
-              MakeLoss(o_.loss, o_.loss_scale_px / fo_.pixel_sigma), s->pose[k].data(), s->T_I_C.data()));
+              new CameraImuReprojectionFactor(d_.camera, d_.corners_B[i], f.corners_px[i], fo_.pixel_sigma,
+                                              FrameShift(d_, nodes[k])),
+              MakeLoss(o_.loss, o_.loss_scale_px / fo_.pixel_sigma), s->pose[k].data(), s->T_I_C.data(),
+              &s->dt_I_C));
         }
       }
     }
     if (lidar) {
       for (const auto& m : obs.scans) {
-        data_blocks_.push_back(P.AddResidualBlock(new LidarImuPoseFactor(m.T_L1_Lk, m.covariance),
-                                                  MakeLoss(o_.loss, o_.loss_scale_sigma),
-                                                  s->pose[obs.first_scan_node].data(), s->pose[m.node].data(),
-                                                  s->T_I_L.data()));
+        data_blocks_.push_back(P.AddResidualBlock(
+            new LidarImuPoseFactor(m.T_L1_Lk, m.covariance, ScanShift(nodes[obs.first_scan_node]),
+                                   ScanShift(nodes[m.node])),
+            MakeLoss(o_.loss, o_.loss_scale_sigma), s->pose[obs.first_scan_node].data(), s->pose[m.node].data(),
+            s->T_I_L.data(), &s->dt_I_L));
       }
     }
     if (mode_ == CalibrationMode::kJoint) {
       for (const auto& pp : obs.planes) {
         const PlaneNoise n{pp.lidar_angle_rad, pp.lidar_distance_m, pp.camera_angle_rad, pp.camera_distance_m};
+        const ClockShift si = ScanShift(nodes[pp.scan_node]), sj = FrameShift(d_, nodes[pp.frame_node]);
         data_blocks_.push_back(P.AddResidualBlock(
-            new CameraLidarPlaneFactor(pp.plane_L, pp.plane_C, n, s->NodePose(pp.scan_node),
-                                       s->NodePose(pp.frame_node), s->L(), s->C()),
+            new CameraLidarPlaneFactor(pp.plane_L, pp.plane_C, n, si.At(s->NodePose(pp.scan_node), s->dt_I_L),
+                                       sj.At(s->NodePose(pp.frame_node), s->dt_I_C), s->L(), s->C(), si, sj),
             MakeLoss(o_.loss, o_.loss_scale_sigma), s->pose[pp.scan_node].data(), s->pose[pp.frame_node].data(),
-            s->T_I_L.data(), s->T_I_C.data()));
+            s->T_I_L.data(), s->T_I_C.data(), &s->dt_I_L, &s->dt_I_C));
       }
     }
     if (cam && o_.prior_T_I_C) {
@@ -247,6 +296,12 @@ class BatchProblem {
     }
     if (lidar && o_.prior_T_I_L) {
       P.AddResidualBlock(new ExtrinsicPriorFactor(*o_.prior_T_I_L, o_.prior_sigma_I_L), nullptr, s->T_I_L.data());
+    }
+    if (cam && d_.prior_dt_I_C && d_.sigma_dt_I_C0 > 0) {
+      // The camchain's timeshift_cam_imu, with the initial width.
+      P.AddResidualBlock(new ceres::NormalPrior(ceres::Matrix::Constant(1, 1, 1.0 / d_.sigma_dt_I_C0),
+                                                ceres::Vector::Constant(1, *d_.prior_dt_I_C)),
+                         nullptr, &s->dt_I_C);
     }
     // Gauge: the board fixes W with the camera; without it, the first node.
     if (!cam) P.SetParameterBlockConstant(s->pose[0].data());
@@ -285,35 +340,44 @@ class BatchProblem {
     return o_.threads > 0 ? o_.threads : std::max(1u, std::thread::hardware_concurrency());
   }
 
-  // ceres::Covariance of the extrinsic blocks, in the manifold's tangent.
-  bool Covariance(State* s, Mat12* out) {
+  // ceres::Covariance of the extrinsic and clock-offset blocks, in the
+  // manifold's tangent: [dT_I_C; dT_I_L; d dt_I_C; d dt_I_L] (14x14), the
+  // rows of a mode's unused sensor zero. A constant block has zero covariance.
+  bool Covariance(State* s, Mat14* out) {
     ceres::Covariance::Options co;
     co.num_threads = Threads();
     co.algorithm_type = ceres::SPARSE_QR;
     ceres::Covariance cov(co);
-    std::vector<std::pair<const double*, const double*>> pairs;
-    const double* C = s->T_I_C.data();
-    const double* L = s->T_I_L.data();
     const bool cam = UsesCamera(mode_), lidar = UsesLidar(mode_);
-    if (cam) pairs.push_back({C, C});
-    if (lidar) pairs.push_back({L, L});
-    if (cam && lidar) pairs.push_back({C, L});
+    // The blocks in the 14-vector's order, with their offsets and sizes.
+    struct Slot {
+      const double* block;
+      int offset, size;
+    };
+    std::vector<Slot> slots;
+    if (cam) slots.push_back({s->T_I_C.data(), 0, 6});
+    if (lidar) slots.push_back({s->T_I_L.data(), 6, 6});
+    if (cam && !problem_->IsParameterBlockConstant(&s->dt_I_C)) slots.push_back({&s->dt_I_C, 12, 1});
+    if (lidar && !problem_->IsParameterBlockConstant(&s->dt_I_L)) slots.push_back({&s->dt_I_L, 13, 1});
+    std::vector<std::pair<const double*, const double*>> pairs;
+    for (size_t i = 0; i < slots.size(); ++i)
+      for (size_t j = i; j < slots.size(); ++j) pairs.push_back({slots[i].block, slots[j].block});
     if (!cov.Compute(pairs, problem_.get())) return false;
     out->setZero();
-    // The joint covariance of the blocks listed, in their tangents, row-major.
     std::vector<const double*> list;
-    if (cam) list.push_back(C);
-    if (lidar) list.push_back(L);
-    const int n = 6 * static_cast<int>(list.size());
+    int n = 0;
+    for (const Slot& sl : slots) {
+      list.push_back(sl.block);
+      n += sl.size;
+    }
     std::vector<double> b(n * n);
     if (!cov.GetCovarianceMatrixInTangentSpace(list, b.data())) return false;
     const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> M(b.data(), n, n);
-    if (cam && lidar) {
-      *out = M;
-    } else if (cam) {
-      out->block<6, 6>(0, 0) = M;
-    } else {
-      out->block<6, 6>(6, 6) = M;
+    for (size_t i = 0, ri = 0; i < slots.size(); ri += slots[i].size, ++i) {
+      for (size_t j = 0, rj = 0; j < slots.size(); rj += slots[j].size, ++j) {
+        out->block(slots[i].offset, slots[j].offset, slots[i].size, slots[j].size) =
+            M.block(ri, rj, slots[i].size, slots[j].size);
+      }
     }
     return out->allFinite();
   }
@@ -393,9 +457,10 @@ class BatchProblem {
       for (size_t k = 0; k < nodes.size(); ++k) {
         if (nodes[k].frame < 0) continue;
         const CameraFrame& f = *d_.frames[nodes[k].frame];
+        const Pose T_W_I = FrameShift(d_, nodes[k]).At(s.NodePose(k), s.dt_I_C);
         for (size_t i = 0; i < f.corners_px.size() && i < d_.corners_B.size(); ++i) {
           Eigen::Vector2d e;
-          if (CameraImuReprojectionResidual(*d_.camera, d_.corners_B[i], f.corners_px[i], s.NodePose(k), s.C(), &e)) {
+          if (CameraImuReprojectionResidual(*d_.camera, d_.corners_B[i], f.corners_px[i], T_W_I, s.C(), &e)) {
             px += e.squaredNorm();
             ++npx;
           }
@@ -405,7 +470,9 @@ class BatchProblem {
     }
     if (UsesLidar(mode_) && !obs.scans.empty()) {
       for (const auto& m : obs.scans) {
-        const Vec6 e = LidarImuPoseResidual(m.T_L1_Lk, s.NodePose(obs.first_scan_node), s.NodePose(m.node), s.L());
+        const Vec6 e = LidarImuPoseResidual(
+            m.T_L1_Lk, ScanShift(nodes[obs.first_scan_node]).At(s.NodePose(obs.first_scan_node), s.dt_I_L),
+            ScanShift(nodes[m.node]).At(s.NodePose(m.node), s.dt_I_L), s.L());
         rot += e.head<3>().squaredNorm();
         tr += e.tail<3>().squaredNorm();
       }
@@ -414,8 +481,9 @@ class BatchProblem {
     }
     if (mode_ == CalibrationMode::kJoint && !obs.planes.empty()) {
       for (const auto& pp : obs.planes) {
-        const Vec4 e = CameraLidarPlaneResidual(pp.plane_L, pp.plane_C, s.NodePose(pp.scan_node),
-                                                s.NodePose(pp.frame_node), s.L(), s.C());
+        const Vec4 e = CameraLidarPlaneResidual(
+            pp.plane_L, pp.plane_C, ScanShift(nodes[pp.scan_node]).At(s.NodePose(pp.scan_node), s.dt_I_L),
+            FrameShift(d_, nodes[pp.frame_node]).At(s.NodePose(pp.frame_node), s.dt_I_C), s.L(), s.C());
         ang += e.head<3>().squaredNorm();
         dist += e(3) * e(3);
       }
@@ -459,7 +527,7 @@ StatusOr<BatchSolution> RefineBatch(const CalibrationData& d, CalibrationMode mo
   out.linear_solver = o.linear_solver;
   std::vector<TrajectoryNode> nodes = filter.nodes;
   State s;
-  s.From(nodes, filter.T_I_C, filter.T_I_L, filter.g_W);
+  s.From(nodes, filter.T_I_C, filter.T_I_L, filter.g_W, filter.dt_I_C_s, filter.dt_I_L_s);
   Observations obs{filter.first_scan_node, filter.scan_poses, filter.plane_pairs};
   BatchProblem bp(d, mode, o, fo);
   LVICALIB_RETURN_IF_ERROR(bp.Preintegrate(nodes, s));
@@ -477,6 +545,7 @@ StatusOr<BatchSolution> RefineBatch(const CalibrationData& d, CalibrationMode mo
     const int reint = bp.Reintegrate(s);
     if (reint > 0) LOG(INFO) << "re-integrated " << reint << " preintegrations (bias moved)";
     const Pose C0 = s.C(), L0 = s.L();
+    const double dtC0 = s.dt_I_C, dtL0 = s.dt_I_L;
     bp.Build(&s, nodes, obs);
     const auto t0 = std::chrono::steady_clock::now();
     const ceres::Solver::Summary summary = bp.Solve();
@@ -495,6 +564,8 @@ StatusOr<BatchSolution> RefineBatch(const CalibrationData& d, CalibrationMode mo
     bi.change_I_C_m = dC.second;
     bi.change_I_L_deg = dL.first;
     bi.change_I_L_m = dL.second;
+    bi.change_dt_I_C_s = s.dt_I_C - dtC0;
+    bi.change_dt_I_L_s = s.dt_I_L - dtL0;
     out.iterations.push_back(bi);
     LOG(INFO) << "batch (" << CalibrationModeName(mode) << ") outer " << it + 1 << ": " << bi.ceres_iterations
               << " iterations, " << bi.solve_s << " s, cost " << bi.initial_cost << " -> " << bi.final_cost
@@ -513,13 +584,16 @@ StatusOr<BatchSolution> RefineBatch(const CalibrationData& d, CalibrationMode mo
   }
   out.T_I_C = s.C();
   out.T_I_L = s.L();
+  out.dt_I_C_s = s.dt_I_C;
+  out.dt_I_L_s = s.dt_I_L;
   out.g_W = s.G();
   out.nodes = nodes;
   out.rms = bp.Rms(s, nodes, obs);
   out.residual_blocks = bp.residual_blocks();
   out.parameters = bp.parameters();
   const auto c0 = std::chrono::steady_clock::now();
-  out.covariance_ok = bp.Covariance(&s, &out.covariance);
+  out.covariance_ok = bp.Covariance(&s, &out.covariance_with_offsets);
+  out.covariance = out.covariance_with_offsets.topLeftCorner<12, 12>();
   out.weak_directions = bp.WeakDirections(&s);
   out.covariance_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - c0).count();
   if (!out.covariance_ok) {

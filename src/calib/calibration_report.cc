@@ -1,5 +1,6 @@
 #include "lvicalib/calib/calibration_report.h"
 
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <sstream>
@@ -63,12 +64,28 @@ void WriteSolution(std::ostream& y, const std::string& indent, const ReportedSol
     Vector(y, indent, std::string("rpy_xyz_") + e.name, RpyXyz(e.T));
     Vector(y, indent, std::string("sigma_") + e.name, SigmaUnits(e.P));
   }
+  y << indent << "# clock offsets, s: a sample stamped t_S was taken at IMU time t_S + dt_I_S\n";
+  if (s.has_I_C) {
+    y << indent << "dt_I_C_s: " << s.dt_I_C_s << "\n" << indent << "sigma_dt_I_C_s: " << s.SigmaDtI_C() << "\n";
+  }
+  if (s.has_I_L) {
+    y << indent << "dt_I_L_s: " << s.dt_I_L_s << "\n" << indent << "sigma_dt_I_L_s: " << s.SigmaDtI_L() << "\n";
+  }
   if (s.has_I_C && s.has_I_L) {
     y << indent << "# [dT_I_C; dT_I_L] tangent covariance (rad, m), 12x12 row by row\n";
     y << indent << "covariance_I_C_I_L:\n";
     for (int r = 0; r < 12; ++r) {
       y << indent << "  - [";
       for (int c = 0; c < 12; ++c) y << s.covariance(r, c) << (c < 11 ? ", " : "]\n");
+    }
+  }
+  {
+    y << indent << "# [dT_I_C; dT_I_L; d dt_I_C; d dt_I_L] (rad, m, s), 14x14 row by row; rows of a sensor\n"
+      << indent << "# the mode does not use, and of an offset held fixed, are zero\n";
+    y << indent << "covariance_with_offsets:\n";
+    for (int r = 0; r < 14; ++r) {
+      y << indent << "  - [";
+      for (int c = 0; c < 14; ++c) y << s.covariance_with_offsets(r, c) << (c < 13 ? ", " : "]\n");
     }
   }
   if (s.filter) {
@@ -111,7 +128,7 @@ void WriteSolution(std::ostream& y, const std::string& indent, const ReportedSol
         << ", initial_cost: " << it.initial_cost << ", final_cost: " << it.final_cost
         << ", scans: " << it.scans_matched << ", planes: " << it.plane_pairs << ", change_I_C: ["
         << it.change_I_C_deg << ", " << it.change_I_C_m << "], change_I_L: [" << it.change_I_L_deg << ", "
-        << it.change_I_L_m << "]}\n";
+        << it.change_I_L_m << "], change_dt_s: [" << it.change_dt_I_C_s << ", " << it.change_dt_I_L_s << "]}\n";
     }
   }
   if (truth) {
@@ -120,6 +137,8 @@ void WriteSolution(std::ostream& y, const std::string& indent, const ReportedSol
       const PoseError err = ErrorOf(e.T, TruthOf(*truth, e.name));
       y << indent << "  " << e.name << ": [" << err.rotation_deg << ", " << err.translation_m << "]\n";
     }
+    if (s.has_I_C) y << indent << "  dt_I_C_s: " << s.dt_I_C_s - truth->dt_I_C_s << "\n";
+    if (s.has_I_L) y << indent << "  dt_I_L_s: " << s.dt_I_L_s - truth->dt_I_L_s << "\n";
   }
 }
 
@@ -143,6 +162,9 @@ ReportedSolution From(const std::string& label, const Solution& s) {
   r.T_I_C = s.T_I_C;
   r.T_I_L = s.T_I_L;
   r.covariance = s.covariance;
+  r.dt_I_C_s = s.dt_I_C_s;
+  r.dt_I_L_s = s.dt_I_L_s;
+  r.covariance_with_offsets = s.covariance_with_offsets;
   return r;
 }
 
@@ -155,6 +177,11 @@ ReportedSolution Combine(const Solution& camera_imu, const Solution& lidar_imu) 
   r.T_I_L = lidar_imu.T_I_L;
   r.covariance.block<6, 6>(0, 0) = camera_imu.covariance.template block<6, 6>(0, 0);
   r.covariance.block<6, 6>(6, 6) = lidar_imu.covariance.template block<6, 6>(6, 6);
+  r.dt_I_C_s = camera_imu.dt_I_C_s;
+  r.dt_I_L_s = lidar_imu.dt_I_L_s;
+  r.covariance_with_offsets.topLeftCorner<12, 12>() = r.covariance;
+  r.covariance_with_offsets(12, 12) = camera_imu.covariance_with_offsets(12, 12);
+  r.covariance_with_offsets(13, 13) = lidar_imu.covariance_with_offsets(13, 13);
   return r;
 }
 
@@ -238,18 +265,19 @@ Status WriteResultsYaml(const std::string& path, const CalibrationReport& report
 Status WriteFilterHistoryCsv(const std::string& path, const FilterSolution& s) {
   FILE* f = std::fopen(path.c_str(), "w");
   if (!f) return Status::Error(path + ": cannot write");
-  std::fprintf(f, "# EKF history, mode %s: each extrinsic DoF and its 3-sigma bound (deg, m)\nt_s",
+  std::fprintf(f, "# EKF history, mode %s: each extrinsic DoF and its 3-sigma bound (deg, m), then the clock\n"
+               "# offsets and their 3-sigma (s, t_I = t_S + dt_I_S)\nt_s",
                CalibrationModeName(s.mode).c_str());
   static const char* kDof[6] = {"roll_deg", "pitch_deg", "yaw_deg", "x_m", "y_m", "z_m"};
   for (const char* e : {"I_C", "I_L"}) {
     for (const char* d : kDof) std::fprintf(f, ",%s_%s,%s_%s_3sigma", e, d, e, d);
   }
-  std::fprintf(f, "\n");
+  std::fprintf(f, ",dt_I_C_s,dt_I_C_s_3sigma,dt_I_L_s,dt_I_L_s_3sigma\n");
   for (const auto& r : s.history) {
     std::fprintf(f, "%.4f", r.t_s);
     for (int i = 0; i < 6; ++i) std::fprintf(f, ",%.9g,%.6g", r.I_C(i), r.three_sigma_I_C(i));
     for (int i = 0; i < 6; ++i) std::fprintf(f, ",%.9g,%.6g", r.I_L(i), r.three_sigma_I_L(i));
-    std::fprintf(f, "\n");
+    std::fprintf(f, ",%.9g,%.6g,%.9g,%.6g\n", r.dt_I_C_s, r.three_sigma_dt_I_C_s, r.dt_I_L_s, r.three_sigma_dt_I_L_s);
   }
   const bool ok = std::fclose(f) == 0;
   return ok ? Status::Ok() : Status::Error(path + ": cannot write");
@@ -303,6 +331,32 @@ std::string FormatCalibrationTable(const CalibrationReport& report) {
     if (report.truth) {
       out << Row("truth", RpyXyz(TruthOf(*report.truth, name))) << "\n";
     }
+  }
+  // Clock offsets, ms (t_I = t_S + dt_I_S).
+  std::snprintf(head, sizeof(head), "\nclock offsets %-15s %11s %11s %11s %11s\n", "", "dt_I_C ms", "1-sigma",
+                "dt_I_L ms", "1-sigma");
+  out << head;
+  auto cell = [](bool has, double v) {
+    char b[32];
+    if (has) {
+      std::snprintf(b, sizeof(b), " %11.4f", 1e3 * v);
+    } else {
+      std::snprintf(b, sizeof(b), " %11s", "-");
+    }
+    return std::string(b);
+  };
+  for (const auto& s : rows) {
+    if (s.label.rfind("chained", 0) == 0) continue;
+    char b[64];
+    std::snprintf(b, sizeof(b), "  %-26s", s.label.c_str());
+    out << b << cell(s.has_I_C, s.dt_I_C_s) << cell(s.has_I_C, s.SigmaDtI_C()) << cell(s.has_I_L, s.dt_I_L_s)
+        << cell(s.has_I_L, s.SigmaDtI_L()) << "\n";
+  }
+  if (report.truth) {
+    char b[64];
+    std::snprintf(b, sizeof(b), "  %-26s", "truth");
+    out << b << cell(true, report.truth->dt_I_C_s) << cell(false, 0) << cell(true, report.truth->dt_I_L_s)
+        << cell(false, 0) << "\n";
   }
   return out.str();
 }

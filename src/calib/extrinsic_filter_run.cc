@@ -51,7 +51,8 @@ Vec6 ThreeSigma(const Mat6& P) {
 
 Status CalibrationData::ForEachSweep(const std::string& stage, bool progress_on,
                                      const std::function<void(LidarScan&&)>& on_scan) const {
-  const TopicInfo* topic = FindTopic(source->Topics(), lidar_topic);
+  const std::vector<TopicInfo> topics = source->Topics();  // by value: keep it alive
+  const TopicInfo* topic = FindTopic(topics, lidar_topic);
   Progress progress(stage, topic ? topic->message_count : 0, progress_on && Progress::DefaultEnabled());
   int64_t seen = 0;
   StreamRequest req;
@@ -78,8 +79,9 @@ void CameraPlaneNoise(const CameraFrame& f, const FilterRunOptions& o, double* s
 }
 
 bool FindSweepBoardPlane(const CalibrationData& d, const FilterRunOptions& o, const LidarScan& scan,
-                         const Pose& T_W_Ik, const Pose& T_I_L, PlanePairObservation* out) {
-  if (!d.board_extent || NearestFrame(d.frames, scan.stamp_ns, SecondsToNs(o.plane_image_window_s)) == nullptr) {
+                         const Pose& T_W_Ik, const Pose& T_I_L, int64_t dt_I_C_ns, PlanePairObservation* out) {
+  if (!d.board_extent ||
+      NearestFrame(d.frames, scan.stamp_ns - dt_I_C_ns, SecondsToNs(o.plane_image_window_s)) == nullptr) {
     return false;
   }
   const Pose T_Lk_B = T_I_L.Inverse() * T_W_Ik.Inverse();
@@ -117,16 +119,23 @@ class FilterDriver {
                size_t k, const ImuSample& start)
       : d_(d), mode_(mode), o_(o), ekf_(*ekf), imu_(*d.imu), k_(k), last_(start), t0_(start.t_ns) {
     recent_.push_back({start.t_ns, ekf_.imu().nav.T_W_I});
-    while (next_frame_ < d_.frames.size() && d_.frames[next_frame_]->stamp_ns <= t0_) ++next_frame_;
+    while (next_frame_ < d_.frames.size() && FrameTime(*d_.frames[next_frame_]) <= t0_) ++next_frame_;
   }
+
+  // Offsets in use, ns: an image stamped t_C is processed at t_C + dt_I_C.
+  int64_t DtC() const { return SecondsToNs(ekf_.dt_I_C()); }
+  int64_t DtL() const { return SecondsToNs(ekf_.dt_I_L()); }
+  int64_t FrameTime(const CameraFrame& f) const { return f.stamp_ns + DtC(); }
 
   int64_t end_ns() const { return imu_.back().t_ns; }
 
   /// Processes every image up to t_ns, then propagates to t_ns.
   void AdvanceTo(int64_t t_ns) {
-    while (next_frame_ < d_.frames.size() && d_.frames[next_frame_]->stamp_ns <= t_ns) {
+    while (next_frame_ < d_.frames.size() && FrameTime(*d_.frames[next_frame_]) <= t_ns) {
       const CameraFrame& f = *d_.frames[next_frame_++];
-      PropagateTo(f.stamp_ns);
+      const int64_t t_f = FrameTime(f);
+      if (t_f <= last_.t_ns) continue;  // the offset moved it behind the filter's time
+      PropagateTo(t_f);
       HandleFrame(f);
     }
     PropagateTo(t_ns);
@@ -134,6 +143,8 @@ class FilterDriver {
 
   /// Deskews, matches and (joint mode) searches the board plane of one sweep.
   void HandleScan(LidarScan&& scan, std::optional<ScanToMapMatcher>* matcher, FilterSolution* out) {
+    const int64_t stamp = scan.stamp_ns;
+    scan.stamp_ns += DtL();  // on the IMU clock from here on
     const int64_t t_k = scan.stamp_ns;
     if (t_k <= last_.t_ns || scan.points.empty()) return;  // before the filter's start
     int32_t dt_min = 0, dt_max = 0;
@@ -154,28 +165,28 @@ class FilterDriver {
     std::optional<Pose> predicted;
     if (ekf_.has_first_scan()) predicted = T_I_L.Inverse() * ekf_.T_W_I1().Inverse() * T_W_Ik * T_I_L;
     if (!*matcher) matcher->emplace(MatcherOptionsFor(scan));
-    const ScanMatch m = (*matcher)->Add(t_k, FilterScan(scan, d_.scan_filter), predicted);
+    const ScanMatch m = (*matcher)->Add(stamp, FilterScan(scan, d_.scan_filter), predicted);
     int node = -1;
     if (m.accepted) {
       ++out->scans_matched;
       if (!ekf_.has_first_scan()) {
         ekf_.UpdateScanPose(Pose(), Mat6::Identity());  // clones T_W_I1
-        node = AddNode();
+        node = AddNode(stamp);
         first_scan_node = node;
       } else {
         const Mat6 cov = ScanCovariance(m.information, o_);
         const bool used = ekf_.UpdateScanPose(m.T_L1_Lk, cov);
-        node = AddNode();
+        node = AddNode(stamp);
         if (used) scan_poses.push_back({node, m.T_L1_Lk, cov});
       }
     } else {
       ++refused_[m.reason.substr(0, m.reason.find_first_of("0123456789"))];
     }
     PlanePairObservation plane;
-    if (mode_ == CalibrationMode::kJoint && FindSweepBoardPlane(d_, o_, scan, T_W_Ik, T_I_L, &plane)) {
+    if (mode_ == CalibrationMode::kJoint && FindSweepBoardPlane(d_, o_, scan, T_W_Ik, T_I_L, DtC(), &plane)) {
       ++out->planes_found;
       ekf_.HoldScanPlane(plane.plane_L, plane.lidar_angle_rad, plane.lidar_distance_m);
-      plane.scan_node = node < 0 ? AddNode() : node;
+      plane.scan_node = node < 0 ? AddNode(stamp) : node;
       pending_plane_ = plane;
     }
     Record();
@@ -255,14 +266,17 @@ class FilterDriver {
     Record();
   }
 
-  // The node at the filter's current time (one per distinct stamp).
-  int AddNode() {
+  // The node at the filter's current time (one per distinct time); a
+  // sweep's node keeps its LiDAR stamp.
+  int AddNode(int64_t scan_stamp_ns = -1) {
     const ImuState& x = ekf_.imu();
+    TrajectoryNode n{last_.t_ns, x.nav.T_W_I, x.nav.v_W, x.b_g, x.b_a, ekf_.rate().omega_I, -1, scan_stamp_ns};
     if (nodes.empty() || nodes.back().t_ns != last_.t_ns) {
-      nodes.push_back(TrajectoryNode{last_.t_ns, x.nav.T_W_I, x.nav.v_W, x.b_g, x.b_a, -1});
+      nodes.push_back(n);
     } else {
-      const int frame = nodes.back().frame;
-      nodes.back() = TrajectoryNode{last_.t_ns, x.nav.T_W_I, x.nav.v_W, x.b_g, x.b_a, frame};
+      n.frame = nodes.back().frame;
+      if (n.scan_stamp_ns < 0) n.scan_stamp_ns = nodes.back().scan_stamp_ns;
+      nodes.back() = n;
     }
     return static_cast<int>(nodes.size()) - 1;
   }
@@ -273,7 +287,9 @@ class FilterDriver {
     const auto& P = ekf_.P();
     history.push_back({t, RpyXyz(ekf_.T_I_C()), RpyXyz(ekf_.T_I_L()),
                        ThreeSigma(P.block<6, 6>(ExtrinsicEkf::kC, ExtrinsicEkf::kC)),
-                       ThreeSigma(P.block<6, 6>(ExtrinsicEkf::kL, ExtrinsicEkf::kL))});
+                       ThreeSigma(P.block<6, 6>(ExtrinsicEkf::kL, ExtrinsicEkf::kL)), ekf_.dt_I_C(), ekf_.dt_I_L(),
+                       3 * std::sqrt(std::max(0.0, P(ExtrinsicEkf::kDtC, ExtrinsicEkf::kDtC))),
+                       3 * std::sqrt(std::max(0.0, P(ExtrinsicEkf::kDtL, ExtrinsicEkf::kDtL)))});
   }
 
   const CalibrationData& d_;
@@ -314,8 +330,12 @@ StatusOr<FilterSolution> RunExtrinsicFilter(const CalibrationData& d, Calibratio
   double s_gravity;
   const Vec3 g_I_still = d.still.g_I;
   if (UsesCamera(mode)) {
-    const CameraFrame& f0 = *d.frames.front();
-    t0 = f0.stamp_ns;
+    // The first image whose time on the IMU clock lies inside the IMU stream.
+    const int64_t dt_C = SecondsToNs(d.dt_I_C0);
+    size_t i0 = 0;
+    while (i0 + 1 < d.frames.size() && d.frames[i0]->stamp_ns + dt_C <= imu.front().t_ns) ++i0;
+    const CameraFrame& f0 = *d.frames[i0];
+    t0 = f0.stamp_ns + dt_C;
     x0.nav.T_W_I = f0.board.T_C_B.Inverse() * d.T_I_C0.Inverse();
     // Gravity in I at the first image, carried from the still start by the gyro.
     if (d.gyro == nullptr || !d.gyro->Covers(t0) || !d.gyro->Covers(imu.front().t_ns)) {
@@ -346,8 +366,10 @@ StatusOr<FilterSolution> RunExtrinsicFilter(const CalibrationData& d, Calibratio
   P0.diagonal().head<29>() << s_theta.cwiseAbs2(), s_p.cwiseAbs2(), s_v.cwiseAbs2(), Vec3::Constant(1e-6),
       Vec3::Constant(0.04), Eigen::Vector2d::Constant(s_gravity * s_gravity), d.sigma_I_C0.cwiseAbs2(),
       d.sigma_I_L0.cwiseAbs2();
+  if (UsesCamera(mode)) P0(ExtrinsicEkf::kDtC, ExtrinsicEkf::kDtC) = d.sigma_dt_I_C0 * d.sigma_dt_I_C0;
+  if (UsesLidar(mode)) P0(ExtrinsicEkf::kDtL, ExtrinsicEkf::kDtL) = d.sigma_dt_I_L0 * d.sigma_dt_I_L0;
   const ExtrinsicEkf::Options eo{o.pixel_sigma, 0.999};
-  ExtrinsicEkf ekf(x0, g_W, d.T_I_C0, d.T_I_L0, P0, d.noise, eo);
+  ExtrinsicEkf ekf(x0, g_W, d.T_I_C0, d.T_I_L0, d.dt_I_C0, d.dt_I_L0, P0, d.noise, eo);
   FilterDriver driver(d, mode, o, &ekf, k, start);
 
   FilterSolution out;
@@ -373,6 +395,16 @@ StatusOr<FilterSolution> RunExtrinsicFilter(const CalibrationData& d, Calibratio
   out.T_I_C = ekf.T_I_C();
   out.T_I_L = ekf.T_I_L();
   out.covariance = ekf.P().block<12, 12>(ExtrinsicEkf::kC, ExtrinsicEkf::kC);
+  out.dt_I_C_s = ekf.dt_I_C();
+  out.dt_I_L_s = ekf.dt_I_L();
+  {
+    int idx[14];
+    for (int i = 0; i < 12; ++i) idx[i] = ExtrinsicEkf::kC + i;
+    idx[12] = ExtrinsicEkf::kDtC;
+    idx[13] = ExtrinsicEkf::kDtL;
+    for (int i = 0; i < 14; ++i)
+      for (int j = 0; j < 14; ++j) out.covariance_with_offsets(i, j) = ekf.P()(idx[i], idx[j]);
+  }
   out.g_W = ekf.g_W();
   out.b_g = ekf.imu().b_g;
   out.b_a = ekf.imu().b_a;
@@ -401,6 +433,14 @@ StatusOr<FilterSolution> RunExtrinsicFilter(const CalibrationData& d, Calibratio
   };
   if (UsesCamera(mode)) check("T_I_C", out.SigmaI_C(), d.sigma_I_C0);
   if (UsesLidar(mode)) check("T_I_L", out.SigmaI_L(), d.sigma_I_L0);
+  auto check_dt = [&](const char* name, double sigma, double prior) {
+    if (prior > 0 && sigma > 0.5 * prior) {
+      out.warnings.push_back(std::string(name) + " is weakly observed: 1-sigma " + std::to_string(sigma * 1e3) +
+                             " ms against a prior of " + std::to_string(prior * 1e3) + " ms");
+    }
+  };
+  if (UsesCamera(mode)) check_dt("dt_I_C", out.SigmaDtI_C(), d.sigma_dt_I_C0);
+  if (UsesLidar(mode)) check_dt("dt_I_L", out.SigmaDtI_L(), d.sigma_dt_I_L0);
   out.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   return out;
 }

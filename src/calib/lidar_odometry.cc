@@ -30,7 +30,9 @@ StatusOr<LidarOdometry> RunLidarOdometry(SensorSource& source, const std::string
                                          const std::function<void(const LidarScan&)>& on_deskewed) {
   const bool deskew = gyro != nullptr && T_I_L != nullptr;
   LidarOdometry out;
-  const TopicInfo* info = FindTopic(source.Topics(), topic);
+  // Topics() returns by value: keep the list alive while reading from it.
+  const std::vector<TopicInfo> topics = source.Topics();
+  const TopicInfo* info = FindTopic(topics, topic);
   const int64_t total = info ? info->message_count : 0;
   std::optional<ScanToMapMatcher> matcher;  // made at the first sweep, for its density
   std::optional<Pose> first_R;  // gyro pose at the first scan
@@ -57,11 +59,11 @@ StatusOr<LidarOdometry> RunLidarOdometry(SensorSource& source, const std::string
                           NsToSeconds(history.back().first - history.front().first);
         v_W = (first_R->q * T_I_L->q) * v_L1;
       }
-      if (!DeskewScan(*gyro, *T_I_L, &scan, 0, v_W).ok()) {
+      if (!DeskewScan(*gyro, *T_I_L, &scan, options.dt_I_L_ns, v_W).ok()) {
         ++out.deskew_failed;
         return;
       }
-      const Pose R_k = gyro->At(scan.stamp_ns);
+      const Pose R_k = gyro->At(scan.stamp_ns + options.dt_I_L_ns);
       if (!first_R) first_R = R_k;
       Pose rel = T_I_L->Inverse() * first_R->Inverse() * R_k * *T_I_L;
       if (last) rel.t = last->t;  // rotation from the gyro, position held

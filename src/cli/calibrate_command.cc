@@ -3,6 +3,7 @@
 // individual modes beside the joint one), results.yaml, the history CSV and
 // the terminal table.
 #include <algorithm>
+#include <cmath>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -14,6 +15,7 @@
 #include "lvicalib/calib/calibration_report.h"
 #include "lvicalib/calib/extrinsic_filter_run.h"
 #include "lvicalib/calib/extrinsic_init.h"
+#include "lvicalib/calib/time_offset_init.h"
 #include "lvicalib/config/ground_truth.h"
 #include "lvicalib/config/imu_config.h"
 #include "lvicalib/config/rig_config.h"
@@ -30,6 +32,13 @@ DEFINE_double(pixel_sigma, 0.0, "Corner noise (px, 1-sigma); 0: from the detecti
 DEFINE_bool(no_batch, false, "Skip the Ceres batch refinement (filtered solution only).");
 DEFINE_string(linear_solver, "", "Batch linear solver: sparse_normal_cholesky or sparse_schur (default: the rig's "
                                  "solver.linear_solver).");
+DEFINE_bool(fixed_time_offsets, false,
+            "Hold the clock offsets dt_I_C and dt_I_L at their priors (the camchain's timeshift_cam_imu, else 0) "
+            "instead of estimating them.");
+DEFINE_double(time_offset_sigma, 0.005,
+              "1-sigma (s) of the initial clock offsets in the EKF and of the camchain's timeshift_cam_imu as a "
+              "prior: ten times the rate correlation's error on the simulator's suites, so the filter decides.");
+DEFINE_double(max_time_offset, 0.5, "Clock offsets searched by rate correlation, s (either sign).");
 DEFINE_int32(outer_iterations, 3, "Batch outer iterations (re-deskew and re-match the sweeps, re-solve).");
 
 namespace lvicalib::cli {
@@ -116,6 +125,8 @@ int RunCalibrate() {
   const bool compare = FLAGS_compare_individual;
   const bool need_camera = UsesCamera(*mode) || compare;
   const bool need_lidar = UsesLidar(*mode) || compare;
+  // An unwritable --out is refused now, not after the calibration.
+  if (Status st = EnsureOutputDir(FLAGS_out); !st.ok()) return Fail(st);
   Inputs in;
   if (Status st = Open(need_camera, need_lidar, &in); !st.ok()) return Fail(st);
   std::optional<GroundTruth> truth;
@@ -185,7 +196,38 @@ int RunCalibrate() {
                                 " frames show the whole board: the camera cannot be calibrated" +
                                 (UsesLidar(*mode) ? " (--mode lidar-imu calibrates the LiDAR alone)" : "")));
     }
-    auto he = CameraRotationByHandEye(data.frames, *gyro);
+    // dt_I_C: the camchain's timeshift_cam_imu as the prior, else rate correlation.
+    const bool has_shift = cam.has_timeshift;
+    if (FLAGS_fixed_time_offsets) {
+      data.dt_I_C0 = has_shift ? cam.timeshift_cam_imu_s : 0.0;
+      data.sigma_dt_I_C0 = 0;
+      std::printf("camera clock offset held at %+.3f ms (--fixed-time-offsets)\n", 1e3 * data.dt_I_C0);
+    } else {
+      TimeOffsetSearchOptions so;
+      so.max_abs_s = FLAGS_max_time_offset;
+      auto est = EstimateTimeOffset(CameraRotationIntervals(data.frames), *gyro, so);
+      if (!est.ok() && !has_shift) {
+        return Fail(est.status().WithContext(FLAGS_bag + " '" + in.camera->topic + "': camera clock offset"));
+      }
+      if (est.ok()) std::printf("camera clock offset by rate correlation: %s\n", est->Describe().c_str());
+      data.sigma_dt_I_C0 = FLAGS_time_offset_sigma;
+      if (has_shift) {
+        data.dt_I_C0 = cam.timeshift_cam_imu_s;
+        data.prior_dt_I_C = cam.timeshift_cam_imu_s;
+        std::printf("camera clock offset prior: timeshift_cam_imu %+.3f ms (1-sigma %.3f ms)\n",
+                    1e3 * data.dt_I_C0, 1e3 * data.sigma_dt_I_C0);
+        if (est.ok() && std::abs(est->dt_s - data.dt_I_C0) > 3 * data.sigma_dt_I_C0) {
+          LOG(WARNING) << FLAGS_cam << ": timeshift_cam_imu " << 1e3 * data.dt_I_C0
+                       << " ms disagrees with the rate correlation's " << 1e3 * est->dt_s
+                       << " ms by more than 3 sigma (" << 3e3 * data.sigma_dt_I_C0
+                       << " ms); check the camchain, or remove the key to estimate the offset";
+        }
+      } else {
+        data.dt_I_C0 = est->dt_s;
+        data.sigma_dt_I_C0 = std::max(FLAGS_time_offset_sigma, 3 * est->sigma_s);
+      }
+    }
+    auto he = CameraRotationByHandEye(data.frames, *gyro, data.dt_I_C0);
     if (Status st = InitialExtrinsic(he, in.rig.prior_T_I_C, "R_I_C", &data.T_I_C0, &data.sigma_I_C0); !st.ok()) {
       return Fail(st.WithContext(FLAGS_bag));
     }
@@ -211,9 +253,25 @@ int RunCalibrate() {
     LidarOdometryOptions lo;
     lo.filter = data.scan_filter;
     lo.end_ns = imu.front().t_ns + SecondsToNs(still->duration_s + FLAGS_init_window);
-    auto he = InitializeLidarRotation(*in.source, in.lidar_topic, in.rig.lidar_time, *gyro, lo);
+    TimeOffsetSearchOptions so;
+    so.max_abs_s = FLAGS_max_time_offset;
+    auto init = InitializeLidarRotation(*in.source, in.lidar_topic, in.rig.lidar_time, *gyro, lo, so,
+                                        FLAGS_fixed_time_offsets ? std::optional<double>(0.0) : std::nullopt);
+    StatusOr<HandEyeResult> he = init.ok() ? StatusOr<HandEyeResult>(init->rotation) : init.status();
     if (Status st = InitialExtrinsic(he, in.rig.prior_T_I_L, "R_I_L", &data.T_I_L0, &data.sigma_I_L0); !st.ok()) {
       return Fail(st);
+    }
+    if (init.ok()) {
+      data.dt_I_L0 = init->offset.dt_s;
+      data.sigma_dt_I_L0 =
+          init->offset_estimated ? std::max(FLAGS_time_offset_sigma, 3 * init->offset.sigma_s) : 0.0;
+      if (init->offset_estimated) {
+        std::printf("LiDAR clock offset by rate correlation: %s\n", init->offset.Describe().c_str());
+      } else {
+        std::printf("LiDAR clock offset held at %+.3f ms (--fixed-time-offsets)\n", 1e3 * data.dt_I_L0);
+      }
+    } else {
+      data.sigma_dt_I_L0 = FLAGS_fixed_time_offsets ? 0.0 : FLAGS_time_offset_sigma;
     }
   }
 
@@ -313,7 +371,6 @@ int RunCalibrate() {
     }
   }
 
-  std::system(("mkdir -p '" + FLAGS_out + "'").c_str());
   if (Status st = WriteResultsYaml(FLAGS_out + "/results.yaml", report); !st.ok()) return Fail(st);
   if (Status st = WriteFilterHistoryCsv(FLAGS_out + "/filter_history.csv", *main); !st.ok()) return Fail(st);
   std::printf("%s", FormatCalibrationTable(report).c_str());

@@ -30,8 +30,9 @@ const std::vector<Command>& Commands() {
        &RunInfo},
       {"simulate",
        "Simulate a scenario: a ROS1 bag, Kalibr configs, rig YAML and ground truth.",
-       "--scenario configs/sim/NAME.yaml --out DIR [--seed N] [--duration S] [--threads N]",
-       {"scenario", "out", "seed", "duration", "threads"},
+       "--scenario configs/sim/NAME.yaml --out DIR [--seed N] [--duration S] [--threads N] "
+       "[--camera-offset S] [--lidar-offset S]",
+       {"scenario", "out", "seed", "duration", "threads", "camera_offset", "lidar_offset"},
        &RunSimulate},
       {"detect",
        "Run the front-ends alone: board corners and poses per frame, LiDAR odometry.",
@@ -46,9 +47,10 @@ const std::vector<Command>& Commands() {
        "--bag FILE|DIR --imu imu.yaml --out DIR [--cam camchain.yaml --target target.yaml] [--lidar-topic TOPIC] "
        "[--rig rig.yaml] [--mode joint|camera-imu|lidar-imu] [--compare-individual] [--ground-truth gt.yaml] "
        "[--camera-rate HZ] [--pixel-sigma PX] [--no-batch] [--linear-solver sparse_normal_cholesky|sparse_schur] "
-       "[--outer-iterations N]",
+       "[--outer-iterations N] [--fixed-time-offsets] [--time-offset-sigma S] [--max-time-offset S]",
        {"bag", "cam", "imu", "target", "rig", "lidar_topic", "out", "mode", "compare_individual", "ground_truth",
-        "camera_rate", "init_window", "cache_dir", "no_batch", "linear_solver", "outer_iterations", "threads", "pixel_sigma"},
+        "camera_rate", "init_window", "cache_dir", "no_batch", "linear_solver", "outer_iterations", "threads",
+        "pixel_sigma", "fixed_time_offsets", "time_offset_sigma", "max_time_offset"},
        &RunCalibrate},
   };
   return kCommands;

@@ -1,6 +1,9 @@
 #include "common_flags.h"
 
 #include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <system_error>
 
 #include "lvicalib/logging.h"
 
@@ -38,14 +41,40 @@ StatusOr<CameraInputs> OpenCameraInputs() {
   return in;
 }
 
+Status EnsureOutputDir(const std::string& path) {
+  namespace fs = std::filesystem;
+  if (path.empty()) return Status::Error("the output folder is empty");
+  std::error_code ec;
+  const fs::path dir(path);
+  if (fs::exists(dir, ec) && !fs::is_directory(dir, ec)) {
+    return Status::Error(path + ": exists and is not a folder");
+  }
+  fs::create_directories(dir, ec);
+  if (ec) return Status::Error(path + ": cannot create the folder (" + ec.message() + ")");
+  // Writable? A probe file, removed at once.
+  const fs::path probe = dir / ".lvicalib-write-probe";
+  {
+    std::ofstream f(probe);
+    if (!f || !(f << "probe") || !(f.flush())) {
+      return Status::Error(path + ": the folder is not writable");
+    }
+  }
+  fs::remove(probe, ec);
+  return Status::Ok();
+}
+
 std::string DetectionCacheDir() {
   if (FLAGS_cache_dir == "none") return "";
   if (!FLAGS_cache_dir.empty()) return FLAGS_cache_dir;
   const char* xdg = std::getenv("XDG_CACHE_HOME");
   const char* home = std::getenv("HOME");
   const std::string base = xdg ? xdg : (home ? std::string(home) + "/.cache" : "/tmp");
-  std::system(("mkdir -p '" + base + "/lvicalib'").c_str());
-  return base + "/lvicalib";
+  const std::string dir = base + "/lvicalib";
+  if (Status st = EnsureOutputDir(dir); !st.ok()) {
+    LOG(WARNING) << st.message() << "; detections are not cached";
+    return "";
+  }
+  return dir;
 }
 
 }  // namespace lvicalib::cli

@@ -38,6 +38,10 @@ struct CameraInputs {
 };
 StatusOr<CameraInputs> OpenCameraInputs();
 
+/// Creates `path` (and its parents) without a shell and checks that a file
+/// can be written in it; the error names the path and the cause.
+Status EnsureOutputDir(const std::string& path);
+
 /// The detection cache folder from --cache-dir: ~/.cache/lvicalib (or
 /// $XDG_CACHE_HOME/lvicalib) by default, created; empty for 'none'.
 std::string DetectionCacheDir();

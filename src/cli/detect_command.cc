@@ -190,6 +190,7 @@ int RunDetect() {
   if (FLAGS_bag.empty() || FLAGS_cam.empty() || FLAGS_target.empty() || FLAGS_out.empty()) {
     return Fail(Status::Error("lvicalib detect: --bag, --cam, --target and --out are required"));
   }
+  if (Status st = EnsureOutputDir(FLAGS_out); !st.ok()) return Fail(st);
   auto in = OpenCameraInputs();
   if (!in.ok()) return Fail(in.status());
   SensorSource& source = *in->source;
@@ -207,7 +208,6 @@ int RunDetect() {
   }
   auto fe = CameraFrontend::Create(in->camera(), target, o);
   if (!fe.ok()) return Fail(fe.status());
-  std::system(("mkdir -p '" + FLAGS_out + "'").c_str());
   CameraFrontendSummary summary;
   auto frames = fe->ProcessRecording(source, topic, &summary);
   if (!frames.ok()) return Fail(frames.status());

@@ -1,5 +1,8 @@
 // lvicalib simulate: the embedded default data set, with ground truth.
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <tuple>
 #include <iostream>
 
 #include <gflags/gflags.h>
@@ -11,6 +14,10 @@
 DEFINE_string(scenario, "configs/sim/paper_suite.yaml", "Scenario YAML (configs/sim/*.yaml).");
 DEFINE_int64(seed, -1, "Random seed (default: the scenario's).");
 DEFINE_double(duration, -1.0, "Duration in seconds (default: the scenario's).");
+DEFINE_string(camera_offset, "",
+              "Camera clock offset dt_I_C, s (t_I = t_C + dt_I_C; a camera 25 ms late is -0.025). Default: the "
+              "scenario's.");
+DEFINE_string(lidar_offset, "", "LiDAR clock offset dt_I_L, s (t_I = t_L + dt_I_L). Default: the scenario's.");
 
 namespace lvicalib::cli {
 
@@ -23,6 +30,20 @@ int RunSimulate() {
   if (!scenario.ok()) {
     LOG(ERROR) << scenario.status().message();
     return 1;
+  }
+  for (auto [name, text, out] :
+       {std::tuple<const char*, const std::string&, double*>{"--camera-offset", FLAGS_camera_offset,
+                                                             &scenario->camera.dt_I_C_s},
+        {"--lidar-offset", FLAGS_lidar_offset, &scenario->lidar.dt_I_L_s}}) {
+    if (text.empty()) continue;
+    char* end = nullptr;
+    const double v = std::strtod(text.c_str(), &end);
+    if (end == text.c_str() || *end != '\0' || !(std::abs(v) <= 1.0)) {
+      LOG(ERROR) << "lvicalib simulate: " << name << " should be a clock offset in seconds within [-1, 1], but is '"
+                 << text << "'";
+      return 1;
+    }
+    *out = v;
   }
   sim::SimulateOptions options;
   options.out_dir = FLAGS_out;

@@ -67,6 +67,7 @@ Status LoadCamera(const internal::YamlField& cam, CameraConfig* out) {
   }
   if (cam.Has("timeshift_cam_imu")) {
     LVICALIB_RETURN_IF_ERROR(cam.GetKey("timeshift_cam_imu", &out->timeshift_cam_imu_s));
+    out->has_timeshift = true;
   }
   return Status::Ok();
 }

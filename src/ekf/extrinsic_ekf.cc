@@ -21,9 +21,10 @@ double ChiSquareQuantile(int dof, double p) {
 }
 
 ExtrinsicEkf::ExtrinsicEkf(const ImuState& imu, const Vec3& g_W, const Pose& T_I_C, const Pose& T_I_L,
-                           const MatX& P0, const ImuNoise& noise, const Options& options)
-    : imu_(imu), u_(g_W.normalized()), g_norm_(g_W.norm()), T_I_C_(T_I_C), T_I_L_(T_I_L), P_(P0),
-      noise_(noise), options_(options) {
+                           double dt_I_C_s, double dt_I_L_s, const MatX& P0, const ImuNoise& noise,
+                           const Options& options)
+    : imu_(imu), u_(g_W.normalized()), g_norm_(g_W.norm()), T_I_C_(T_I_C), T_I_L_(T_I_L), dt_I_C_(dt_I_C_s),
+      dt_I_L_(dt_I_L_s), P_(P0), noise_(noise), options_(options) {
   P_.block<12, kDim>(kClone, 0).setZero();
   P_.block<kDim, 12>(0, kClone).setZero();
 }
@@ -38,6 +39,8 @@ void ExtrinsicEkf::HoldScanPlane(const PlaneObservation& plane_L, double sigma_a
   DropScanClone();
   scan_held_ = true;
   T_W_Ii_ = imu_.nav.T_W_I;
+  rate_Ii_ = rate();
+  dt_I_L_at_Ii_ = dt_I_L_;
   P_.block<6, kDim>(kScan, 0) = P_.block<6, kDim>(0, 0);
   P_.block<kDim, 6>(0, kScan) = P_.block<kDim, 6>(0, 0);
   P_.block<6, 6>(kScan, kScan) = P_.block<6, 6>(0, 0);
@@ -49,12 +52,18 @@ void ExtrinsicEkf::HoldScanPlane(const PlaneObservation& plane_L, double sigma_a
 bool ExtrinsicEkf::UpdatePlanePair(const PlaneObservation& plane_C, double sigma_angle, double sigma_d) {
   if (!scan_held_) return false;
   CameraLidarPlaneJacobians J;
-  const Vec4 r = CameraLidarPlaneResidual(plane_L_, plane_C, T_W_Ii_, imu_.nav.T_W_I, T_I_L_, T_I_C_, &J);
+  // The sweep's pose at its stamp plus the current LiDAR offset; the image's is now.
+  Mat6 J_shift;
+  Vec6 J_delta;
+  const Pose T_W_Ii = ShiftPoseInTime(T_W_Ii_, rate_Ii_, dt_I_L_ - dt_I_L_at_Ii_, &J_shift, &J_delta);
+  const Vec4 r = CameraLidarPlaneResidual(plane_L_, plane_C, T_W_Ii, imu_.nav.T_W_I, T_I_L_, T_I_C_, &J);
   Eigen::MatrixXd H = Eigen::MatrixXd::Zero(4, kDim);
-  H.block<4, 6>(0, kScan) = J.d_r_d_T_W_Ii;
+  H.block<4, 6>(0, kScan) = J.d_r_d_T_W_Ii * J_shift;
   H.block<4, 6>(0, 0) = J.d_r_d_T_W_Ij;
   H.block<4, 6>(0, kL) = J.d_r_d_T_I_L;
   H.block<4, 6>(0, kC) = J.d_r_d_T_I_C;
+  H.block<4, 1>(0, kDtL) = J.d_r_d_T_W_Ii * J_delta;
+  H.block<4, 1>(0, kDtC) = J.d_r_d_T_W_Ij * rate().Tangent();
   // Plane noise: normals isotropic in angle, distances in metres.
   Eigen::Matrix<double, 8, 8> Rm = Eigen::Matrix<double, 8, 8>::Zero();
   Rm.block<3, 3>(0, 0) = Mat3::Identity() * plane_L_sigma_angle_ * plane_L_sigma_angle_;
@@ -82,6 +91,7 @@ void ExtrinsicEkf::Propagate(const ImuSample& a, const ImuSample& b) {
   Mat15 Phi15, Q15;
   const double dt = NsToSeconds(b.t_ns - a.t_ns);
   PropagateImu(a, b, g_W(), noise_, &imu_, &Phi15, &Q15);
+  omega_I_ = b.omega_I - imu_.b_g;
   MatX Phi = MatX::Identity();
   Phi.topLeftCorner<15, 15>() = Phi15;
   const Eigen::Matrix<double, 3, 2> gB = g_norm_ * GravityBasis();
@@ -99,12 +109,14 @@ bool ExtrinsicEkf::UpdateCorners(const CameraModel& camera, const std::vector<Ve
   Eigen::MatrixXd H = Eigen::MatrixXd::Zero(2 * n, kDim);
   Eigen::VectorXd y(2 * n);
   int rows = 0;
+  const Vec6 xi = rate().Tangent();
   for (int i = 0; i < n; ++i) {
     Eigen::Vector2d r;
     ReprojectionJacobians J;
     if (!CameraImuReprojectionResidual(camera, X_W[i], z[i], imu_.nav.T_W_I, T_I_C_, &r, &J)) continue;
     H.block<2, 6>(rows, 0) = J.d_r_d_T_W_I;
     H.block<2, 6>(rows, kC) = J.d_r_d_T_I_C;
+    H.block<2, 1>(rows, kDtC) = J.d_r_d_T_W_I * xi;
     y.segment<2>(rows) = -r;
     rows += 2;
   }
@@ -139,6 +151,8 @@ bool ExtrinsicEkf::Update(const Eigen::MatrixXd& H, const Eigen::VectorXd& y, co
   u_ = (u_ + GravityBasis() * dx.segment<2>(kG)).normalized();
   T_I_C_ = Plus(T_I_C_, dx.segment<6>(kC));
   T_I_L_ = Plus(T_I_L_, dx.segment<6>(kL));
+  dt_I_C_ += dx(kDtC);
+  dt_I_L_ += dx(kDtL);
   if (cloned_) T_W_I1_ = Plus(T_W_I1_, dx.segment<6>(kClone));
   if (scan_held_) T_W_Ii_ = Plus(T_W_Ii_, dx.segment<6>(kScan));
   return true;
@@ -149,17 +163,24 @@ bool ExtrinsicEkf::UpdateScanPose(const Pose& z, const Mat6& covariance) {
     // Clone the current pose: the clone's error equals the pose's error.
     cloned_ = true;
     T_W_I1_ = imu_.nav.T_W_I;
+    rate_I1_ = rate();
+    dt_I_L_at_I1_ = dt_I_L_;
     P_.block<6, kDim>(kClone, 0) = P_.block<6, kDim>(0, 0);
     P_.block<kDim, 6>(0, kClone) = P_.block<kDim, 6>(0, 0);
     P_.block<6, 6>(kClone, kClone) = P_.block<6, 6>(0, 0);
     return true;
   }
   LidarImuPoseJacobians J;
-  const Vec6 r = LidarImuPoseResidual(z, T_W_I1_, imu_.nav.T_W_I, T_I_L_, &J);
+  // The first sweep's pose at its stamp plus the current offset; this sweep's is now.
+  Mat6 J_shift;
+  Vec6 J_delta;
+  const Pose T_W_I1 = ShiftPoseInTime(T_W_I1_, rate_I1_, dt_I_L_ - dt_I_L_at_I1_, &J_shift, &J_delta);
+  const Vec6 r = LidarImuPoseResidual(z, T_W_I1, imu_.nav.T_W_I, T_I_L_, &J);
   Eigen::MatrixXd H = Eigen::MatrixXd::Zero(6, kDim);
-  H.block<6, 6>(0, kClone) = J.d_r_d_T_W_I1;
+  H.block<6, 6>(0, kClone) = J.d_r_d_T_W_I1 * J_shift;
   H.block<6, 6>(0, 0) = J.d_r_d_T_W_Ik;
   H.block<6, 6>(0, kL) = J.d_r_d_T_I_L;
+  H.block<6, 1>(0, kDtL) = J.d_r_d_T_W_I1 * J_delta + J.d_r_d_T_W_Ik * rate().Tangent();
   // The measurement's own noise, mapped by d r / d z = -Jr^-1(r_R) on the rotation.
   Mat6 Jz = -Mat6::Identity();
   Jz.topLeftCorner<3, 3>() = -RightJacobianInverseSO3(r.head<3>());

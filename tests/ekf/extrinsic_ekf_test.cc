@@ -47,7 +47,7 @@ void RunFilter(bool use_lidar, bool use_planes = false) {
   const Vec3 g_B = x0.nav.T_W_I.q * still->g_I;
   ExtrinsicEkf::MatX P0 = ExtrinsicEkf::MatX::Zero();
   const double deg = M_PI / 180;
-  P0.diagonal() << Vec3::Constant(std::pow(2 * deg, 2)), Vec3::Constant(0.3 * 0.3), Vec3::Constant(1e-4),
+  P0.diagonal().head<23>() << Vec3::Constant(std::pow(2 * deg, 2)), Vec3::Constant(0.3 * 0.3), Vec3::Constant(1e-4),
       Vec3::Constant(1e-6), Vec3::Constant(0.04), Eigen::Vector2d::Constant(std::pow(2 * deg, 2)),
       Vec3::Constant(std::pow(2 * deg, 2)), Vec3::Constant(0.3 * 0.3);
   const ImuNoise noise{s->imu.gyroscope_noise_density, s->imu.gyroscope_random_walk,
@@ -56,7 +56,8 @@ void RunFilter(bool use_lidar, bool use_planes = false) {
   const Pose T_I_L0(T_I_L_true.q * ExpQuat<double>(Vec3(-0.006, 0.004, 0.005)), Vec3::Zero());
   P0.block<6, 6>(ExtrinsicEkf::kL, ExtrinsicEkf::kL).diagonal() << Vec3::Constant(std::pow(2 * deg, 2)),
       Vec3::Constant(0.3 * 0.3);
-  ExtrinsicEkf ekf(x0, g_B, T_I_C0, T_I_L0, P0, noise, ExtrinsicEkf::Options{});
+  // Clock offsets held at zero (zero variance): the measurements here are synchronous.
+  ExtrinsicEkf ekf(x0, g_B, T_I_C0, T_I_L0, 0.0, 0.0, P0, noise, ExtrinsicEkf::Options{});
   // Scan matching: the true T_L1_Lk with 2 mm / 0.02 degree noise.
   Mat6 scan_cov = Mat6::Zero();
   scan_cov.diagonal() << Vec3::Constant(std::pow(0.02 * deg, 2)), Vec3::Constant(0.002 * 0.002);

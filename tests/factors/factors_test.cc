@@ -129,6 +129,16 @@ void ExpectJacobiansCorrect(const ceres::CostFunction& f, std::vector<std::vecto
 }
 
 const PoseManifold kPose;
+
+// A state placed with an offset of up to ~20 ms, turning at ~1 rad/s and
+// moving at ~1 m/s: the clock-offset blocks' Jacobians are not trivial.
+ClockShift RandomShift() {
+  ClockShift c;
+  c.rate.omega_I = RandomVec(1.0);
+  c.rate.v_W = RandomVec(1.0);
+  c.dt0_s = 0.01 * N();
+  return c;
+}
 const ceres::SphereManifold<3> kSphere;
 
 TEST(Factors, CameraImuReprojectionJacobians) {
@@ -147,8 +157,8 @@ TEST(Factors, CameraImuReprojectionJacobians) {
     const Pose T_W_I = RandomPose(1.0, 0.5);
     // A point 2 m in front of the camera.
     const Vec3 X_W = (T_W_I * T_I_C) * Vec3(0.3 * N(), 0.2 * N(), 2.0);
-    const CameraImuReprojectionFactor f(&cam, X_W, Eigen::Vector2d(400 + N(), 300 + N()), 0.5);
-    ExpectJacobiansCorrect(f, {Block(T_W_I), Block(T_I_C)}, {&kPose, &kPose}, 1e-6);
+    const CameraImuReprojectionFactor f(&cam, X_W, Eigen::Vector2d(400 + N(), 300 + N()), 0.5, RandomShift());
+    ExpectJacobiansCorrect(f, {Block(T_W_I), Block(T_I_C), {0.01 * N()}}, {&kPose, &kPose, nullptr}, 1e-6);
   }
 }
 
@@ -159,8 +169,9 @@ TEST(Factors, LidarImuPoseJacobians) {
     Vec6 noise;
     noise << RandomVec(0.05), RandomVec(0.05);
     const Pose z = Plus(L.Inverse() * T1.Inverse() * Tk * L, noise);
-    const LidarImuPoseFactor f(z, A * A.transpose() + Mat6::Identity() * 1e-4);
-    ExpectJacobiansCorrect(f, {Block(T1), Block(Tk), Block(L)}, {&kPose, &kPose, &kPose}, 1e-6);
+    const LidarImuPoseFactor f(z, A * A.transpose() + Mat6::Identity() * 1e-4, RandomShift(), RandomShift());
+    ExpectJacobiansCorrect(f, {Block(T1), Block(Tk), Block(L), {0.01 * N()}}, {&kPose, &kPose, &kPose, nullptr},
+                           1e-6);
   }
 }
 
@@ -169,8 +180,10 @@ TEST(Factors, CameraLidarPlaneJacobians) {
     const PlaneObservation pl{RandomVec(1).normalized(), 2.0 + N() * 0.1};
     const PlaneObservation pc{RandomVec(1).normalized(), 1.5 + N() * 0.1};
     const Pose Ti = RandomPose(), Tj = RandomPose(), L = RandomPose(1, 0.2), C = RandomPose(1, 0.2);
-    const CameraLidarPlaneFactor f(pl, pc, PlaneNoise{0.002, 0.003, 0.001, 0.001}, Ti, Tj, L, C);
-    ExpectJacobiansCorrect(f, {Block(Ti), Block(Tj), Block(L), Block(C)}, {&kPose, &kPose, &kPose, &kPose}, 1e-6);
+    const CameraLidarPlaneFactor f(pl, pc, PlaneNoise{0.002, 0.003, 0.001, 0.001}, Ti, Tj, L, C, RandomShift(),
+                                   RandomShift());
+    ExpectJacobiansCorrect(f, {Block(Ti), Block(Tj), Block(L), Block(C), {0.01 * N()}, {0.01 * N()}},
+                           {&kPose, &kPose, &kPose, &kPose, nullptr, nullptr}, 1e-6);
   }
 }
 

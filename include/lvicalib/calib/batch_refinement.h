@@ -47,6 +47,7 @@ struct BatchIteration {
   double initial_cost = 0, final_cost = 0;
   /// How far the extrinsics moved in this outer iteration.
   double change_I_C_deg = 0, change_I_C_m = 0, change_I_L_deg = 0, change_I_L_m = 0;
+  double change_dt_I_C_s = 0, change_dt_I_L_s = 0;
   int scans_matched = 0, plane_pairs = 0;  ///< observations the solve used
 };
 
@@ -60,6 +61,9 @@ struct BatchSolution {
   CalibrationMode mode = CalibrationMode::kJoint;
   Pose T_I_C, T_I_L;
   Mat12 covariance = Mat12::Zero();  ///< [dT_I_C; dT_I_L] from ceres::Covariance
+  double dt_I_C_s = 0, dt_I_L_s = 0;  ///< t_I = t_S + dt_I_S
+  /// [dT_I_C; dT_I_L; d dt_I_C; d dt_I_L] (14x14; `covariance` is its top-left 12x12).
+  Mat14 covariance_with_offsets = Mat14::Zero();
   bool covariance_ok = false;
   std::vector<std::string> weak_directions;  ///< from the data's marginal information
   Vec3 g_W = Vec3::Zero();
@@ -71,6 +75,8 @@ struct BatchSolution {
   double covariance_s = 0, wall_s = 0;
 
   ChainedExtrinsic T_C_L() const { return ChainCameraLidar(T_I_C, T_I_L, covariance); }
+  double SigmaDtI_C() const { return std::sqrt(std::max(0.0, covariance_with_offsets(12, 12))); }
+  double SigmaDtI_L() const { return std::sqrt(std::max(0.0, covariance_with_offsets(13, 13))); }
 };
 
 /// Fails (with the reason) when the problem cannot be built or solved; a

@@ -19,6 +19,12 @@ struct ReportedSolution {
   bool has_I_C = false, has_I_L = false;
   Pose T_I_C, T_I_L;
   Mat12 covariance = Mat12::Zero();  ///< [dT_I_C; dT_I_L]
+  /// Clock offsets (t_I = t_S + dt_I_S, s) and the 14x14 covariance
+  /// [dT_I_C; dT_I_L; d dt_I_C; d dt_I_L].
+  double dt_I_C_s = 0, dt_I_L_s = 0;
+  Mat14 covariance_with_offsets = Mat14::Zero();
+  double SigmaDtI_C() const { return std::sqrt(std::max(0.0, covariance_with_offsets(12, 12))); }
+  double SigmaDtI_L() const { return std::sqrt(std::max(0.0, covariance_with_offsets(13, 13))); }
   const FilterSolution* filter = nullptr;  ///< biases, gravity, counts (if from a filter)
   const BatchSolution* batch = nullptr;    ///< covariances, residuals, iterations (if from the batch)
 };

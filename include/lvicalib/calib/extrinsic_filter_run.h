@@ -11,6 +11,8 @@
 // are a gauge: held by a tight prior).
 #pragma once
 
+#include <algorithm>
+#include <cmath>
 #include <functional>
 #include <optional>
 #include <string>
@@ -53,6 +55,12 @@ struct CalibrationData {
   // Initial extrinsics and their 1-sigma ([rotation rad; translation m]).
   Pose T_I_C0, T_I_L0;
   Vec6 sigma_I_C0 = Vec6::Constant(0.3), sigma_I_L0 = Vec6::Constant(0.3);
+  // Initial clock offsets (t_I = t_S + dt_I_S, s) and their 1-sigma; a
+  // sigma of 0 holds the offset (--fixed-time-offsets).
+  double dt_I_C0 = 0, dt_I_L0 = 0;
+  double sigma_dt_I_C0 = 0, sigma_dt_I_L0 = 0;
+  /// Optional prior means for the batch (the camchain's timeshift_cam_imu).
+  std::optional<double> prior_dt_I_C;
 
   /// Streams every sweep of the LiDAR topic to `on_scan`, with progress
   /// under `stage` on a terminal.
@@ -85,14 +93,20 @@ struct FilterRunOptions {
 struct FilterHistoryRow {
   double t_s = 0;  ///< since the filter's start
   Vec6 I_C, I_L, three_sigma_I_C, three_sigma_I_L;
+  double dt_I_C_s = 0, dt_I_L_s = 0, three_sigma_dt_I_C_s = 0, three_sigma_dt_I_L_s = 0;
 };
 
 /// The filter's state at a measurement time: the nodes of the batch problem.
+/// Its time t_ns is on the IMU clock: an image stamped t_C is placed at
+/// t_C + dt_I_C and a sweep stamped t_L at t_L + dt_I_L with the offsets
+/// in use then, so node.t_ns - stamp is the offset it was placed with.
 struct TrajectoryNode {
   int64_t t_ns = 0;
   Pose T_W_I;
   Vec3 v_W = Vec3::Zero(), b_g = Vec3::Zero(), b_a = Vec3::Zero();
+  Vec3 omega_I = Vec3::Zero();  ///< bias-corrected angular rate at t_ns, rad/s
   int frame = -1;  ///< index into CalibrationData::frames, if an image was used here
+  int64_t scan_stamp_ns = -1;  ///< the LiDAR stamp of the sweep placed here, if any
 };
 
 /// A sweep's scan-matching pose against the first sweep (node indices).
@@ -109,10 +123,15 @@ struct PlanePairObservation {
   double lidar_angle_rad = 0, lidar_distance_m = 0, camera_angle_rad = 0, camera_distance_m = 0;
 };
 
+using Mat14 = Eigen::Matrix<double, 14, 14>;
+
 struct FilterSolution {
   CalibrationMode mode = CalibrationMode::kJoint;
   Pose T_I_C, T_I_L;
   Mat12 covariance = Mat12::Zero();  ///< [dT_I_C; dT_I_L], rotation then translation
+  double dt_I_C_s = 0, dt_I_L_s = 0;  ///< t_I = t_S + dt_I_S
+  /// [dT_I_C; dT_I_L; d dt_I_C; d dt_I_L] (14x14, rad, m, s); its top-left 12x12 is `covariance`.
+  Mat14 covariance_with_offsets = Mat14::Zero();
   Vec3 g_W = Vec3::Zero(), b_g = Vec3::Zero(), b_a = Vec3::Zero();
   int corner_updates = 0, scan_updates = 0, plane_updates = 0, rejected = 0;
   int64_t scans = 0, scans_matched = 0, planes_found = 0;
@@ -128,6 +147,8 @@ struct FilterSolution {
   ChainedExtrinsic T_C_L() const { return ChainCameraLidar(T_I_C, T_I_L, covariance); }
   Vec6 SigmaI_C() const { return covariance.block<6, 6>(0, 0).diagonal().cwiseSqrt(); }
   Vec6 SigmaI_L() const { return covariance.block<6, 6>(6, 6).diagonal().cwiseSqrt(); }
+  double SigmaDtI_C() const { return std::sqrt(std::max(0.0, covariance_with_offsets(12, 12))); }
+  double SigmaDtI_L() const { return std::sqrt(std::max(0.0, covariance_with_offsets(13, 13))); }
 };
 
 /// The covariance given to a scan-matching pose: the matcher's (inverse of
@@ -147,9 +168,10 @@ void LidarPlaneNoise(const LidarBoardPlane& plane, const BoardExtent& extent, co
 /// The board plane of a deskewed sweep whose IMU pose is T_W_Ik (W = the
 /// board frame, so the board is predicted at T_I_L^-1 T_W_Ik^-1), searched
 /// only when the board's outline is known and an accepted image lies within
-/// plane_image_window_s. On success fills `out`'s plane_L and LiDAR sigmas.
+/// plane_image_window_s of the sweep (scan.stamp_ns on the IMU clock; the
+/// images' stamps plus dt_I_C_ns). On success fills `out`'s plane_L and LiDAR sigmas.
 bool FindSweepBoardPlane(const CalibrationData& data, const FilterRunOptions& options, const LidarScan& scan,
-                         const Pose& T_W_Ik, const Pose& T_I_L, PlanePairObservation* out);
+                         const Pose& T_W_Ik, const Pose& T_I_L, int64_t dt_I_C_ns, PlanePairObservation* out);
 
 /// Fails, saying what is missing, when the mode's data is not there (no
 /// accepted images, no LiDAR topic) or the filter diverges (NaN).

@@ -21,6 +21,9 @@ struct LidarOdometryOptions {
   ScanFilterOptions filter;
   ScanMatcherOptions matcher;
   int64_t end_ns = INT64_MAX;  ///< scans stamped later are not read
+  /// Deskewing reads the gyro at the sweep's stamps plus this (t_I = t_L + dt_I_L);
+  /// the matches keep the LiDAR's own stamps.
+  int64_t dt_I_L_ns = 0;
   bool progress = true;
 };
 

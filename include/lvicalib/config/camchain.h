@@ -23,6 +23,7 @@ struct CameraConfig {
   std::optional<Pose> T_C_I;
   /// Kalibr's timeshift_cam_imu, seconds: t_imu = t_cam + timeshift_cam_imu.
   double timeshift_cam_imu_s = 0.0;
+  bool has_timeshift = false;  ///< the key was in the file (it becomes the dt_I_C prior)
 };
 
 struct CameraChain {

@@ -6,9 +6,16 @@
 // plane of the next image (camera-LiDAR family, the paper's eq. 1): the scan's
 // pose waits in a second clone for its image and is dropped after it.
 //
-// Error state (41), right rotation perturbations (lie.h):
+// Error state (43), right rotation perturbations (lie.h):
 //   [dtheta_W_I, dp_W_I, dv_W, db_g, db_a] (15) | dg (2) | dT_I_C (6) |
-//   dT_I_L (6) | dT_W_I1 (6, first-scan clone) | dT_W_Ii (6, pending scan clone)
+//   dT_I_L (6) | dT_W_I1 (6, first-scan clone) | dT_W_Ii (6, pending scan clone) |
+//   d dt_I_C (1) | d dt_I_L (1)
+// Clock offsets (t_I = t_S + dt_I_S, residuals/time_offset.h): the driver
+// processes an image at IMU time t_C + dt_I_C and a sweep at t_L + dt_I_L
+// with the current estimates, so a measurement of "now" gets
+// d r / d dt = (d r / d T_W_I) [omega_I; v_W] at the current rate. A clone
+// keeps the rate and the offset of its time; later it stands for the pose
+// at its stamp plus the current offset through ShiftPoseInTime.
 // Gravity: g_W = |g| u, u on the unit sphere, u <- normalize(u + B dg) with
 // B an orthonormal basis of the plane orthogonal to u. It enters the IMU
 // error dynamics as dv' = ... + |g| B dg.
@@ -24,13 +31,14 @@
 #include "lvicalib/camera_model.h"
 #include "lvicalib/ekf/imu_propagation.h"
 #include "lvicalib/residuals/camera_lidar_plane.h"
+#include "lvicalib/residuals/time_offset.h"
 
 namespace lvicalib {
 
 class ExtrinsicEkf {
  public:
-  static constexpr int kDim = 41;
-  static constexpr int kG = 15, kC = 17, kL = 23, kClone = 29, kScan = 35;
+  static constexpr int kDim = 43;
+  static constexpr int kG = 15, kC = 17, kL = 23, kClone = 29, kScan = 35, kDtC = 41, kDtL = 42;
   using MatX = Eigen::Matrix<double, kDim, kDim>;
 
   struct Options {
@@ -38,10 +46,13 @@ class ExtrinsicEkf {
     double gate_probability = 0.999;
   };
 
-  /// P0 covers the first 29 states; the clone's block is filled at the first scan.
-  ExtrinsicEkf(const ImuState& imu, const Vec3& g_W, const Pose& T_I_C, const Pose& T_I_L,
-               const MatX& P0, const ImuNoise& noise, const Options& options);
+  /// P0 covers the first 29 states and the two offsets (kDtC, kDtL); the
+  /// clones' blocks are filled when they are made. A zero variance holds an
+  /// offset at its initial value.
+  ExtrinsicEkf(const ImuState& imu, const Vec3& g_W, const Pose& T_I_C, const Pose& T_I_L, double dt_I_C_s,
+               double dt_I_L_s, const MatX& P0, const ImuNoise& noise, const Options& options);
 
+  /// Also sets the current angular rate to b's bias-corrected gyro.
   void Propagate(const ImuSample& a, const ImuSample& b);
   /// One image's corners (ids into X_W). Returns false when gated out.
   bool UpdateCorners(const CameraModel& camera, const std::vector<Vec3>& X_W,
@@ -62,6 +73,10 @@ class ExtrinsicEkf {
   const ImuState& imu() const { return imu_; }
   const Pose& T_I_L() const { return T_I_L_; }
   const Pose& T_I_C() const { return T_I_C_; }
+  double dt_I_C() const { return dt_I_C_; }  ///< s, t_I = t_C + dt_I_C
+  double dt_I_L() const { return dt_I_L_; }  ///< s, t_I = t_L + dt_I_L
+  /// The IMU's angular rate and velocity at the filter's time.
+  ImuRate rate() const { return ImuRate{omega_I_, imu_.nav.v_W}; }
   Vec3 g_W() const { return g_norm_ * u_; }
   const MatX& P() const { return P_; }
   /// The corner noise of the next updates, px.
@@ -81,8 +96,12 @@ class ExtrinsicEkf {
   Vec3 u_;
   double g_norm_;
   Pose T_I_C_, T_I_L_;
+  double dt_I_C_ = 0, dt_I_L_ = 0;
+  Vec3 omega_I_ = Vec3::Zero();
   bool cloned_ = false;
   Pose T_W_I1_;
+  ImuRate rate_I1_;          // the rate at the first-scan clone
+  double dt_I_L_at_I1_ = 0;  // the LiDAR offset when it was cloned
   MatX P_;
   bool Update(const Eigen::MatrixXd& H, const Eigen::VectorXd& y, const Eigen::MatrixXd& R);
   ImuNoise noise_;
@@ -90,6 +109,8 @@ class ExtrinsicEkf {
   int updates_ = 0, rejected_ = 0, scan_updates_ = 0, plane_updates_ = 0;
   bool scan_held_ = false;
   Pose T_W_Ii_;
+  ImuRate rate_Ii_;
+  double dt_I_L_at_Ii_ = 0;
   PlaneObservation plane_L_;
   double plane_L_sigma_angle_ = 0, plane_L_sigma_d_ = 0;
   void DropScanClone();
