@@ -43,5 +43,5 @@ lvicalib_test(ekf_test SOURCES ekf/imu_propagation_test.cc ekf/initialization_te
 lvicalib_test(calibrate_command_test SOURCES cli/calibrate_command_test.cc io/test_bags.cc
               LIBS lvicalib_io lvicalib_config yaml-cpp)
 add_dependencies(calibrate_command_test lvicalib)
-lvicalib_test(calib_test SOURCES calib/extrinsic_chain_test.cc LIBS lvicalib_calib)
+lvicalib_test(calib_test SOURCES calib/extrinsic_chain_test.cc calib/time_offset_init_test.cc LIBS lvicalib_calib)
 lvicalib_test(factors_test SOURCES factors/factors_test.cc LIBS lvicalib_factors lvicalib_sim GTest::gmock)

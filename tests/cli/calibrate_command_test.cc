@@ -279,5 +279,101 @@ TEST(CalibrateCommand, LowExcitationFlagsTheWeakDirections) {
   EXPECT_EQ(c.output.find("nan"), std::string::npos);
 }
 
+// Clock offsets (issue: unsynchronised sensors). A camera 25 ms late and a
+// LiDAR 8 ms early (t_I = t_S + dt_I_S: -25 ms and +8 ms), no guess: the rate
+// correlation finds them, the EKF and the batch refine them, and the
+// extrinsics keep the bounds of the synchronous run.
+double ExpectOffsets(const YAML::Node& sol, const char* what, double dt_C, double dt_L, double bound_C,
+                     double bound_L) {
+  const double e_C = sol["dt_I_C_s"].as<double>() - dt_C, e_L = sol["dt_I_L_s"].as<double>() - dt_L;
+  const double s_C = sol["sigma_dt_I_C_s"].as<double>(), s_L = sol["sigma_dt_I_L_s"].as<double>();
+  std::printf("%s: dt_I_C error %.4f ms (1-sigma %.4f), dt_I_L error %.4f ms (1-sigma %.4f)\n", what, 1e3 * e_C,
+              1e3 * s_C, 1e3 * e_L, 1e3 * s_L);
+  EXPECT_LT(std::abs(e_C), bound_C) << what;
+  EXPECT_LT(std::abs(e_L), bound_L) << what;
+  EXPECT_LE(std::abs(e_C), 3 * s_C) << what;
+  EXPECT_LE(std::abs(e_L), 3 * s_L) << what;
+  EXPECT_GT(s_C, 0.0);
+  EXPECT_GT(s_L, 0.0);
+  return e_C;
+}
+
+TEST(CalibrateCommand, ClockOffsetsFoundWithoutAGuess) {
+  const std::string dir = testing::TempDir("calibrate_offsets");
+  const double dt_C = -0.025, dt_L = 0.008;
+  const std::string args = Simulate(dir + "/sim", kShort, "--camera-offset -0.025 --lidar-offset 0.008");
+  CliRun c = RunCli("calibrate " + args + " --out " + dir + "/out --ground-truth " + dir + "/sim/gt.yaml");
+  ASSERT_EQ(c.exit_code, 0) << c.output;
+  EXPECT_NE(c.output.find("camera clock offset by rate correlation"), std::string::npos) << c.output;
+  EXPECT_NE(c.output.find("clock offsets"), std::string::npos) << c.output;  // the table's rows
+  auto gt = LoadGroundTruth(dir + "/sim/gt.yaml");
+  ASSERT_TRUE(gt.ok());
+  EXPECT_DOUBLE_EQ(gt->dt_I_C_s, dt_C);
+  const YAML::Node y = YAML::LoadFile(dir + "/out/results.yaml");
+  // 12 s of data: 1-sigma about 0.03 ms (camera) and 0.07 ms (LiDAR).
+  ExpectOffsets(y["filtered"], "filtered", dt_C, dt_L, 1e-4, 3e-4);
+  ExpectOffsets(y["smoothed"], "smoothed", dt_C, dt_L, 1e-4, 3e-4);
+  for (const char* key : {"filtered", "smoothed"}) {
+    const PoseError e_C = ErrorOf(PoseOf(y[key]["T_I_C"]), gt->T_I_C);
+    const PoseError e_L = ErrorOf(PoseOf(y[key]["T_I_L"]), gt->T_I_L);
+    EXPECT_LT(e_C.rotation_deg, 0.05) << key;
+    EXPECT_LT(e_C.translation_m, 3e-3) << key;
+    EXPECT_LT(e_L.rotation_deg, 0.05) << key;
+    EXPECT_LT(e_L.translation_m, 4e-3) << key;
+    ExpectTruthInside3Sigma(y[key], "I_C", gt->T_I_C);
+    ExpectTruthInside3Sigma(y[key], "I_L", gt->T_I_L);
+    // The 14x14 covariance carries the offsets.
+    ASSERT_EQ(y[key]["covariance_with_offsets"].size(), 14u);
+    EXPECT_GT(y[key]["covariance_with_offsets"][12][12].as<double>(), 0.0);
+  }
+  EXPECT_TRUE(y["smoothed"]["error_vs_truth"]["dt_I_C_s"]);
+
+  // --fixed-time-offsets holds them at the prior: here none, so zero.
+  CliRun f = RunCli("calibrate " + args + " --out " + dir + "/fixed --no-batch --fixed-time-offsets");
+  ASSERT_EQ(f.exit_code, 0) << f.output;
+  const YAML::Node yf = YAML::LoadFile(dir + "/fixed/results.yaml");
+  EXPECT_EQ(yf["filtered"]["dt_I_C_s"].as<double>(), 0.0);
+  EXPECT_EQ(yf["filtered"]["dt_I_L_s"].as<double>(), 0.0);
+  EXPECT_EQ(yf["filtered"]["sigma_dt_I_C_s"].as<double>(), 0.0);
+
+  // A camchain with timeshift_cam_imu (Kalibr files only, camera-IMU mode):
+  // it is the prior and, held fixed, exactly the result.
+  {
+    std::ifstream in(dir + "/sim/camchain.yaml");
+    std::stringstream ss;
+    ss << in.rdbuf();
+    std::ofstream(dir + "/sim/camchain_shift.yaml") << ss.str() << "  timeshift_cam_imu: -0.0251\n";
+  }
+  const std::string kalibr = "--bag " + dir + "/sim/data.bag --cam " + dir + "/sim/camchain_shift.yaml --imu " + dir +
+                             "/sim/imu.yaml --target " + dir + "/sim/target.yaml --cache-dir none --quiet";
+  CliRun p = RunCli("calibrate " + kalibr + " --mode camera-imu --out " + dir + "/prior --no-batch");
+  ASSERT_EQ(p.exit_code, 0) << p.output;
+  EXPECT_NE(p.output.find("timeshift_cam_imu -25.100 ms"), std::string::npos) << p.output;
+  const YAML::Node yp = YAML::LoadFile(dir + "/prior/results.yaml");
+  EXPECT_LT(std::abs(yp["filtered"]["dt_I_C_s"].as<double>() - dt_C), 1e-4);
+  CliRun pf =
+      RunCli("calibrate " + kalibr + " --mode camera-imu --out " + dir + "/prior_fixed --no-batch --fixed-time-offsets");
+  ASSERT_EQ(pf.exit_code, 0) << pf.output;
+  EXPECT_EQ(YAML::LoadFile(dir + "/prior_fixed/results.yaml")["filtered"]["dt_I_C_s"].as<double>(), -0.0251);
+}
+
+TEST(CalibrateCommand, LargeClockOffsetsWithKalibrFilesOnly) {
+  // A camera 90 ms late and a LiDAR stamped 60 ms late too (+-100 ms is the
+  // issue's range), Kalibr files only in the camera-IMU mode (the run that
+  // diverged before clock offsets were estimated), then joint.
+  const std::string dir = testing::TempDir("calibrate_offsets_large");
+  const std::string args = Simulate(dir + "/sim", kShort, "--camera-offset -0.09 --lidar-offset -0.06");
+  const std::string kalibr = "--bag " + dir + "/sim/data.bag --cam " + dir + "/sim/camchain.yaml --imu " + dir +
+                             "/sim/imu.yaml --target " + dir + "/sim/target.yaml --cache-dir none --quiet";
+  CliRun k = RunCli("calibrate " + kalibr + " --mode camera-imu --out " + dir + "/cam");
+  ASSERT_EQ(k.exit_code, 0) << k.output;
+  const YAML::Node yk = YAML::LoadFile(dir + "/cam/results.yaml");
+  EXPECT_LT(std::abs(yk["smoothed"]["dt_I_C_s"].as<double>() + 0.09), 1e-4);
+  CliRun j = RunCli("calibrate " + args + " --out " + dir + "/joint --no-batch");
+  ASSERT_EQ(j.exit_code, 0) << j.output;
+  const YAML::Node yj = YAML::LoadFile(dir + "/joint/results.yaml");
+  ExpectOffsets(yj["filtered"], "filtered, large offsets", -0.09, -0.06, 1e-4, 3e-4);
+}
+
 }  // namespace
 }  // namespace lvicalib

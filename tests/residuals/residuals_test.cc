@@ -9,6 +9,7 @@
 #include "lvicalib/residuals/camera_imu_reprojection.h"
 #include "lvicalib/residuals/camera_lidar_plane.h"
 #include "lvicalib/residuals/lidar_imu_pose.h"
+#include "lvicalib/residuals/time_offset.h"
 
 namespace lvicalib {
 namespace {
@@ -149,6 +150,33 @@ TEST(CameraLidarPlane, ZeroAtTruthAndJacobians) {
                    CameraLidarPlaneResidual(Lm, Cm, T_W_Ii, T_W_Ij, T_I_L, T_I_C)) / (2 * h);
     }
     ExpectClose(J.d_r_d_planes, Jm, 1e-6, "planes");
+  }
+}
+
+// The clock-offset shift (residuals/time_offset.h): zero shift is the
+// identity; its Jacobians against central differences in the pose's tangent
+// and in delta; and against the exact motion of a constant-rate trajectory
+// (rotation exact, translation first order).
+TEST(TimeOffset, ShiftPoseInTimeJacobiansAndExactness) {
+  std::mt19937 rng(11);
+  std::normal_distribution<double> n(0, 1);
+  for (int i = 0; i < 100; ++i) {
+    const Pose T = RandomPose(rng);
+    const ImuRate rate{Vec3(n(rng), n(rng), n(rng)), Vec3(n(rng), n(rng), n(rng))};
+    const double delta = 0.02 * n(rng);
+    EXPECT_LT(Minus(ShiftPoseInTime(T, rate, 0.0), T).norm(), 1e-15);
+    Mat6 J_T;
+    Vec6 J_d;
+    const Pose S = ShiftPoseInTime(T, rate, delta, &J_T, &J_d);
+    const auto f = [&](const Pose& x) -> Vec6 { return Minus(ShiftPoseInTime(x, rate, delta), S); };
+    ExpectClose(J_T, Numeric<6>(f, T), 1e-6, "d T(delta) / d T_W_I");
+    const double h = 1e-6;
+    const Vec6 num = (Minus(ShiftPoseInTime(T, rate, delta + h), S) - Minus(ShiftPoseInTime(T, rate, delta - h), S)) /
+                     (2 * h);
+    ExpectClose(J_d, num, 1e-6, "d T(delta) / d delta");
+    // Constant body rate and velocity: R(t) = R Exp(w t) exactly, t(t) = t + v t.
+    const Pose exact(T.q * ExpQuat<double>(Vec3(rate.omega_I * delta)), T.t + rate.v_W * delta);
+    EXPECT_LT(Minus(S, exact).norm(), 1e-12);
   }
 }
 
