@@ -11,6 +11,7 @@ lidar:
   time_field: auto
   min_range_m: 0.5
   max_range_m: 120.0
+  # range_noise_m: 0.03      # optional: 1-sigma range noise (datasheet); unset, it is measured on the first sweep
 # The board's outline in its frame B (origin at the first inner corner, x along
 # a row of corners, y along a column): [x_min, x_max, y_min, y_max] in metres.
 # For a checkerboard with square s and white border m: [-s-m, cols*s+m, -s-m, rows*s+m].

@@ -156,7 +156,7 @@ StatusOr<Observations> Rematch(const CalibrationData& d, CalibrationMode mode, c
       const Pose T_W_I1 = ScanShift(nodes[first_scan_node]).At(s.NodePose(first_scan_node), s.dt_I_L);
       predicted = T_I_L.Inverse() * T_W_I1.Inverse() * T_W_Ik * T_I_L;
     }
-    if (!matcher) matcher.emplace(MatcherOptionsFor(scan));
+    if (!matcher) matcher.emplace(MatcherOptionsFor(scan, d.MatcherBase()));
     const ScanMatch m = matcher->Add(stamp, FilterScan(scan, d.scan_filter), predicted);
     if (out.first_scan_node < 0) {
       if (!m.accepted) return;
@@ -232,6 +232,9 @@ class BatchProblem {
     po.loss_function_ownership = ceres::TAKE_OWNERSHIP;
     problem_ = std::make_unique<ceres::Problem>(po);
     data_blocks_.clear();
+    corner_blocks_.clear();
+    pose_blocks_.clear();
+    plane_blocks_.clear();
     auto& P = *problem_;
     for (size_t k = 0; k < nodes.size(); ++k) {
       P.AddParameterBlock(s->pose[k].data(), 7, &pose_manifold_);
@@ -268,6 +271,7 @@ class BatchProblem {
                                               FrameShift(d_, nodes[k])),
               MakeLoss(o_.loss, o_.loss_scale_px / fo_.pixel_sigma), s->pose[k].data(), s->T_I_C.data(),
               &s->dt_I_C));
+          corner_blocks_.push_back(data_blocks_.back());
         }
       }
     }
@@ -278,6 +282,7 @@ class BatchProblem {
                                    ScanShift(nodes[m.node])),
             MakeLoss(o_.loss, o_.loss_scale_sigma), s->pose[obs.first_scan_node].data(), s->pose[m.node].data(),
             s->T_I_L.data(), &s->dt_I_L));
+        pose_blocks_.push_back(data_blocks_.back());
       }
     }
     if (mode_ == CalibrationMode::kJoint) {
@@ -289,6 +294,7 @@ class BatchProblem {
                                        sj.At(s->NodePose(pp.frame_node), s->dt_I_C), s->L(), s->C(), si, sj),
             MakeLoss(o_.loss, o_.loss_scale_sigma), s->pose[pp.scan_node].data(), s->pose[pp.frame_node].data(),
             s->T_I_L.data(), s->T_I_C.data(), &s->dt_I_L, &s->dt_I_C));
+        plane_blocks_.push_back(data_blocks_.back());
       }
     }
     if (cam && o_.prior_T_I_C) {
@@ -493,6 +499,25 @@ class BatchProblem {
     return r;
   }
 
+  // Whitened residual RMS of a family's blocks, without the robust loss.
+  double WhitenedRms(const std::vector<ceres::ResidualBlockId>& blocks) const {
+    if (blocks.empty()) return 0;
+    ceres::Problem::EvaluateOptions eo;
+    eo.residual_blocks = blocks;
+    eo.apply_loss_function = false;
+    eo.num_threads = Threads();
+    std::vector<double> r;
+    if (!problem_->Evaluate(eo, nullptr, &r, nullptr, nullptr) || r.empty()) return 0;
+    double sum = 0;
+    for (double v : r) sum += v * v;
+    return std::sqrt(sum / r.size());
+  }
+  void Whitened(ResidualRms* r) const {
+    r->whitened_corner = WhitenedRms(corner_blocks_);
+    r->whitened_pose = WhitenedRms(pose_blocks_);
+    r->whitened_plane = WhitenedRms(plane_blocks_);
+  }
+
   int residual_blocks() const { return problem_->NumResidualBlocks(); }
   int parameters() const { return problem_->NumParameters(); }
 
@@ -506,6 +531,7 @@ class BatchProblem {
   std::vector<std::unique_ptr<ImuPreintegration>> pre_;
   std::unique_ptr<ceres::Problem> problem_;
   std::vector<ceres::ResidualBlockId> data_blocks_;
+  std::vector<ceres::ResidualBlockId> corner_blocks_, pose_blocks_, plane_blocks_;
 };
 
 }  // namespace
@@ -589,6 +615,7 @@ StatusOr<BatchSolution> RefineBatch(const CalibrationData& d, CalibrationMode mo
   out.g_W = s.G();
   out.nodes = nodes;
   out.rms = bp.Rms(s, nodes, obs);
+  bp.Whitened(&out.rms);
   out.residual_blocks = bp.residual_blocks();
   out.parameters = bp.parameters();
   const auto c0 = std::chrono::steady_clock::now();

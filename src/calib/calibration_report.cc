@@ -94,6 +94,8 @@ void WriteSolution(std::ostream& y, const std::string& indent, const ReportedSol
     Vector3(y, indent, "accel_bias", s.filter->b_a);
     y << indent << "updates: {corners: " << s.filter->corner_updates << ", scans: " << s.filter->scan_updates
       << ", planes: " << s.filter->plane_updates << ", gated: " << s.filter->rejected << "}\n";
+    y << indent << "gated: {corners: " << s.filter->corner_gated << ", scans: " << s.filter->scan_gated
+      << ", planes: " << s.filter->plane_gated << "}\n";
   }
   if (s.batch) {
     const BatchSolution& b = *s.batch;
@@ -114,6 +116,9 @@ void WriteSolution(std::ostream& y, const std::string& indent, const ReportedSol
     y << indent << "residual_rms: {pixels: " << b.rms.pixels << ", pose_rotation_deg: " << b.rms.pose_rotation_deg
       << ", pose_translation_m: " << b.rms.pose_translation_m << ", plane_angle_deg: " << b.rms.plane_angle_deg
       << ", plane_distance_m: " << b.rms.plane_distance_m << "}\n";
+    y << indent << "# per family, residual RMS in units of the noise the problem assumed (1: the model fits)\n";
+    y << indent << "whitened_residual_rms: {corners: " << b.rms.whitened_corner << ", scan_poses: "
+      << b.rms.whitened_pose << ", planes: " << b.rms.whitened_plane << "}\n";
     Vector3(y, indent, "gravity_W", b.g_W);
     if (!b.nodes.empty()) {
       Vector3(y, indent, "gyro_bias", b.nodes.back().b_g);
@@ -206,7 +211,11 @@ Status WriteResultsYaml(const std::string& path, const CalibrationReport& report
   y << "# lvicalib calibrate, mode " << report.mode << ". T_A_B: pose of B in A, p_A = T_A_B p_B.\n"
     << "# rpy_xyz: [roll, pitch, yaw] degrees (R = Rz Ry Rx), then [x, y, z] metres; sigma: 1-sigma in the\n"
     << "# same units, of the right perturbation (rotation) and the translation.\n"
-    << "filtered:\n  mode: " << report.mode << "\n";
+    << "# status: ok, or suspect when a quality check failed (quality_warnings say which, with the figures)\n"
+    << "status: " << (report.quality_warnings.empty() ? "ok" : "suspect") << "\n"
+    << "quality_warnings:" << (report.quality_warnings.empty() ? " []\n" : "\n");
+  for (const auto& w : report.quality_warnings) y << "  - \"" << w << "\"\n";
+  y << "filtered:\n  mode: " << report.mode << "\n";
   WriteSolution(y, "  ", report.filtered, report.truth);
   if (report.smoothed) {
     y << "smoothed:\n  mode: " << report.mode << "\n";

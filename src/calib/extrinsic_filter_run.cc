@@ -85,8 +85,9 @@ bool FindSweepBoardPlane(const CalibrationData& d, const FilterRunOptions& o, co
     return false;
   }
   const Pose T_Lk_B = T_I_L.Inverse() * T_W_Ik.Inverse();
-  auto plane = ExtractBoardPlane(ScanPointsL(scan), PredictBoard(T_Lk_B, Pose(), *d.board_extent),
-                                 BoardPlaneOptions{});
+  BoardPlaneOptions bo;
+  bo.point_noise_m = d.lidar_point_noise_m;
+  auto plane = ExtractBoardPlane(ScanPointsL(scan), PredictBoard(T_Lk_B, Pose(), *d.board_extent), bo);
   if (!plane.ok()) return false;
   out->plane_L = {plane->n_L, plane->d_L};
   LidarPlaneNoise(*plane, *d.board_extent, o, &out->lidar_angle_rad, &out->lidar_distance_m);
@@ -164,7 +165,7 @@ class FilterDriver {
     const Pose& T_I_L = ekf_.T_I_L();
     std::optional<Pose> predicted;
     if (ekf_.has_first_scan()) predicted = T_I_L.Inverse() * ekf_.T_W_I1().Inverse() * T_W_Ik * T_I_L;
-    if (!*matcher) matcher->emplace(MatcherOptionsFor(scan));
+    if (!*matcher) matcher->emplace(MatcherOptionsFor(scan, d_.MatcherBase()));
     const ScanMatch m = (*matcher)->Add(stamp, FilterScan(scan, d_.scan_filter), predicted);
     int node = -1;
     if (m.accepted) {
@@ -379,9 +380,13 @@ StatusOr<FilterSolution> RunExtrinsicFilter(const CalibrationData& d, Calibratio
     LVICALIB_RETURN_IF_ERROR(d.ForEachSweep("filter (" + CalibrationModeName(mode) + ")", o.progress,
                                             [&](LidarScan&& scan) { driver.HandleScan(std::move(scan), &matcher, &out); }));
     if (out.scans_matched < 10) {
-      return Status::Error(d.source->path() + " '" + d.lidar_topic + "': only " + std::to_string(out.scans_matched) +
-                           " of " + std::to_string(out.scans) +
-                           " sweeps were matched: the LiDAR-IMU extrinsic cannot be estimated");
+      std::string why;
+      for (const auto& [reason, n] : driver.refused_) why += "; refused (" + reason + "...) " + std::to_string(n);
+      if (driver.deskew_failed_ > 0) why += "; outside the IMU stream " + std::to_string(driver.deskew_failed_);
+      return Status::Error(d.source->path() + " '" + d.lidar_topic + "': the filter's scan matching matched only " +
+                           std::to_string(out.scans_matched) + " of " + std::to_string(out.scans) + " sweeps" + why +
+                           " (point noise " + std::to_string(1e3 * d.lidar_point_noise_m) +
+                           " mm): the LiDAR-IMU extrinsic cannot be estimated");
     }
     for (const auto& [why, n] : driver.refused_) {
       out.warnings.push_back(std::to_string(n) + " sweeps not matched (" + why + "...)");
@@ -412,6 +417,9 @@ StatusOr<FilterSolution> RunExtrinsicFilter(const CalibrationData& d, Calibratio
   out.scan_updates = ekf.scan_updates();
   out.plane_updates = ekf.plane_updates();
   out.rejected = ekf.rejected();
+  out.corner_gated = ekf.corner_gated();
+  out.scan_gated = ekf.scan_gated();
+  out.plane_gated = ekf.plane_gated();
   out.history = std::move(driver.history);
   out.nodes = std::move(driver.nodes);
   out.first_scan_node = driver.first_scan_node;

@@ -44,8 +44,12 @@ std::vector<RotationInterval> CameraRotationIntervals(const std::vector<const Ca
   return Intervals(frames, max_gap_s, [](const CameraFrame* f) { return f->stamp_ns; }, CameraRelative);
 }
 
-std::vector<RotationInterval> LidarRotationIntervals(const std::vector<ScanMatch>& matches, double max_gap_s) {
-  return Intervals(matches, max_gap_s, [](const ScanMatch& m) { return m.stamp_ns; }, LidarRelative);
+std::vector<RotationInterval> LidarRotationIntervals(const LidarOdometry& odo, double max_gap_s) {
+  std::vector<ScanMatch> at_pose_time = odo.matches;
+  for (size_t i = 0; i < at_pose_time.size() && i < odo.pose_time_offset_ns.size(); ++i) {
+    at_pose_time[i].stamp_ns += odo.pose_time_offset_ns[i];
+  }
+  return Intervals(at_pose_time, max_gap_s, [](const ScanMatch& m) { return m.stamp_ns; }, LidarRelative);
 }
 
 StatusOr<HandEyeResult> CameraRotationByHandEye(const std::vector<const CameraFrame*>& frames,
@@ -80,11 +84,20 @@ StatusOr<LidarInitialization> InitializeLidarRotation(SensorSource& source, cons
       out.offset.dt_s = *fixed_dt_I_L_s;
       return Status::Ok();
     }
-    auto e = EstimateTimeOffset(LidarRotationIntervals(odo.matches), gyro, search);
+    auto e = EstimateTimeOffset(LidarRotationIntervals(odo), gyro, search);
     if (!e.ok()) return e.status().WithContext(where + ": LiDAR clock offset (gyro vs LiDAR odometry)");
     out.offset = *e;
     out.offset_estimated = true;
     return Status::Ok();
+  };
+  // A failure of the odometry, not of the motion, is named as such.
+  auto odometry_says = [&](const char* pass, const LidarOdometry& odo) {
+    return std::string("LiDAR odometry (") + pass + ") matched " + std::to_string(odo.matches.size()) + " of " +
+           std::to_string(odo.scans) + " sweeps: " + odo.Describe() +
+           (odo.matches.size() * 2 < static_cast<size_t>(odo.scans)
+                ? "; likely causes: LiDAR noise above what the matcher was told (lidar.range_noise_m), a wrong "
+                  "per-point time field, range limits that leave too few points, or a scene without planes"
+                : "");
   };
   // As recorded, a fast sweep is smeared by up to a few degrees: the
   // matcher's acceptance is loosened for this first, rough pass.
@@ -94,24 +107,34 @@ StatusOr<LidarInitialization> InitializeLidarRotation(SensorSource& source, cons
   auto raw = RunLidarOdometry(source, topic, time_field, nullptr, nullptr, loose);
   if (!raw.ok()) return raw.status();
   LOG(INFO) << "LiDAR odometry as recorded: " << raw->Describe();
-  LVICALIB_RETURN_IF_ERROR(offset(*raw));
+  if (Status st = offset(*raw); !st.ok()) {
+    return st.WithContext(odometry_says("sweeps as recorded", *raw));
+  }
   if (out.offset_estimated) LOG(INFO) << "LiDAR clock offset, sweeps as recorded: " << out.offset.Describe();
-  auto first = LidarRotationByHandEye(raw->matches, gyro, out.offset.dt_s);
-  if (!first.ok()) return first.status().WithContext(where);
+  std::vector<ScanMatch> raw_at_pose_time = raw->matches;  // the times the smeared poses hold
+  for (size_t i = 0; i < raw_at_pose_time.size(); ++i) raw_at_pose_time[i].stamp_ns += raw->pose_time_offset_ns[i];
+  auto first = LidarRotationByHandEye(raw_at_pose_time, gyro, out.offset.dt_s);
+  if (!first.ok()) return first.status().WithContext(where + ": " + odometry_says("sweeps as recorded", *raw));
   const Pose T_I_L(first->q_I_X, Vec3::Zero());
   LidarOdometryOptions shifted = options;
   shifted.dt_I_L_ns = SecondsToNs(out.offset.dt_s);
   auto deskewed = RunLidarOdometry(source, topic, time_field, &gyro, &T_I_L, shifted);
   if (!deskewed.ok()) return deskewed.status();
   LOG(INFO) << "LiDAR odometry deskewed by the gyro: " << deskewed->Describe();
-  LVICALIB_RETURN_IF_ERROR(offset(*deskewed));
+  if (Status st = offset(*deskewed); !st.ok()) {
+    return st.WithContext(odometry_says("sweeps deskewed by the gyro", *deskewed));
+  }
   if (out.offset_estimated) LOG(INFO) << "LiDAR clock offset, deskewed sweeps: " << out.offset.Describe();
   auto second = LidarRotationByHandEye(deskewed->matches, gyro, out.offset.dt_s);
-  if (!second.ok()) return second.status().WithContext(where);
+  if (!second.ok()) {
+    return second.status().WithContext(where + ": " + odometry_says("sweeps deskewed by the gyro", *deskewed));
+  }
   LOG(INFO) << "hand-eye R_I_L: " << first->pairs << " pairs, residual " << first->rms_deg << " deg as recorded, "
             << second->rms_deg << " deg deskewed; moved "
             << AngleBetween(first->q_I_X, second->q_I_X) * 180.0 / M_PI << " deg";
   out.rotation = *second;
+  out.point_noise_m = deskewed->point_noise_m;
+  out.median_residual_m = deskewed->median_residual_m;
   return out;
 }
 

@@ -12,6 +12,10 @@ namespace lvicalib {
 
 std::string LidarOdometry::Describe() const {
   std::string s = std::to_string(scans) + " scans, " + std::to_string(matches.size()) + " matched";
+  char noise[120];
+  std::snprintf(noise, sizeof(noise), " (point noise %.1f mm, median residual RMS %.1f mm)", 1e3 * point_noise_m,
+                1e3 * median_residual_m);
+  s += noise;
   for (const auto& [why, n] : refused) s += ", refused (" + why + "...) " + std::to_string(n);
   if (deskew_failed) s += ", outside the IMU stream " + std::to_string(deskew_failed);
   if (!match_ms.empty()) {
@@ -69,6 +73,12 @@ StatusOr<LidarOdometry> RunLidarOdometry(SensorSource& source, const std::string
       if (last) rel.t = last->t;  // rotation from the gyro, position held
       if (!out.matches.empty()) predicted = rel;
     }
+    int64_t pose_dt = 0;
+    if (!deskew && !scan.points.empty()) {
+      double sum = 0;
+      for (const auto& p : scan.points) sum += p.dt_ns;
+      pose_dt = static_cast<int64_t>(sum / scan.points.size());
+    }
     if (on_deskewed) on_deskewed(scan);
     const auto t0 = std::chrono::steady_clock::now();
     if (!matcher) matcher.emplace(MatcherOptionsFor(scan, options.matcher));
@@ -76,6 +86,7 @@ StatusOr<LidarOdometry> RunLidarOdometry(SensorSource& source, const std::string
     out.match_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
     if (!m.accepted) {
       ++out.refused[m.reason.substr(0, m.reason.find_first_of("0123456789"))];
+      VLOG(1) << "sweep " << m.stamp_ns << " refused: " << m.reason;
       return;
     }
     last = m.T_L1_Lk;
@@ -84,12 +95,20 @@ StatusOr<LidarOdometry> RunLidarOdometry(SensorSource& source, const std::string
       while (history.size() > 5) history.pop_front();
     }
     out.matches.push_back(m);
+    out.pose_time_offset_ns.push_back(pose_dt);
   };
   StreamReport report;
   const Status st = source.Read(req, h, &report);
   progress.Finish();
   LVICALIB_RETURN_IF_ERROR(st);
   out.time_used = report.lidar_time_used;
+  if (matcher) out.point_noise_m = matcher->point_noise_m();
+  if (!out.matches.empty()) {
+    std::vector<double> r;
+    for (const auto& m : out.matches) r.push_back(m.residual_rms_m);
+    std::nth_element(r.begin(), r.begin() + r.size() / 2, r.end());
+    out.median_residual_m = r[r.size() / 2];
+  }
   return out;
 }
 

@@ -15,6 +15,7 @@
 #include "lvicalib/calib/calibration_report.h"
 #include "lvicalib/calib/extrinsic_filter_run.h"
 #include "lvicalib/calib/extrinsic_init.h"
+#include "lvicalib/calib/quality_checks.h"
 #include "lvicalib/calib/time_offset_init.h"
 #include "lvicalib/config/ground_truth.h"
 #include "lvicalib/config/imu_config.h"
@@ -39,12 +40,23 @@ DEFINE_double(time_offset_sigma, 0.005,
               "1-sigma (s) of the initial clock offsets in the EKF and of the camchain's timeshift_cam_imu as a "
               "prior: ten times the rate correlation's error on the simulator's suites, so the filter decides.");
 DEFINE_double(max_time_offset, 0.5, "Clock offsets searched by rate correlation, s (either sign).");
+DEFINE_double(max_gated_share, 0.1,
+              "Quality check: a family's share of EKF updates refused by the gate above which the run is suspect "
+              "(a consistent filter gates 0.1 %).");
+DEFINE_double(max_whitened_rms, 3.0,
+              "Quality check: a family's batch residual RMS in units of its assumed noise above which the run is "
+              "suspect.");
+DEFINE_double(max_filter_smoother_sigmas, 3.0,
+              "Quality check: |smoothed - filtered| per DoF, in the filter's 1-sigma, above which the run is "
+              "suspect.");
 DEFINE_int32(outer_iterations, 3, "Batch outer iterations (re-deskew and re-match the sweeps, re-solve).");
 
 namespace lvicalib::cli {
 namespace {
 
 constexpr double kDegToRad = M_PI / 180.0;
+/// Exit code of a run that wrote its results but failed a quality check.
+constexpr int kExitSuspect = 3;
 
 struct Inputs {
   std::optional<CameraInputs> camera;
@@ -253,6 +265,7 @@ int RunCalibrate() {
     LidarOdometryOptions lo;
     lo.filter = data.scan_filter;
     lo.end_ns = imu.front().t_ns + SecondsToNs(still->duration_s + FLAGS_init_window);
+    if (in.rig.lidar_range_noise_m) lo.matcher.point_noise_m = *in.rig.lidar_range_noise_m;
     TimeOffsetSearchOptions so;
     so.max_abs_s = FLAGS_max_time_offset;
     auto init = InitializeLidarRotation(*in.source, in.lidar_topic, in.rig.lidar_time, *gyro, lo, so,
@@ -262,6 +275,10 @@ int RunCalibrate() {
       return Fail(st);
     }
     if (init.ok()) {
+      data.lidar_point_noise_m = init->point_noise_m;
+      std::printf("LiDAR point noise: %.1f mm (%s), median match residual %.1f mm\n", 1e3 * init->point_noise_m,
+                  in.rig.lidar_range_noise_m ? "the rig's lidar.range_noise_m" : "measured on the first sweep",
+                  1e3 * init->median_residual_m);
       data.dt_I_L0 = init->offset.dt_s;
       data.sigma_dt_I_L0 =
           init->offset_estimated ? std::max(FLAGS_time_offset_sigma, 3 * init->offset.sigma_s) : 0.0;
@@ -371,11 +388,39 @@ int RunCalibrate() {
     }
   }
 
+  // Quality: a run whose data disagree with its noise model is not a plain success.
+  QualityOptions qo;
+  qo.max_gated_share = FLAGS_max_gated_share;
+  qo.max_whitened_rms = FLAGS_max_whitened_rms;
+  qo.max_filter_smoother_sigmas = FLAGS_max_filter_smoother_sigmas;
+  auto add_checks = [&](const std::string& who, const std::vector<std::string>& ws) {
+    for (const auto& w : ws) report.quality_warnings.push_back(who + ": " + w);
+  };
+  add_checks(report.mode, CheckFilterQuality(*main, qo));
+  if (report.smoothed) add_checks(report.mode, CheckBatchQuality(*report.smoothed, *main, qo));
+  if (compare) {
+    for (const auto* pair : {&report.camera_imu, &report.lidar_imu}) {
+      if (!*pair || (*pair)->mode == *mode) continue;
+      add_checks(CalibrationModeName((*pair)->mode), CheckFilterQuality(**pair, qo));
+    }
+    if (report.smoothed_camera_imu && *mode != CalibrationMode::kCameraImu) {
+      add_checks("camera-imu", CheckBatchQuality(*report.smoothed_camera_imu, *report.camera_imu, qo));
+    }
+    if (report.smoothed_lidar_imu && *mode != CalibrationMode::kLidarImu) {
+      add_checks("lidar-imu", CheckBatchQuality(*report.smoothed_lidar_imu, *report.lidar_imu, qo));
+    }
+  }
   if (Status st = WriteResultsYaml(FLAGS_out + "/results.yaml", report); !st.ok()) return Fail(st);
   if (Status st = WriteFilterHistoryCsv(FLAGS_out + "/filter_history.csv", *main); !st.ok()) return Fail(st);
   std::printf("%s", FormatCalibrationTable(report).c_str());
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   std::printf("\nWrote %s/results.yaml and filter_history.csv (%.1f s)\n", FLAGS_out.c_str(), wall);
+  if (!report.quality_warnings.empty()) {
+    std::printf("\nSUSPECT: the result is written but failed %zu quality check(s); do not use it as is:\n",
+                report.quality_warnings.size());
+    for (const auto& w : report.quality_warnings) std::printf("  - %s\n", w.c_str());
+    return kExitSuspect;
+  }
   return 0;
 }
 

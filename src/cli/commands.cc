@@ -50,7 +50,8 @@ const std::vector<Command>& Commands() {
        "[--outer-iterations N] [--fixed-time-offsets] [--time-offset-sigma S] [--max-time-offset S]",
        {"bag", "cam", "imu", "target", "rig", "lidar_topic", "out", "mode", "compare_individual", "ground_truth",
         "camera_rate", "init_window", "cache_dir", "no_batch", "linear_solver", "outer_iterations", "threads",
-        "pixel_sigma", "fixed_time_offsets", "time_offset_sigma", "max_time_offset"},
+        "pixel_sigma", "fixed_time_offsets", "time_offset_sigma", "max_time_offset", "max_gated_share",
+        "max_whitened_rms", "max_filter_smoother_sigmas"},
        &RunCalibrate},
   };
   return kCommands;

@@ -44,7 +44,7 @@ Status LoadPrior(const internal::YamlField& node, ExtrinsicPrior* prior) {
 
 Status LoadLidar(const internal::YamlField& node, RigConfig* rig) {
   LVICALIB_RETURN_IF_ERROR(
-      node.CheckKnownKeys({"topic", "time_field", "min_range_m", "max_range_m"}));
+      node.CheckKnownKeys({"topic", "time_field", "min_range_m", "max_range_m", "range_noise_m"}));
   LVICALIB_RETURN_IF_ERROR(node.GetKey("topic", &rig->lidar_topic));
   if (rig->lidar_topic.empty() || rig->lidar_topic[0] != '/') {
     return node.Child("topic")->Error("should be a topic name starting with '/'");
@@ -79,6 +79,16 @@ Status LoadLidar(const internal::YamlField& node, RigConfig* rig) {
   }
   if (node.Has("max_range_m")) {
     LVICALIB_RETURN_IF_ERROR(node.GetKey("max_range_m", &rig->lidar_max_range_m));
+  }
+  if (node.Has("range_noise_m")) {
+    double noise = 0;
+    LVICALIB_RETURN_IF_ERROR(node.GetKey("range_noise_m", &noise));
+    if (!(noise > 0 && noise < 1.0)) {
+      return node.Child("range_noise_m")
+          ->Error("should be the LiDAR's 1-sigma range noise in metres (datasheet accuracy, e.g. 0.03 for a "
+                  "VLP-16), within (0, 1), but is " + std::to_string(noise));
+    }
+    rig->lidar_range_noise_m = noise;
   }
   if (rig->lidar_min_range_m < 0 || rig->lidar_max_range_m <= rig->lidar_min_range_m) {
     return node.Error("ranges should satisfy 0 <= min_range_m < max_range_m, but are " +

@@ -4,6 +4,7 @@
 
 #include <Eigen/Dense>
 
+#include "lvicalib/logging.h"
 #include "lvicalib/residuals/camera_imu_reprojection.h"
 #include "lvicalib/residuals/lidar_imu_pose.h"
 
@@ -75,6 +76,7 @@ bool ExtrinsicEkf::UpdatePlanePair(const PlaneObservation& plane_C, double sigma
   const bool ok = Update(H, -r, R);
   DropScanClone();
   if (ok) ++plane_updates_;
+  if (!ok) ++plane_gated_;
   return ok;
 }
 
@@ -124,7 +126,10 @@ bool ExtrinsicEkf::UpdateCorners(const CameraModel& camera, const std::vector<Ve
   H.conservativeResize(rows, Eigen::NoChange);
   y.conservativeResize(rows);
   const double s2 = options_.pixel_sigma * options_.pixel_sigma;
-  if (!Update(H, y, s2 * Eigen::MatrixXd::Identity(rows, rows))) return false;
+  if (!Update(H, y, s2 * Eigen::MatrixXd::Identity(rows, rows))) {
+    ++corner_gated_;
+    return false;
+  }
   ++updates_;
   return true;
 }
@@ -135,6 +140,8 @@ bool ExtrinsicEkf::Update(const Eigen::MatrixXd& H, const Eigen::VectorXd& y, co
   const Eigen::LDLT<Eigen::MatrixXd> ldlt(S);
   const double chi2 = y.dot(ldlt.solve(y));
   if (chi2 > ChiSquareQuantile(rows, options_.gate_probability)) {
+    VLOG(1) << "update of " << rows << " rows gated: chi2 " << chi2 << " above "
+            << ChiSquareQuantile(rows, options_.gate_probability);
     ++rejected_;
     return false;
   }
@@ -184,7 +191,10 @@ bool ExtrinsicEkf::UpdateScanPose(const Pose& z, const Mat6& covariance) {
   // The measurement's own noise, mapped by d r / d z = -Jr^-1(r_R) on the rotation.
   Mat6 Jz = -Mat6::Identity();
   Jz.topLeftCorner<3, 3>() = -RightJacobianInverseSO3(r.head<3>());
-  if (!Update(H, -r, Jz * covariance * Jz.transpose())) return false;
+  if (!Update(H, -r, Jz * covariance * Jz.transpose())) {
+    ++scan_gated_;
+    return false;
+  }
   ++scan_updates_;
   return true;
 }

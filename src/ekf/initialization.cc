@@ -1,6 +1,7 @@
 #include "lvicalib/ekf/initialization.h"
 
 #include <cmath>
+#include <string>
 
 #include <Eigen/SVD>
 
@@ -54,17 +55,36 @@ StatusOr<StillStart> EstimateStillStart(const std::vector<ImuSample>& s, double 
 StatusOr<HandEyeResult> HandEyeRotation(const std::vector<RelativeRotationPair>& pairs,
                                         double min_angle_deg) {
   Mat3 H = Mat3::Zero();
-  int used = 0;
+  int used = 0, gyro_turns = 0, sensor_turns = 0;
+  double gyro_max = 0;
   const double min_angle = min_angle_deg * M_PI / 180.0;
   for (const auto& p : pairs) {
     const Vec3 a = LogQuat<double>(p.q_Ia_Ib), b = LogQuat<double>(p.q_Xa_Xb);
+    gyro_max = std::max(gyro_max, a.norm());
+    gyro_turns += a.norm() >= min_angle;
+    sensor_turns += b.norm() >= min_angle;
     if (a.norm() < min_angle || b.norm() < min_angle) continue;
     H += a * b.transpose();
     ++used;
   }
   if (used < 3) {
+    // Say which side is short: the rig's motion (the gyro) or the sensor's poses.
+    std::string why;
+    if (pairs.size() < 3) {
+      why = "only " + std::to_string(pairs.size()) + " pairs of sensor poses to compare (the sensor's front-end "
+            "produced too few poses)";
+    } else if (gyro_turns < 3) {
+      why = "the gyro turned by at least " + std::to_string(min_angle_deg) + " degrees in only " +
+            std::to_string(gyro_turns) + " of " + std::to_string(pairs.size()) + " pairs (largest " +
+            std::to_string(gyro_max * 180 / M_PI) + " degrees): the rig barely rotates";
+    } else {
+      why = "the gyro turned by at least " + std::to_string(min_angle_deg) + " degrees in " +
+            std::to_string(gyro_turns) + " of " + std::to_string(pairs.size()) + " pairs, the sensor's poses in " +
+            std::to_string(sensor_turns) + ": the sensor's poses do not follow the motion (a front-end failure, or "
+            "a clock offset)";
+    }
     return Status::Error("hand-eye rotation: only " + std::to_string(used) + " relative rotations of at least " +
-                         std::to_string(min_angle_deg) + " degrees (need 3): the rig barely rotates");
+                         std::to_string(min_angle_deg) + " degrees (need 3): " + why);
   }
   const Mat3 R = NearestRotation(H);
   HandEyeResult out;

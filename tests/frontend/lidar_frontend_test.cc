@@ -1,6 +1,7 @@
 // LiDAR front-end against the simulator's truth, and on real scans.
 #include <chrono>
 #include <cstring>
+#include <optional>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -23,9 +24,10 @@ struct SimRun {
   PoseTrajectory truth;  // T_W_I at 400 Hz, on the IMU clock
 };
 
-SimRun MakeRun(const std::string& name) {
+SimRun MakeRun(const std::string& name, double range_noise_m = -1) {
   SimRun r;
   r.s = *sim::LoadScenario(kConfigs + name + ".yaml");
+  if (range_noise_m > 0) r.s.lidar.range_noise_m = range_noise_m;
   r.tl = std::make_unique<sim::Timeline>(r.s);
   r.motion = std::make_unique<sim::RigMotion>(r.s);
   r.scene = std::make_unique<sim::Scene>(r.s);
@@ -38,7 +40,7 @@ SimRun MakeRun(const std::string& name) {
 }
 
 struct MatchStats {
-  double median_t = 0, median_r = 0, ms = 0;
+  double median_t = 0, median_r = 0, ms = 0, point_noise_m = 0;
   int accepted = 0, total = 0;
 };
 
@@ -51,7 +53,7 @@ MatchStats RunMatching(const SimRun& r, MatcherKind kind, bool deskew, int max_s
     o.min_inlier_fraction = 0;
     o.max_fitness_m2 = o.max_point_fitness_m2 = 1e9;
   }
-  ScanToMapMatcher matcher(o);
+  std::optional<ScanToMapMatcher> matcher;  // made at the first sweep, for its ring count
   std::mt19937 rng(7);
   std::normal_distribution<double> n(0, 1);
   std::vector<double> et, er;
@@ -61,6 +63,8 @@ MatchStats RunMatching(const SimRun& r, MatcherKind kind, bool deskew, int max_s
   for (int k = 0; k < std::min(r.tl->scans, max_scans); ++k) {
     sim::SimScan sim = sim::SimulateLidarScan(r.s, *r.tl, *r.motion, *r.scene, k);
     if (deskew) EXPECT_TRUE(DeskewScan(r.truth, T_I_L, &sim.scan).ok());
+    if (k == 0) o = MatcherOptionsFor(sim.scan, o);
+    if (!matcher) matcher.emplace(o);
     const PointsL pts = FilterScan(sim.scan, ScanFilterOptions{});
     const Pose T_W_Lk = r.truth.At(sim.scan.stamp_ns) * T_I_L;
     if (k == 0) T_W_L1 = T_W_Lk;
@@ -70,7 +74,7 @@ MatchStats RunMatching(const SimRun& r, MatcherKind kind, bool deskew, int max_s
     for (int i = 0; i < 3; ++i) noise(i) = 0.01 * n(rng);
     for (int i = 3; i < 6; ++i) noise(i) = 0.02 * n(rng);
     const auto t0 = std::chrono::steady_clock::now();
-    const ScanMatch m = matcher.Add(sim.scan.stamp_ns, pts, k == 0 ? std::nullopt : std::optional<Pose>(Plus(truth, noise)));
+    const ScanMatch m = matcher->Add(sim.scan.stamp_ns, pts, k == 0 ? std::nullopt : std::optional<Pose>(Plus(truth, noise)));
     total_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     ++st.total;
     if (!m.accepted) { if (st.total - st.accepted < 4) std::printf("  scan %d refused: %s (fitness %.4f)\n", k, m.reason.c_str(), m.fitness_m2); continue; }
@@ -85,10 +89,32 @@ MatchStats RunMatching(const SimRun& r, MatcherKind kind, bool deskew, int max_s
   st.median_t = et[et.size() / 2];
   st.median_r = er[er.size() / 2];
   st.ms = total_ms / st.total;
-  std::printf("%-12s %-4s %-12s accepted %3d/%3d  median error %.2f mm %.4f deg  %.1f ms/scan\n",
-              r.s.name.c_str(), MatcherKindName(kind).c_str(), deskew ? "deskewed" : "distorted",
-              st.accepted, st.total, 1e3 * st.median_t, st.median_r, st.ms);
+  st.point_noise_m = matcher ? matcher->point_noise_m() : 0.0;
+  std::printf("%-12s %4.0f mm %-4s %-12s accepted %3d/%3d  median error %.2f mm %.4f deg  %.1f ms/scan"
+              "  (point noise %.1f mm)\n",
+              r.s.name.c_str(), 1e3 * r.s.lidar.range_noise_m, MatcherKindName(kind).c_str(),
+              deskew ? "deskewed" : "distorted", st.accepted, st.total, 1e3 * st.median_t, st.median_r, st.ms,
+              1e3 * (matcher ? matcher->point_noise_m() : 0.0));
   return st;
+}
+
+// Real sensor noise (VLP-16: 3 cm; Ouster OS1: 1.5-5 cm): with the noise
+// measured on the first sweep, at least 98 % of the sweeps match; the median
+// rotation error grows no faster than twice the noise ratio to 1 cm; the
+// median translation error stays within twice the noise ratio or a quarter
+// of the measured point noise, whichever is larger (measured: the 32-ring
+// suite's 0.2 mm at 1 cm grows to 2.8 mm at 3 cm, 14x for a ratio of 3).
+TEST(ScanMatching, RangeNoiseOfRealSensors) {
+  for (const char* name : {"short_test", "vlp16"}) {
+    const MatchStats base = RunMatching(MakeRun(name, 0.01), MatcherKind::kPointToPlane, true, 1000);
+    for (double noise : {0.03, 0.05}) {
+      const MatchStats st = RunMatching(MakeRun(name, noise), MatcherKind::kPointToPlane, true, 1000);
+      EXPECT_GE(st.accepted, (st.total * 98 + 99) / 100) << name << " at " << noise << " m";
+      const double ratio = noise / 0.01;
+      EXPECT_LE(st.median_t, std::max(2 * ratio * base.median_t, 0.25 * st.point_noise_m)) << name << " at " << noise;
+      EXPECT_LE(st.median_r, 2 * ratio * base.median_r) << name << " at " << noise << " m";
+    }
+  }
 }
 
 TEST(ScanMatching, TrueTrajectoryBothMatchersAndTheEffectOfDeskewing) {

@@ -55,6 +55,10 @@ struct ResidualRms {
   double pixels = 0;                              ///< corner reprojection, px
   double pose_rotation_deg = 0, pose_translation_m = 0;  ///< LiDAR-IMU
   double plane_angle_deg = 0, plane_distance_m = 0;      ///< camera-LiDAR
+  /// Per family, the RMS of the residuals in units of the noise the
+  /// problem assumed (whitened, no robust loss): about 1 when the noise
+  /// model fits the data, below 1 when it is conservative. 0 if unused.
+  double whitened_corner = 0, whitened_pose = 0, whitened_plane = 0;
 };
 
 struct BatchSolution {

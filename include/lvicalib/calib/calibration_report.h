@@ -43,6 +43,9 @@ struct CalibrationReport {
   std::optional<BatchSolution> smoothed;                ///< unless --no-batch
   std::optional<BatchSolution> smoothed_camera_imu, smoothed_lidar_imu;
   std::optional<GroundTruth> truth;
+  /// calib/quality_checks.h: empty for a plain success; otherwise the run is
+  /// written with `status: suspect` and these reasons.
+  std::vector<std::string> quality_warnings;
 };
 
 /// results.yaml: filtered, smoothed, individual.

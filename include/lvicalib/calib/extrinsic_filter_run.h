@@ -52,6 +52,15 @@ struct CalibrationData {
   std::string lidar_topic;
   TimeFieldSpec lidar_time;
   ScanFilterOptions scan_filter;
+  /// The LiDAR's point-to-plane noise sigma_n, m (the rig's range_noise_m,
+  /// else measured by the initialisation's odometry): the matchers' and the
+  /// board-plane RANSAC's thresholds follow it (frontend/scan_matcher.h).
+  double lidar_point_noise_m = 0;
+  ScanMatcherOptions MatcherBase() const {
+    ScanMatcherOptions o;
+    o.point_noise_m = lidar_point_noise_m;
+    return o;
+  }
   // Initial extrinsics and their 1-sigma ([rotation rad; translation m]).
   Pose T_I_C0, T_I_L0;
   Vec6 sigma_I_C0 = Vec6::Constant(0.3), sigma_I_L0 = Vec6::Constant(0.3);
@@ -134,6 +143,7 @@ struct FilterSolution {
   Mat14 covariance_with_offsets = Mat14::Zero();
   Vec3 g_W = Vec3::Zero(), b_g = Vec3::Zero(), b_a = Vec3::Zero();
   int corner_updates = 0, scan_updates = 0, plane_updates = 0, rejected = 0;
+  int corner_gated = 0, scan_gated = 0, plane_gated = 0;  ///< refused by the gate, per family
   int64_t scans = 0, scans_matched = 0, planes_found = 0;
   std::vector<std::string> warnings;  ///< weakly observed directions, skipped data
   std::vector<FilterHistoryRow> history;

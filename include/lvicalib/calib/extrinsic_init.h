@@ -31,12 +31,16 @@ StatusOr<HandEyeResult> LidarRotationByHandEye(const std::vector<ScanMatch>& mat
 /// offset search (calib/time_offset_init.h).
 std::vector<RotationInterval> CameraRotationIntervals(const std::vector<const CameraFrame*>& frames,
                                                       double max_gap_s = 0.25);
-std::vector<RotationInterval> LidarRotationIntervals(const std::vector<ScanMatch>& matches, double max_gap_s = 0.25);
+/// The LiDAR's intervals run between the times its poses hold: the stamps
+/// plus LidarOdometry::pose_time_offset_ns.
+std::vector<RotationInterval> LidarRotationIntervals(const LidarOdometry& odometry, double max_gap_s = 0.25);
 
 struct LidarInitialization {
   HandEyeResult rotation;           ///< R_I_L
   TimeOffsetEstimate offset;        ///< dt_I_L (its prior when fixed)
   bool offset_estimated = false;
+  double point_noise_m = 0;         ///< sigma_n of the deskewed pass's matcher
+  double median_residual_m = 0;     ///< its median point-to-plane RMS
 };
 
 /// R_I_L and dt_I_L from the LiDAR stream up to `options.end_ns`, in two

@@ -29,11 +29,18 @@ struct LidarOdometryOptions {
 
 struct LidarOdometry {
   std::vector<ScanMatch> matches;  ///< accepted matches, in time order
+  /// Per match, when the pose holds relative to its stamp: 0 for a deskewed
+  /// sweep (the deskew's reference is the stamp), the mean per-point time
+  /// of a sweep matched as recorded (a smeared sweep registers at about
+  /// the mean time of its points: half a sweep after a start stamp).
+  std::vector<int64_t> pose_time_offset_ns;
   int64_t scans = 0;
   int64_t deskew_failed = 0;       ///< sweeps outside the IMU stream
   std::map<std::string, int64_t> refused;  ///< refused matches by reason
   std::vector<double> match_ms;    ///< filter + match time of each sweep
   TimeFieldSpec time_used;
+  double point_noise_m = 0;        ///< the matcher's sigma_n (given or measured on the first sweep)
+  double median_residual_m = 0;    ///< median point-to-plane RMS of the accepted matches
   /// "120 scans, 118 matched, refused (...) 2; median 3.1 ms a sweep"
   std::string Describe() const;
 };

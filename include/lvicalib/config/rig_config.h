@@ -39,6 +39,9 @@ struct RigConfig {
   TimeFieldSpec lidar_time;  ///< auto when not configured
   double lidar_min_range_m = 0.5;
   double lidar_max_range_m = 150.0;
+  /// lidar.range_noise_m: the datasheet's 1-sigma range noise, m; unset: the
+  /// scan matcher measures the noise on the first sweep.
+  std::optional<double> lidar_range_noise_m;
   /// Local gravity magnitude, m/s^2 (9.78 .. 9.83 on Earth).
   double gravity_m_s2 = 9.81;
   std::optional<ExtrinsicPrior> prior_T_I_L, prior_T_I_C;

@@ -88,6 +88,10 @@ class ExtrinsicEkf {
   int rejected() const { return rejected_; }
   int scan_updates() const { return scan_updates_; }
   int plane_updates() const { return plane_updates_; }
+  /// Updates refused by the chi-square gate, per family.
+  int corner_gated() const { return corner_gated_; }
+  int scan_gated() const { return scan_gated_; }
+  int plane_gated() const { return plane_gated_; }
 
  private:
   Eigen::Matrix<double, 3, 2> GravityBasis() const;
@@ -107,6 +111,7 @@ class ExtrinsicEkf {
   ImuNoise noise_;
   Options options_;
   int updates_ = 0, rejected_ = 0, scan_updates_ = 0, plane_updates_ = 0;
+  int corner_gated_ = 0, scan_gated_ = 0, plane_gated_ = 0;
   bool scan_held_ = false;
   Pose T_W_Ii_;
   ImuRate rate_Ii_;

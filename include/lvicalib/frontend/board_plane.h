@@ -26,7 +26,13 @@ struct BoardPrediction {
 struct BoardPlaneOptions {
   double margin_m = 0.2;            ///< around the board, for the prediction's error
   double band_m = 0.3;              ///< +- distance from the predicted plane
+  /// RANSAC inlier distance: ransac_sigmas times the LiDAR's point noise
+  /// sigma_n when it is known (3: 99.7 % of a plane's points), else
+  /// ransac_threshold_m.
+  double point_noise_m = 0.0;
+  double ransac_sigmas = 3.0;
   double ransac_threshold_m = 0.03;
+  double Threshold() const { return point_noise_m > 0 ? ransac_sigmas * point_noise_m : ransac_threshold_m; }
   int ransac_iterations = 300;
   int min_inliers = 30;
   double max_angle_deg = 20.0;      ///< fitted vs predicted normal

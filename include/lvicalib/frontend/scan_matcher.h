@@ -10,8 +10,18 @@
 // translation], lie.h): with residuals r_i = n_i^T (R p_i + t - q_i) to the
 // map's local planes, J_i = [-n_i^T R [p_i]x, n_i^T] and
 // information = sum J_i^T J_i / sigma^2, sigma^2 the mean r_i^2 (floored at
-// 1 cm^2). A loose, optimistic estimate: the residual correlations of a
-// structured scene are ignored.
+// the point noise squared). A loose, optimistic estimate: the residual
+// correlations of a structured scene are ignored.
+//
+// Noise (point-to-plane): every threshold that a LiDAR's range noise moves
+// is in units of sigma_n, the 1-sigma distance of one point from its
+// surface along the surface normal: taken from the rig's
+// lidar.range_noise_m (an upper bound: the range error projects onto the
+// normal by the cosine of the incidence), or measured on the first sweep as
+// the median thickness sqrt(lambda_min) of the flattest third of its plane
+// cells (ranked by lambda_min / lambda_mid; a plane cell's thickness is the
+// noise, whatever the cell size). Measured on the simulator: 1 cm range noise
+// gives sigma_n = 0.8-0.9 cm, 3 cm gives 2.5 cm.
 #pragma once
 
 #include <memory>
@@ -36,7 +46,10 @@ std::string MatcherKindName(MatcherKind k);
 struct ScanMatcherOptions {
   MatcherKind kind = MatcherKind::kPointToPlane;
   double plane_cell_m = 0.3;           ///< voxel-plane map cell (point-to-plane)
-  double min_inlier_fraction = 0.5;    ///< point-to-plane: matched share of the scan
+  /// Point-to-plane: the matched share of a sweep must reach this fraction
+  /// of the first sweep's share of points in plane cells of its own map (the
+  /// most the scene and the noise allow; 1 cm noise in a room: about 90 %).
+  double min_inlier_fraction = 0.5;
   double map_voxel_m = 0.1;            ///< GICP / NDT map
   double max_correspondence_m = 0.5;   ///< GICP
   double ndt_resolution_m = 0.5;       ///< NDT cell size
@@ -45,7 +58,36 @@ struct ScanMatcherOptions {
   double keyframe_angle_deg = 5.0;
   /// Point-to-plane: mean squared plane residual of the inliers; GICP/NDT:
   /// PCL's fitness score (mean squared point distance).
-  double max_fitness_m2 = 0.0025;
+  double max_fitness_m2 = 0.0;
+  /// Point-to-plane noise sigma_n, m; 0: measured on the first sweep (above).
+  double point_noise_m = 0.0;
+  /// A cell is a plane when lambda_min < flat_ratio lambda_mid (scale-free:
+  /// 20 times more extended than thick), or when its thickness is within
+  /// flat_thickness_sigmas sigma_n (the noise explains it) and the cell is at
+  /// least min_extent_ratio times more extended than thick (a defined normal).
+  double flat_ratio = 0.05;
+  /// Plane cells are at least this many sigma_n wide (17: a plane's
+  /// in-plane spread, cell / sqrt(12), is then 5 times its thickness, so its
+  /// normal is defined); plane_cell_m is the smallest size.
+  double min_cell_sigmas = 17.0;
+  double flat_thickness_sigmas = 2.0;
+  double min_extent_ratio = 3.0;
+  /// Residual gate, iteration by iteration: the prediction's error schedule
+  /// (the first iterations absorb up to 0.5 m of prediction error, the rest
+  /// 0.1 m), never below gate_sigmas sigma_n (5: a Gaussian point is gated
+  /// out once in 1.7 million).
+  double gate_sigmas = 5.0;
+  /// Huber's scale in sigma_n (3: 99 % efficient on Gaussian residuals,
+  /// edges and clutter down-weighted).
+  double huber_sigmas = 3.0;
+  /// Point-to-plane fitness limit: (max_fitness_sigmas sigma_n)^2 plus
+  /// max_fitness_m2 (an allowance for what is not noise, e.g. the motion
+  /// smear of sweeps matched as recorded). A converged match of inliers has
+  /// about (1.2 sigma_n)^2.
+  double max_fitness_sigmas = 3.0;
+  /// Smallest number of inliers a point-to-plane solve needs (6 DoF with a
+  /// margin for outliers among them).
+  int min_inliers = 30;
   double max_point_fitness_m2 = 0.05;  ///< GICP / NDT (sparse rings inflate it)
   double max_jump_m = 0.3;             ///< from the prediction
   double max_jump_deg = 10.0;
@@ -73,6 +115,9 @@ class ScanToMapMatcher {
  public:
   explicit ScanToMapMatcher(const ScanMatcherOptions& options);
   ~ScanToMapMatcher();
+
+  /// sigma_n in use (the option, or measured on the first sweep; 0 before it).
+  double point_noise_m() const;
 
   /// The first call defines L1 (identity) and seeds the map. `predicted`
   /// is T_L1_Lk from a trajectory if available.

@@ -42,6 +42,7 @@ StatusOr<LidarBoardPlane> ExtractBoardPlane(const std::vector<Vec3>& pts,
     return Status::Error("only " + std::to_string(region.size()) +
                          " points near the predicted board (need " + std::to_string(o.min_inliers) + ")");
   }
+  const double threshold = o.Threshold();
   // RANSAC, deterministic.
   std::mt19937 rng(12345);
   std::uniform_int_distribution<size_t> pick(0, region.size() - 1);
@@ -57,7 +58,7 @@ StatusOr<LidarBoardPlane> ExtractBoardPlane(const std::vector<Vec3>& pts,
     n.normalize();
     const double d = -n.dot(a);
     size_t count = 0;
-    for (const auto& p : region) count += std::abs(n.dot(p) + d) < o.ransac_threshold_m;
+    for (const auto& p : region) count += std::abs(n.dot(p) + d) < threshold;
     if (count > best) {
       best = count;
       best_n = n;
@@ -66,7 +67,7 @@ StatusOr<LidarBoardPlane> ExtractBoardPlane(const std::vector<Vec3>& pts,
   }
   LidarBoardPlane out;
   for (const auto& p : region) {
-    if (std::abs(best_n.dot(p) + best_d) < o.ransac_threshold_m) out.inliers.push_back(p);
+    if (std::abs(best_n.dot(p) + best_d) < threshold) out.inliers.push_back(p);
   }
   if (static_cast<int>(out.inliers.size()) < o.min_inliers) {
     return Status::Error("no plane with " + std::to_string(o.min_inliers) + " points near the predicted board (best " +

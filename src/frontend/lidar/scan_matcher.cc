@@ -60,7 +60,34 @@ Pose FromMatrix(const Eigen::Matrix4f& M) { return Pose::FromMatrix(M.cast<doubl
 /// points in it, and the plane (mean, normal) when they are flat.
 class PlaneVoxelMap {
  public:
-  explicit PlaneVoxelMap(double cell_m) : inv_(1.0 / cell_m) {}
+  /// `noise_m` is sigma_n (0: only the scale-free flatness test).
+  PlaneVoxelMap(double cell_m, const ScanMatcherOptions& o, double noise_m)
+      : inv_(1.0 / cell_m), flat_ratio_(o.flat_ratio), max_thickness2_(std::pow(o.flat_thickness_sigmas * noise_m, 2)),
+        extent_ratio2_(o.min_extent_ratio * o.min_extent_ratio) {}
+
+  /// sigma_n from one sweep: the median thickness sqrt(lambda_min) of the
+  /// flattest third (by lambda_min / lambda_mid) of its cells of at least 10
+  /// points; 0 with fewer than 9 such cells.
+  static double MeasureNoise(const std::vector<Vec3>& pts, double cell_m) {
+    ScanMatcherOptions o;
+    PlaneVoxelMap m(cell_m, o, 0.0);
+    m.Insert(pts);
+    std::vector<std::pair<double, double>> cells;  // (ratio, thickness)
+    for (const auto& [key, c] : m.cells_) {
+      if (c.n < 10) continue;
+      const Vec3 mean = c.sum / c.n;
+      const Mat3 cov = c.outer / c.n - mean * mean.transpose();
+      const Vec3 ev = Eigen::SelfAdjointEigenSolver<Mat3>(cov, Eigen::EigenvaluesOnly).eigenvalues();
+      if (!(ev(1) > 0)) continue;
+      cells.emplace_back(std::max(0.0, ev(0)) / ev(1), std::sqrt(std::max(0.0, ev(0))));
+    }
+    if (cells.size() < 9) return 0.0;
+    std::sort(cells.begin(), cells.end());
+    std::vector<double> flat;
+    for (size_t i = 0; i < cells.size() / 3; ++i) flat.push_back(cells[i].second);
+    std::nth_element(flat.begin(), flat.begin() + flat.size() / 2, flat.end());
+    return flat[flat.size() / 2];
+  }
 
   void Insert(const std::vector<Vec3>& pts) {
     std::vector<Key> touched;
@@ -111,7 +138,7 @@ class PlaneVoxelMap {
     return Key{static_cast<int64_t>(std::floor(p.x() * inv_)), static_cast<int64_t>(std::floor(p.y() * inv_)),
                static_cast<int64_t>(std::floor(p.z() * inv_))};
   }
-  static void Update(Cell* c) {
+  void Update(Cell* c) const {
     c->dirty = false;
     if (c->n < 5) {
       c->flat = false;
@@ -121,12 +148,15 @@ class PlaneVoxelMap {
     const Mat3 cov = c->outer / c->n - mean * mean.transpose();
     Eigen::SelfAdjointEigenSolver<Mat3> es(cov);
     const Vec3 ev = es.eigenvalues();
-    // Flat: thin across, extended along at least one direction.
-    c->flat = ev(0) < 0.05 * ev(1) && ev(1) > 1e-5;
+    // Flat: thin across and extended, or as thin as the noise explains and
+    // clearly extended (ScanMatcherOptions).
+    c->flat = ev(1) > 1e-5 && (ev(0) < flat_ratio_ * ev(1) ||
+                               (ev(0) < max_thickness2_ && ev(0) * extent_ratio2_ < ev(1)));
     c->plane.mean = mean;
     c->plane.normal = es.eigenvectors().col(0);
   }
   double inv_;
+  double flat_ratio_, max_thickness2_, extent_ratio2_;
   std::unordered_map<Key, Cell, Hash> cells_;
 };
 
@@ -140,6 +170,8 @@ struct ScanToMapMatcher::Impl {
   std::unique_ptr<pcl::GeneralizedIterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ>> gicp;
   std::unique_ptr<pcl::NormalDistributionsTransform<pcl::PointXYZ, pcl::PointXYZ>> ndt;
   bool started = false;
+  double noise_m = 0;  // sigma_n in use
+  double planar_share = 1;  // share of the first sweep's points in plane cells of its own map
   Pose last_keyframe;
   std::optional<Pose> last_pose, prev_pose;
   int64_t last_stamp = 0, prev_stamp = 0;
@@ -183,7 +215,7 @@ struct ScanToMapMatcher::Impl {
     const Eigen::Matrix3f R = T_L1_Lk.R().cast<float>();
     const Eigen::Vector3f t = T_L1_Lk.t.cast<float>();
     if (o.kind == MatcherKind::kPointToPlane) {
-      if (!planes) planes = std::make_unique<PlaneVoxelMap>(o.plane_cell_m);
+      if (!planes) planes = std::make_unique<PlaneVoxelMap>(o.plane_cell_m, o, noise_m);
       std::vector<Vec3> world;
       world.reserve(pts.size());
       for (const auto& p : pts) world.push_back(T_L1_Lk * p.cast<double>());
@@ -200,13 +232,14 @@ struct ScanToMapMatcher::Impl {
   /// (mean squared residual of the inliers), information and RMS.
   Pose AlignPointToPlane(const PointsL& pts, const Pose& guess, ScanMatch* out) const {
     Pose T = guess;
-    const double gates[] = {0.5, 0.3, 0.2, 0.1, 0.1, 0.1, 0.1, 0.1};
+    const double gates[] = {0.5, 0.3, 0.2, 0.1, 0.1, 0.1, 0.1, 0.1};  // the prediction's error, m
+    const double gate_floor = o.gate_sigmas * noise_m, huber = o.huber_sigmas * noise_m;
     Mat6 H = Mat6::Zero();
     double sum_r2 = 0;
     int inliers = 0, with_plane = 0;
     out->converged = false;
     for (int it = 0; it < o.max_iterations; ++it) {
-      const double gate = gates[std::min<int>(it, 7)];
+      const double gate = std::max(gates[std::min<int>(it, 7)], gate_floor);
       const Mat3 R = T.R();
       H.setZero();
       Vec6 b = Vec6::Zero();
@@ -220,7 +253,6 @@ struct ScanToMapMatcher::Impl {
         ++with_plane;
         const double r = pl->normal.dot(q - pl->mean);
         if (std::abs(r) > gate) continue;
-        const double huber = 0.05;
         const double w = std::abs(r) <= huber ? 1.0 : huber / std::abs(r);
         Eigen::Matrix<double, 1, 6> J;
         J.leftCols<3>() = -pl->normal.transpose() * R * Skew(p);
@@ -230,7 +262,7 @@ struct ScanToMapMatcher::Impl {
         sum_r2 += r * r;
         ++inliers;
       }
-      if (inliers < 30) break;
+      if (inliers < o.min_inliers) break;
       const Vec6 delta = -H.ldlt().solve(b);
       if (!delta.allFinite()) break;
       T = Plus(T, delta);
@@ -239,11 +271,11 @@ struct ScanToMapMatcher::Impl {
         break;
       }
     }
-    if (inliers >= 30 && !out->converged) out->converged = true;  // ran out of iterations while improving
+    if (inliers >= o.min_inliers && !out->converged) out->converged = true;  // ran out of iterations while improving
     out->fitness_m2 = inliers > 0 ? sum_r2 / inliers : 1e9;
     out->residual_rms_m = std::sqrt(out->fitness_m2);
     out->inlier_fraction = pts.empty() ? 0.0 : static_cast<double>(inliers) / pts.size();
-    out->information = H / std::max(out->fitness_m2, 1e-4);
+    out->information = H / std::max(out->fitness_m2, noise_m * noise_m);
     return T;
   }
 
@@ -274,7 +306,7 @@ struct ScanToMapMatcher::Impl {
       ++n;
     }
     if (n == 0) return;
-    const double sigma2 = std::max(sum_r2 / n, 1e-4);
+    const double sigma2 = std::max(sum_r2 / n, std::max(noise_m * noise_m, 1e-6));
     m->information = H / sigma2;
     m->residual_rms_m = std::sqrt(sum_r2 / n);
   }
@@ -286,6 +318,7 @@ ScanToMapMatcher::ScanToMapMatcher(const ScanMatcherOptions& options)
 }
 ScanToMapMatcher::~ScanToMapMatcher() = default;
 size_t ScanToMapMatcher::map_size() const { return impl_->map_points.size(); }
+double ScanToMapMatcher::point_noise_m() const { return impl_->noise_m; }
 
 ScanMatch ScanToMapMatcher::Add(int64_t stamp_ns, const PointsL& points,
                                 const std::optional<Pose>& predicted) {
@@ -297,8 +330,30 @@ ScanMatch ScanToMapMatcher::Add(int64_t stamp_ns, const PointsL& points,
       out.reason = "first scan has only " + std::to_string(points.size()) + " points";
       return out;
     }
+    m.noise_m = m.o.point_noise_m;
+    if (m.o.kind == MatcherKind::kPointToPlane && !(m.noise_m > 0)) {
+      std::vector<Vec3> pts;
+      pts.reserve(points.size());
+      for (const auto& p : points) pts.push_back(p.cast<double>());
+      m.noise_m = PlaneVoxelMap::MeasureNoise(pts, m.o.plane_cell_m);
+      if (!(m.noise_m > 0)) {
+        out.reason = "first scan has too few plane cells (of " + std::to_string(m.o.plane_cell_m) +
+                     " m) to measure the LiDAR's noise; set lidar.range_noise_m in the rig YAML";
+        return out;
+      }
+    }
+    // Cells large enough that a plane's in-plane spread (cell / sqrt(12))
+    // is min_cell_sigmas / sqrt(12) times its thickness.
+    m.o.plane_cell_m = std::max(m.o.plane_cell_m, m.o.min_cell_sigmas * m.noise_m);
     m.started = true;
     m.AddKeyframe(points, Pose());
+    if (m.o.kind == MatcherKind::kPointToPlane) {
+      size_t in_planes = 0;
+      for (const auto& p : points) in_planes += m.planes->Find(p.cast<double>()) != nullptr;
+      m.planar_share = static_cast<double>(in_planes) / points.size();
+      VLOG(1) << "first sweep: point noise " << m.noise_m << " m, " << m.planar_share * 100
+              << "% of its points in plane cells";
+    }
     out.T_L1_Lk = Pose();
     out.converged = out.accepted = true;
     if (m.o.kind != MatcherKind::kPointToPlane) m.Information(points, Pose(), &out);
@@ -344,10 +399,15 @@ ScanMatch ScanToMapMatcher::Add(int64_t stamp_ns, const PointsL& points,
   const double jump_deg = jump.head<3>().norm() * 180 / M_PI;
   if (!out.converged) {
     out.reason = "did not converge";
-  } else if (m.o.kind == MatcherKind::kPointToPlane && out.inlier_fraction < m.o.min_inlier_fraction) {
-    out.reason = "only " + std::to_string(out.inlier_fraction * 100) + "% of the points match the map";
-  } else if (const double limit = m.o.kind == MatcherKind::kPointToPlane ? m.o.max_fitness_m2
-                                                                        : m.o.max_point_fitness_m2;
+  } else if (m.o.kind == MatcherKind::kPointToPlane &&
+             out.inlier_fraction < m.o.min_inlier_fraction * m.planar_share) {
+    out.reason = "only " + std::to_string(out.inlier_fraction * 100) + "% of the points match the map (need " +
+                 std::to_string(m.o.min_inlier_fraction * m.planar_share * 100) + "%: " +
+                 std::to_string(m.o.min_inlier_fraction * 100) + "% of the first sweep's " +
+                 std::to_string(m.planar_share * 100) + "% in plane cells)";
+  } else if (const double limit = m.o.kind == MatcherKind::kPointToPlane
+                                       ? std::pow(m.o.max_fitness_sigmas * m.noise_m, 2) + m.o.max_fitness_m2
+                                       : m.o.max_point_fitness_m2;
              !(out.fitness_m2 <= limit)) {
     out.reason = "fitness " + std::to_string(out.fitness_m2) + " m^2 above " + std::to_string(limit);
   } else if (jump.tail<3>().norm() > m.o.max_jump_m || jump_deg > m.o.max_jump_deg) {

@@ -1,0 +1,40 @@
+// Checks that keep a run from being confidently wrong: a solution whose data
+// disagree with the noise the estimators assumed is not a plain success.
+// Each check compares a figure the run measured with a threshold of
+// QualityOptions and, when it fails, says so with both numbers. The caller
+// (calibrate) marks such a run `status: suspect` in results.yaml and exits
+// with a distinct code.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "lvicalib/calib/batch_refinement.h"
+#include "lvicalib/calib/extrinsic_filter_run.h"
+
+namespace lvicalib {
+
+struct QualityOptions {
+  /// Share of a family's EKF updates refused by the chi-square gate above
+  /// which the run is suspect. At the 0.999 gate a consistent filter gates
+  /// 0.1 % of the updates; 10 % means the data and the noise model disagree.
+  double max_gated_share = 0.1;
+  /// A family's whitened batch residual RMS (1 when the noise model fits)
+  /// above which the run is suspect: the residuals are this many times larger
+  /// than the noise the covariance was computed with.
+  double max_whitened_rms = 3.0;
+  /// |smoothed - filtered| per extrinsic DoF and clock offset, in the
+  /// filter's own 1-sigma, above which the run is suspect: both use the same
+  /// data, so a consistent pair differs by well under one sigma.
+  double max_filter_smoother_sigmas = 3.0;
+};
+
+/// The filter's checks: per family, the gated share.
+std::vector<std::string> CheckFilterQuality(const FilterSolution& filter, const QualityOptions& options);
+
+/// The batch's checks: the whitened residuals, and the agreement of the
+/// smoothed solution with the filtered one it started from.
+std::vector<std::string> CheckBatchQuality(const BatchSolution& batch, const FilterSolution& filter,
+                                           const QualityOptions& options);
+
+}  // namespace lvicalib

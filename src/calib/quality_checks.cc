@@ -1,0 +1,89 @@
+#include "lvicalib/calib/quality_checks.h"
+
+#include <cmath>
+#include <cstdio>
+
+namespace lvicalib {
+namespace {
+
+std::string Format(const char* fmt, double a, double b, double c = 0, double d = 0) {
+  char buf[400];
+  std::snprintf(buf, sizeof(buf), fmt, a, b, c, d);
+  return buf;
+}
+
+const char* kDof[6] = {"roll", "pitch", "yaw", "x", "y", "z"};
+
+}  // namespace
+
+std::vector<std::string> CheckFilterQuality(const FilterSolution& f, const QualityOptions& o) {
+  std::vector<std::string> out;
+  struct Family {
+    const char* name;
+    int used, gated;
+  };
+  for (const Family& fam : {Family{"corner", f.corner_updates, f.corner_gated},
+                            Family{"scan-pose", f.scan_updates, f.scan_gated},
+                            Family{"plane", f.plane_updates, f.plane_gated}}) {
+    const int total = fam.used + fam.gated;
+    if (total == 0) continue;
+    const double share = static_cast<double>(fam.gated) / total;
+    if (share > o.max_gated_share) {
+      out.push_back(std::string("filter: ") + fam.name + " updates gated: " + std::to_string(fam.gated) + " of " +
+                    std::to_string(total) +
+                    Format(" (%.0f %%, above %.0f %%): the data disagree with the noise the filter assumed "
+                           "(likely an unmodelled clock offset, a wrong intrinsic, or sensor noise above the "
+                           "model)",
+                           100 * share, 100 * o.max_gated_share));
+    }
+  }
+  return out;
+}
+
+std::vector<std::string> CheckBatchQuality(const BatchSolution& b, const FilterSolution& f, const QualityOptions& o) {
+  std::vector<std::string> out;
+  struct Family {
+    const char* name;
+    double rms;
+  };
+  for (const Family& fam : {Family{"corner reprojection", b.rms.whitened_corner},
+                            Family{"scan-pose", b.rms.whitened_pose}, Family{"plane", b.rms.whitened_plane}}) {
+    if (fam.rms > o.max_whitened_rms) {
+      out.push_back(std::string("batch: ") + fam.name +
+                    Format(" residuals are %.2f times the noise the covariance assumes (above %.2f): the reported "
+                           "sigmas are too small for these data",
+                           fam.rms, o.max_whitened_rms));
+    }
+  }
+  // Filtered against smoothed, in the filter's sigma.
+  const Vec6 sC = f.SigmaI_C(), sL = f.SigmaI_L();
+  auto compare = [&](const char* name, const Pose& smoothed, const Pose& filtered, const Vec6& sigma) {
+    const Vec6 d = Minus(smoothed, filtered);
+    for (int i = 0; i < 6; ++i) {
+      if (!(sigma(i) > 0)) continue;
+      const double k = std::abs(d(i)) / sigma(i);
+      if (k > o.max_filter_smoother_sigmas) {
+        const bool rot = i < 3;
+        out.push_back(std::string("filtered and smoothed ") + name + " disagree in " + kDof[i] + " by " +
+                      Format("%.2f filter sigmas (%.4g ", k, rot ? std::abs(d(i)) * 180 / M_PI : std::abs(d(i)) * 1e3) +
+                      (rot ? "deg" : "mm") + Format(", above %.1f sigmas)", o.max_filter_smoother_sigmas, 0));
+      }
+    }
+  };
+  if (UsesCamera(b.mode)) compare("T_I_C", b.T_I_C, f.T_I_C, sC);
+  if (UsesLidar(b.mode)) compare("T_I_L", b.T_I_L, f.T_I_L, sL);
+  auto compare_dt = [&](const char* name, double smoothed, double filtered, double sigma) {
+    if (!(sigma > 0)) return;
+    const double k = std::abs(smoothed - filtered) / sigma;
+    if (k > o.max_filter_smoother_sigmas) {
+      out.push_back(std::string("filtered and smoothed ") + name +
+                    Format(" disagree by %.2f filter sigmas (%.4g ms, above %.1f sigmas)", k,
+                           std::abs(smoothed - filtered) * 1e3, o.max_filter_smoother_sigmas));
+    }
+  };
+  if (UsesCamera(b.mode)) compare_dt("dt_I_C", b.dt_I_C_s, f.dt_I_C_s, f.SigmaDtI_C());
+  if (UsesLidar(b.mode)) compare_dt("dt_I_L", b.dt_I_L_s, f.dt_I_L_s, f.SigmaDtI_L());
+  return out;
+}
+
+}  // namespace lvicalib
