@@ -375,5 +375,64 @@ TEST(CalibrateCommand, LargeClockOffsetsWithKalibrFilesOnly) {
   ExpectOffsets(yj["filtered"], "filtered, large offsets", -0.09, -0.06, 1e-4, 3e-4);
 }
 
+// Refusals name the stage and the real cause (issue: refusals that tell the
+// truth), each on a recording that really has that cause.
+TEST(CalibrateCommand, RefusalsNameTheRealCause) {
+  const std::string dir = testing::TempDir("calibrate_causes");
+  // The rig translates but never turns: hand-eye fails, and the gyro says why.
+  const std::string still_rot = Simulate(
+      dir + "/norot", Variant(dir + "/norot_cfg", {{"rotation_amplitude_deg: [18, 15, 20]", "rotation_amplitude_deg: [0, 0, 0]"}}));
+  CliRun r = RunCli("calibrate " + still_rot + " --out " + dir + "/o1");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("the gyro turned by at least 2"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("the rig barely rotates"), std::string::npos) << r.output;
+
+  // The rig turns, but the LiDAR's range limits leave almost no points: the
+  // odometry is named, with its counts and the refusals, and the motion is
+  // not blamed.
+  const std::string args = Simulate(dir + "/sim", kShort);
+  {
+    std::ifstream in(dir + "/sim/rig.yaml");
+    std::stringstream ss;
+    ss << in.rdbuf();
+    std::string rig = ss.str();
+    const size_t at = rig.find("max_range_m: 100");
+    ASSERT_NE(at, std::string::npos) << rig;
+    rig.replace(at, std::string("max_range_m: 100").size(), "max_range_m: 0.8");
+    std::ofstream(dir + "/sim/rig_short_range.yaml") << rig;
+  }
+  std::string short_range = args;
+  short_range.replace(short_range.find(dir + "/sim/rig.yaml"), (dir + "/sim/rig.yaml").size(),
+                      dir + "/sim/rig_short_range.yaml");
+  CliRun o = RunCli("calibrate " + short_range + " --out " + dir + "/o2");
+  EXPECT_EQ(o.exit_code, 1);
+  EXPECT_NE(o.output.find("LiDAR odometry (sweeps as recorded) matched 0 of"), std::string::npos) << o.output;
+  EXPECT_NE(o.output.find("range limits"), std::string::npos) << o.output;
+  EXPECT_EQ(o.output.find("barely rotates"), std::string::npos) << o.output;
+  std::ifstream none(dir + "/o2/results.yaml");
+  EXPECT_FALSE(none.good()) << "a refused run writes no results";
+}
+
+// A run whose data disagree with its noise model is written but marked
+// suspect, with the figures, and exits 3: a camera 25 ms late with the
+// offsets held at zero (the run that was confidently wrong before).
+TEST(CalibrateCommand, ConfidentlyWrongRunsAreMarkedSuspect) {
+  const std::string dir = testing::TempDir("calibrate_suspect");
+  const std::string args = Simulate(dir + "/sim", kShort, "--camera-offset -0.025");
+  CliRun c = RunCli("calibrate " + args + " --out " + dir + "/out --fixed-time-offsets");
+  EXPECT_EQ(c.exit_code, 3) << c.output;
+  EXPECT_NE(c.output.find("SUSPECT"), std::string::npos) << c.output;
+  EXPECT_NE(c.output.find("corner updates gated"), std::string::npos) << c.output;
+  const YAML::Node y = YAML::LoadFile(dir + "/out/results.yaml");
+  EXPECT_EQ(y["status"].as<std::string>(), "suspect");
+  ASSERT_TRUE(y["quality_warnings"].IsSequence());
+  EXPECT_GE(y["quality_warnings"].size(), 1u);
+  EXPECT_GT(y["filtered"]["gated"]["corners"].as<int>(), 0);
+  // The same recording with the offsets estimated is a plain success.
+  CliRun ok = RunCli("calibrate " + args + " --out " + dir + "/ok --no-batch");
+  EXPECT_EQ(ok.exit_code, 0) << ok.output;
+  EXPECT_EQ(YAML::LoadFile(dir + "/ok/results.yaml")["status"].as<std::string>(), "ok");
+}
+
 }  // namespace
 }  // namespace lvicalib

@@ -37,8 +37,8 @@ namespace lvicalib {
 using Vec4 = Eigen::Matrix<double, 4, 1>;
 
 struct PlaneObservation {
-  Vec3 n;    ///< unit normal towards the sensor
-  double d;  ///< distance of the plane from the sensor, m
+  Vec3 n = Vec3::UnitZ();  ///< unit normal towards the sensor
+  double d = 0;            ///< distance of the plane from the sensor, m
 };
 
 struct CameraLidarPlaneJacobians {
