@@ -129,6 +129,7 @@ add_library(lvicalib_sim
   src/sim/sensors.cc
   src/sim/camera_renderer.cc
   src/sim/scenario_files.cc
+  src/sim/random_rig.cc
   src/sim/simulator.cc)
 target_link_libraries(lvicalib_sim
   PUBLIC lvicalib_core lvicalib_io

@@ -78,6 +78,12 @@ void ImuPreintegration::Integrate() {
     Ba.block<3, 3>(6, 0) = 0.5 * R * dt * dt;
     cov_ = A * cov_ * A.transpose() + Bg * Bg.transpose() * (noise_.gyro * noise_.gyro / dt) +
            Ba * Ba.transpose() * (noise_.accel * noise_.accel / dt);
+    // Within a step, continuous white noise puts sigma^2 dt^3 / 3 on the
+    // position, of which the one-sample model above carries dt^3 / 4: the
+    // rest keeps a single-step span (nodes closer than one IMU sample, as on a
+    // 100 Hz IMU) from a rank-6 covariance, and is dt^2 / (4 T^2) of the
+    // position variance over a span T of many steps.
+    cov_.block<3, 3>(6, 6) += Mat3::Identity() * (noise_.accel * noise_.accel * dt * dt * dt / 12.0);
     dp_dba_ += dv_dba_ * dt - 0.5 * R * dt * dt;
     dp_dbg_ += dv_dbg_ * dt - 0.5 * Ra_x * dR_dbg_ * dt * dt;
     dv_dba_ -= R * dt;

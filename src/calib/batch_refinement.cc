@@ -235,6 +235,7 @@ class BatchProblem {
     corner_blocks_.clear();
     pose_blocks_.clear();
     plane_blocks_.clear();
+    imu_blocks_.clear();
     auto& P = *problem_;
     for (size_t k = 0; k < nodes.size(); ++k) {
       P.AddParameterBlock(s->pose[k].data(), 7, &pose_manifold_);
@@ -245,18 +246,24 @@ class BatchProblem {
     if (cam) P.AddParameterBlock(s->T_I_C.data(), 7, &pose_manifold_);
     if (lidar) P.AddParameterBlock(s->T_I_L.data(), 7, &pose_manifold_);
     // Clock offsets: free with a prior width, held at their values when it is 0.
-    if (cam) {
-      P.AddParameterBlock(&s->dt_I_C, 1);
-      if (!(d_.sigma_dt_I_C0 > 0)) P.SetParameterBlockConstant(&s->dt_I_C);
-    }
-    if (lidar) {
-      P.AddParameterBlock(&s->dt_I_L, 1);
-      if (!(d_.sigma_dt_I_L0 > 0)) P.SetParameterBlockConstant(&s->dt_I_L);
-    }
+    // The nodes stay where the filter placed them, so an offset may move
+    // only as far as the first-order shift holds (BatchOptions).
+    auto offset_block = [&](double* dt, double sigma0, double placed) {
+      P.AddParameterBlock(dt, 1);
+      if (!(sigma0 > 0)) {
+        P.SetParameterBlockConstant(dt);
+        return;
+      }
+      P.SetParameterLowerBound(dt, 0, placed - o_.max_offset_change_s);
+      P.SetParameterUpperBound(dt, 0, placed + o_.max_offset_change_s);
+    };
+    if (cam) offset_block(&s->dt_I_C, d_.sigma_dt_I_C0, dt_I_C_placed_);
+    if (lidar) offset_block(&s->dt_I_L, d_.sigma_dt_I_L0, dt_I_L_placed_);
     for (size_t k = 0; k + 1 < nodes.size(); ++k) {
       data_blocks_.push_back(P.AddResidualBlock(new ImuPreintegrationFactor(pre_[k].get()), nullptr,
                                                 s->pose[k].data(), s->vb[k].data(), s->pose[k + 1].data(),
                                                 s->vb[k + 1].data(), s->g.data()));
+      imu_blocks_.push_back(data_blocks_.back());
       data_blocks_.push_back(P.AddResidualBlock(
           new BiasRandomWalkFactor(pre_[k]->dt(), d_.noise.gyroscope_random_walk, d_.noise.accelerometer_random_walk),
           nullptr, s->vb[k].data(), s->vb[k + 1].data()));
@@ -265,7 +272,16 @@ class BatchProblem {
       for (size_t k = 0; k < nodes.size(); ++k) {
         if (nodes[k].frame < 0) continue;
         const CameraFrame& f = *d_.frames[nodes[k].frame];
+        const Pose T_W_I = FrameShift(d_, nodes[k]).At(s->NodePose(k), s->dt_I_C);
         for (size_t i = 0; i < f.corners_px.size() && i < d_.corners_B.size(); ++i) {
+          // A corner the lens model cannot project at the initial state
+          // (behind the camera, or past a strong distortion's valid radius)
+          // would fail the whole solve at its start: it is left out.
+          Eigen::Vector2d r0;
+          if (!CameraImuReprojectionResidual(*d_.camera, d_.corners_B[i], f.corners_px[i], T_W_I, s->C(), &r0)) {
+            ++corners_left_out_;
+            continue;
+          }
           data_blocks_.push_back(P.AddResidualBlock(
               new CameraImuReprojectionFactor(d_.camera, d_.corners_B[i], f.corners_px[i], fo_.pixel_sigma,
                                               FrameShift(d_, nodes[k])),
@@ -287,6 +303,9 @@ class BatchProblem {
     }
     if (mode_ == CalibrationMode::kJoint) {
       for (const auto& pp : obs.planes) {
+        // A sweep and an image that share a node (closer than
+        // FilterRunOptions::min_node_gap_s) would pass one pose block twice.
+        if (pp.scan_node == pp.frame_node) continue;
         const PlaneNoise n{pp.lidar_angle_rad, pp.lidar_distance_m, pp.camera_angle_rad, pp.camera_distance_m};
         const ClockShift si = ScanShift(nodes[pp.scan_node]), sj = FrameShift(d_, nodes[pp.frame_node]);
         data_blocks_.push_back(P.AddResidualBlock(
@@ -512,6 +531,7 @@ class BatchProblem {
     for (double v : r) sum += v * v;
     return std::sqrt(sum / r.size());
   }
+  double ImuWhitenedRms() const { return WhitenedRms(imu_blocks_); }
   void Whitened(ResidualRms* r) const {
     r->whitened_corner = WhitenedRms(corner_blocks_);
     r->whitened_pose = WhitenedRms(pose_blocks_);
@@ -531,7 +551,10 @@ class BatchProblem {
   std::vector<std::unique_ptr<ImuPreintegration>> pre_;
   std::unique_ptr<ceres::Problem> problem_;
   std::vector<ceres::ResidualBlockId> data_blocks_;
-  std::vector<ceres::ResidualBlockId> corner_blocks_, pose_blocks_, plane_blocks_;
+  std::vector<ceres::ResidualBlockId> corner_blocks_, pose_blocks_, plane_blocks_, imu_blocks_;
+ public:
+  int corners_left_out_ = 0;
+  double dt_I_C_placed_ = 0, dt_I_L_placed_ = 0;  // the filter's final offsets
 };
 
 }  // namespace
@@ -556,6 +579,8 @@ StatusOr<BatchSolution> RefineBatch(const CalibrationData& d, CalibrationMode mo
   s.From(nodes, filter.T_I_C, filter.T_I_L, filter.g_W, filter.dt_I_C_s, filter.dt_I_L_s);
   Observations obs{filter.first_scan_node, filter.scan_poses, filter.plane_pairs};
   BatchProblem bp(d, mode, o, fo);
+  bp.dt_I_C_placed_ = filter.dt_I_C_s;
+  bp.dt_I_L_placed_ = filter.dt_I_L_s;
   LVICALIB_RETURN_IF_ERROR(bp.Preintegrate(nodes, s));
   const int outer = UsesLidar(mode) ? std::max(1, o.max_outer_iterations) : 1;
   for (int it = 0; it < outer; ++it) {
@@ -572,8 +597,19 @@ StatusOr<BatchSolution> RefineBatch(const CalibrationData& d, CalibrationMode mo
     if (reint > 0) LOG(INFO) << "re-integrated " << reint << " preintegrations (bias moved)";
     const Pose C0 = s.C(), L0 = s.L();
     const double dtC0 = s.dt_I_C, dtL0 = s.dt_I_L;
-    bp.Build(&s, nodes, obs);
     const auto t0 = std::chrono::steady_clock::now();
+    bp.corners_left_out_ = 0;
+    bp.Build(&s, nodes, obs);
+    if (bp.corners_left_out_ > 0) {
+      LOG(WARNING) << "batch (" << CalibrationModeName(mode) << "): " << bp.corners_left_out_
+                   << " corners cannot be projected at the filter's state and are left out";
+    }
+    if (VLOG_IS_ON(1)) {
+      ResidualRms r0;
+      bp.Whitened(&r0);
+      VLOG(1) << "batch initial whitened RMS: corners " << r0.whitened_corner << ", poses " << r0.whitened_pose
+              << ", planes " << r0.whitened_plane << ", IMU " << bp.ImuWhitenedRms();
+    }
     const ceres::Solver::Summary summary = bp.Solve();
     BatchIteration bi;
     bi.solve_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

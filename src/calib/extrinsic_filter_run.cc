@@ -272,7 +272,7 @@ class FilterDriver {
   int AddNode(int64_t scan_stamp_ns = -1) {
     const ImuState& x = ekf_.imu();
     TrajectoryNode n{last_.t_ns, x.nav.T_W_I, x.nav.v_W, x.b_g, x.b_a, ekf_.rate().omega_I, -1, scan_stamp_ns};
-    if (nodes.empty() || nodes.back().t_ns != last_.t_ns) {
+    if (nodes.empty() || last_.t_ns - nodes.back().t_ns >= SecondsToNs(o_.min_node_gap_s)) {
       nodes.push_back(n);
     } else {
       n.frame = nodes.back().frame;

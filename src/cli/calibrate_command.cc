@@ -163,7 +163,10 @@ int RunCalibrate() {
     }
   }
   const std::string imu_where = FLAGS_bag + " '" + in.imu_cfg.rostopic + "'";
-  auto still = EstimateStillStart(imu, in.rig.gravity_m_s2);
+  StillStartOptions still_options;
+  still_options.gyroscope_noise_density = in.imu_cfg.gyroscope_noise_density;
+  still_options.accelerometer_noise_density = in.imu_cfg.accelerometer_noise_density;
+  auto still = EstimateStillStart(imu, in.rig.gravity_m_s2, still_options);
   if (!still.ok()) return Fail(still.status().WithContext(imu_where));
   if (NsToSeconds(imu.back().t_ns - imu.front().t_ns) - still->duration_s < 1.0) {
     return Fail(Status::Error(imu_where + ": the rig never moves after its " + std::to_string(still->duration_s) +

@@ -31,8 +31,8 @@ const std::vector<Command>& Commands() {
       {"simulate",
        "Simulate a scenario: a ROS1 bag, Kalibr configs, rig YAML and ground truth.",
        "--scenario configs/sim/NAME.yaml --out DIR [--seed N] [--duration S] [--threads N] "
-       "[--camera-offset S] [--lidar-offset S]",
-       {"scenario", "out", "seed", "duration", "threads", "camera_offset", "lidar_offset"},
+       "[--camera-offset S] [--lidar-offset S] [--random-rig SEED]",
+       {"scenario", "out", "seed", "duration", "threads", "camera_offset", "lidar_offset", "random_rig"},
        &RunSimulate},
       {"detect",
        "Run the front-ends alone: board corners and poses per frame, LiDAR odometry.",

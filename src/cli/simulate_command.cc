@@ -2,6 +2,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <fstream>
 #include <tuple>
 #include <iostream>
 
@@ -9,6 +10,7 @@
 
 #include "common_flags.h"
 #include "lvicalib/logging.h"
+#include "lvicalib/sim/random_rig.h"
 #include "lvicalib/sim/simulator.h"
 
 DEFINE_string(scenario, "configs/sim/paper_suite.yaml", "Scenario YAML (configs/sim/*.yaml).");
@@ -18,6 +20,9 @@ DEFINE_string(camera_offset, "",
               "Camera clock offset dt_I_C, s (t_I = t_C + dt_I_C; a camera 25 ms late is -0.025). Default: the "
               "scenario's.");
 DEFINE_string(lidar_offset, "", "LiDAR clock offset dt_I_L, s (t_I = t_L + dt_I_L). Default: the scenario's.");
+DEFINE_int64(random_rig, -1,
+             "Draw the sensors, mounts, board and clocks from this seed (sim/random_rig.h) into the --scenario's "
+             "room and motion; writes random_rig.yaml with what was drawn.");
 
 namespace lvicalib::cli {
 
@@ -30,6 +35,10 @@ int RunSimulate() {
   if (!scenario.ok()) {
     LOG(ERROR) << scenario.status().message();
     return 1;
+  }
+  sim::RandomRigSummary drawn;
+  if (FLAGS_random_rig >= 0) {
+    *scenario = sim::DrawRandomRig(*scenario, static_cast<uint64_t>(FLAGS_random_rig), &drawn);
   }
   for (auto [name, text, out] :
        {std::tuple<const char*, const std::string&, double*>{"--camera-offset", FLAGS_camera_offset,
@@ -60,6 +69,18 @@ int RunSimulate() {
               static_cast<long long>(report->scans), static_cast<long long>(report->images),
               report->bag_bytes / 1e6, report->wall_s);
   std::printf("Ground truth: %s/gt.yaml, %s/gt_trajectory.csv\n", FLAGS_out.c_str(), FLAGS_out.c_str());
+  if (FLAGS_random_rig >= 0) {
+    drawn.dt_I_C_s = scenario->camera.dt_I_C_s;  // after --camera-offset / --lidar-offset
+    drawn.dt_I_L_s = scenario->lidar.dt_I_L_s;
+    drawn.duration_s = options.duration_s ? *options.duration_s : scenario->duration_s;
+    std::ofstream f(FLAGS_out + "/random_rig.yaml");
+    f << drawn.Yaml();
+    if (!f) {
+      LOG(ERROR) << FLAGS_out << "/random_rig.yaml: cannot write";
+      return 1;
+    }
+    std::printf("Random rig %lld: %s", static_cast<long long>(FLAGS_random_rig), drawn.Yaml().c_str());
+  }
   return 0;
 }
 

@@ -7,9 +7,19 @@
 
 namespace lvicalib {
 
-StatusOr<StillStart> EstimateStillStart(const std::vector<ImuSample>& s, double gravity) {
+StatusOr<StillStart> EstimateStillStart(const std::vector<ImuSample>& s, double gravity,
+                                        const StillStartOptions& o) {
   if (s.size() < 10) return Status::Error("too few IMU samples for a still start");
   const int64_t t0 = s.front().t_ns;
+  // Thresholds from the stated noise at the stream's rate, else the fixed ones.
+  double gyro_max = o.gyro_spread, accel_max = o.accel_spread;
+  const double span = NsToSeconds(s.back().t_ns - s.front().t_ns);
+  if (o.gyroscope_noise_density > 0 && o.accelerometer_noise_density > 0 && span > 0) {
+    const double rate = (s.size() - 1) / span;
+    gyro_max = o.spread_sigmas * std::sqrt(3.0 * rate) * o.gyroscope_noise_density;
+    accel_max = o.spread_sigmas * std::sqrt(3.0 * rate) * o.accelerometer_noise_density;
+  }
+  double first_gyro = 0, first_accel = 0;  // the first window's spreads, for the message
   // Grow the window in 0.25 s steps while each step is still.
   size_t end = 0;
   size_t i = 0;
@@ -27,7 +37,11 @@ StatusOr<StillStart> EstimateStillStart(const std::vector<ImuSample>& s, double 
     if (n < 5 || j == s.size()) break;
     const double gyro_sd = std::sqrt(std::max(0.0, (sw2 / n - (sw / n).cwiseAbs2()).sum()));
     const double acc_sd = std::sqrt(std::max(0.0, (sa2 / n - (sa / n).cwiseAbs2()).sum()));
-    if (gyro_sd > 0.03 || acc_sd > 0.15) break;
+    if (i == 0) {
+      first_gyro = gyro_sd;
+      first_accel = acc_sd;
+    }
+    if (gyro_sd > gyro_max || acc_sd > accel_max) break;
     end = j;
     i = j;
   }
@@ -35,7 +49,9 @@ StatusOr<StillStart> EstimateStillStart(const std::vector<ImuSample>& s, double 
   out.duration_s = end > 0 ? NsToSeconds(s[end - 1].t_ns - t0) : 0.0;
   if (out.duration_s < 0.5) {
     return Status::Error("no still start of at least 0.5 s (found " + std::to_string(out.duration_s) +
-                         " s): gravity cannot be initialised from the IMU alone");
+                         " s; the first 0.25 s spread " + std::to_string(first_gyro) + " rad/s and " +
+                         std::to_string(first_accel) + " m/s^2 against " + std::to_string(gyro_max) + " and " +
+                         std::to_string(accel_max) + " for still): gravity cannot be initialised from the IMU alone");
   }
   Vec3 a = Vec3::Zero(), w = Vec3::Zero();
   for (size_t k = 0; k < end; ++k) {

@@ -29,6 +29,11 @@ struct BatchOptions {
   int max_iterations = 50;
   int threads = 0;  ///< 0: all cores
   int max_outer_iterations = 3;
+  /// How far the batch may move a clock offset from the filter's, s: the
+  /// nodes stay at the filter's times and the measurements reach them by a
+  /// first-order shift (residuals/time_offset.h), whose error at 5 ms is
+  /// 0.5 a dt^2 = 62 um at 5 m/s^2; the filter's offsets are within 0.1 ms.
+  double max_offset_change_s = 0.005;
   double outer_tolerance_deg = 0.002, outer_tolerance_m = 2e-4;
   /// Re-integrate a preintegration when its node's bias moved further.
   double reintegrate_gyro_bias = 2e-3, reintegrate_accel_bias = 2e-2;

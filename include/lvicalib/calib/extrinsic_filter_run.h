@@ -94,6 +94,13 @@ struct FilterRunOptions {
   /// A sweep's board plane is searched only with an accepted image this near.
   double plane_image_window_s = 0.1;
   double history_period_s = 0.05;  ///< history rows at most this often
+  /// Measurements closer in time than this share one batch node (each
+  /// reaches it by its clock shift, residuals/time_offset.h): a
+  /// preintegration over a few microseconds carries almost no noise and,
+  /// between states an update moved apart, makes the batch diverge. 2 ms is
+  /// below one sample of a 400 Hz IMU; the first-order shift across it errs
+  /// by 10 um at 5 m/s^2.
+  double min_node_gap_s = 0.002;
   bool progress = true;
 };
 

@@ -20,10 +20,24 @@ struct StillStart {
   Quat q_W_I;
 };
 
-/// Uses the samples before the first motion (gyro spread above 0.03 rad/s or
-/// specific-force spread above 0.15 m/s^2 over 0.25 s windows); fails, saying
-/// so, without at least 0.5 s of stillness.
-StatusOr<StillStart> EstimateStillStart(const std::vector<ImuSample>& samples, double gravity_m_s2);
+/// What "still" means for an IMU: the spread of its samples at rest.
+struct StillStartOptions {
+  /// Kalibr densities (rad/s/sqrt(Hz), m/s^2/sqrt(Hz)); at rest a sample's
+  /// 1-sigma per axis is density * sqrt(rate). 0: use the fixed spreads.
+  double gyroscope_noise_density = 0, accelerometer_noise_density = 0;
+  /// A 0.25 s window is still while its total spread (over the 3 axes) is
+  /// within spread_sigmas of the noise's: 3 (a window of 25+ samples at rest
+  /// stays far below it; motion exceeds it within a few samples).
+  double spread_sigmas = 3.0;
+  /// Without densities: rad/s and m/s^2 (a tactical IMU at 400 Hz).
+  double gyro_spread = 0.03, accel_spread = 0.15;
+};
+
+/// Uses the samples before the first motion (a 0.25 s window whose gyro or
+/// specific-force spread exceeds StillStartOptions'); fails, saying so, with
+/// the spreads found, without at least 0.5 s of stillness.
+StatusOr<StillStart> EstimateStillStart(const std::vector<ImuSample>& samples, double gravity_m_s2,
+                                        const StillStartOptions& options = StillStartOptions{});
 
 /// One pair of relative rotations over the same interval: of the IMU
 /// (q_Ia_Ib = R_W_Ia^T R_W_Ib) and of the sensor X (q_Xa_Xb).
