@@ -45,3 +45,13 @@ lvicalib_test(calibrate_command_test SOURCES cli/calibrate_command_test.cc io/te
 add_dependencies(calibrate_command_test lvicalib)
 lvicalib_test(calib_test SOURCES calib/extrinsic_chain_test.cc calib/time_offset_init_test.cc LIBS lvicalib_calib)
 lvicalib_test(factors_test SOURCES factors/factors_test.cc LIBS lvicalib_factors lvicalib_sim GTest::gmock)
+
+# Three short random rigs through the study runner (tools/study.sh, GNU
+# parallel): each must calibrate, be refused with a reason, or be marked
+# suspect; none may end confidently wrong (exit 0 with the truth outside
+# 3 sigma), which fails the summary's exit code.
+add_test(NAME random_rig_study
+         COMMAND ${CMAKE_COMMAND} -E env LVICALIB_BIN=$<TARGET_FILE:lvicalib>
+                 bash ${CMAKE_SOURCE_DIR}/tools/study.sh 3 ${CMAKE_CURRENT_BINARY_DIR}/random_rig_study
+                 --jobs 1 --duration 20)
+set_tests_properties(random_rig_study PROPERTIES LABELS "slow" TIMEOUT 900)

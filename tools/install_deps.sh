@@ -12,6 +12,7 @@ PACKAGES=(
   librosbag-storage-dev libsensor-msgs-dev libroscpp-core-dev libconsole-bridge-dev
   python3-rosbag python3-sensor-msgs python3-numpy
   libgtest-dev libgmock-dev googletest libbenchmark-dev
+  parallel python3-yaml
 )
 
 missing=()

@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# One job of the random-rig study (tools/study.sh): simulate the rig of SEED,
+# calibrate it (joint, no guess) against its ground truth, write OUT/SEED/row.csv
+# (tools/study_row.py) and delete the bag.
+# Usage: tools/study_job.sh SEED OUT [DURATION_S]
+# Environment: LVICALIB_BIN (default build/lvicalib), LVICALIB_SCENARIO (the base
+# scenario: room and motion; default configs/sim/paper_suite.yaml).
+set -uo pipefail
+here="$(cd "$(dirname "$0")/.." && pwd)"
+seed="$1"
+out="$2"
+duration="${3:-}"
+bin="${LVICALIB_BIN:-$here/build/lvicalib}"
+base="${LVICALIB_SCENARIO:-$here/configs/sim/paper_suite.yaml}"
+dir="$out/$seed"
+mkdir -p "$dir"
+extra=()
+[ -n "$duration" ] && extra=(--duration "$duration")
+"$bin" simulate --scenario "$base" --random-rig "$seed" --out "$dir/sim" --quiet "${extra[@]}" >"$dir/simulate.log" 2>&1
+sim_rc=$?
+cal_rc=99
+if [ $sim_rc -eq 0 ]; then
+  cal_start=$(date +%s%N)
+  "$bin" calibrate --bag "$dir/sim/data.bag" --cam "$dir/sim/camchain.yaml" --imu "$dir/sim/imu.yaml" \
+    --target "$dir/sim/target.yaml" --rig "$dir/sim/rig.yaml" --ground-truth "$dir/sim/gt.yaml" \
+    --out "$dir/calib" --cache-dir none --quiet >"$dir/calibrate.log" 2>&1
+  cal_rc=$?
+  cal_end=$(date +%s%N)
+  /usr/bin/python3 -c "print(($cal_end - $cal_start) / 1e9)" >"$dir/calibrate_wall_s"
+fi
+rm -f "$dir/sim/data.bag"
+/usr/bin/python3 "$here/tools/study_row.py" "$dir" "$sim_rc" "$cal_rc" >"$dir/row.csv"
