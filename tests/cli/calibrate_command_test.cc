@@ -328,9 +328,10 @@ TEST(CalibrateCommand, ClockOffsetsFoundWithoutAGuess) {
   }
   EXPECT_TRUE(y["smoothed"]["error_vs_truth"]["dt_I_C_s"]);
 
-  // --fixed-time-offsets holds them at the prior: here none, so zero.
+  // --fixed-time-offsets holds them at the prior: here none, so zero; the
+  // recording is 25 ms off, so that run is written but suspect (exit 3).
   CliRun f = RunCli("calibrate " + args + " --out " + dir + "/fixed --no-batch --fixed-time-offsets");
-  ASSERT_EQ(f.exit_code, 0) << f.output;
+  ASSERT_EQ(f.exit_code, 3) << f.output;
   const YAML::Node yf = YAML::LoadFile(dir + "/fixed/results.yaml");
   EXPECT_EQ(yf["filtered"]["dt_I_C_s"].as<double>(), 0.0);
   EXPECT_EQ(yf["filtered"]["dt_I_L_s"].as<double>(), 0.0);
@@ -342,19 +343,19 @@ TEST(CalibrateCommand, ClockOffsetsFoundWithoutAGuess) {
     std::ifstream in(dir + "/sim/camchain.yaml");
     std::stringstream ss;
     ss << in.rdbuf();
-    std::ofstream(dir + "/sim/camchain_shift.yaml") << ss.str() << "  timeshift_cam_imu: -0.0251\n";
+    std::ofstream(dir + "/sim/camchain_shift.yaml") << ss.str() << "  timeshift_cam_imu: -0.025\n";
   }
   const std::string kalibr = "--bag " + dir + "/sim/data.bag --cam " + dir + "/sim/camchain_shift.yaml --imu " + dir +
                              "/sim/imu.yaml --target " + dir + "/sim/target.yaml --cache-dir none --quiet";
   CliRun p = RunCli("calibrate " + kalibr + " --mode camera-imu --out " + dir + "/prior --no-batch");
   ASSERT_EQ(p.exit_code, 0) << p.output;
-  EXPECT_NE(p.output.find("timeshift_cam_imu -25.100 ms"), std::string::npos) << p.output;
+  EXPECT_NE(p.output.find("timeshift_cam_imu -25.000 ms"), std::string::npos) << p.output;
   const YAML::Node yp = YAML::LoadFile(dir + "/prior/results.yaml");
   EXPECT_LT(std::abs(yp["filtered"]["dt_I_C_s"].as<double>() - dt_C), 1e-4);
   CliRun pf =
       RunCli("calibrate " + kalibr + " --mode camera-imu --out " + dir + "/prior_fixed --no-batch --fixed-time-offsets");
   ASSERT_EQ(pf.exit_code, 0) << pf.output;
-  EXPECT_EQ(YAML::LoadFile(dir + "/prior_fixed/results.yaml")["filtered"]["dt_I_C_s"].as<double>(), -0.0251);
+  EXPECT_EQ(YAML::LoadFile(dir + "/prior_fixed/results.yaml")["filtered"]["dt_I_C_s"].as<double>(), -0.025);
 }
 
 TEST(CalibrateCommand, LargeClockOffsetsWithKalibrFilesOnly) {
@@ -432,6 +433,64 @@ TEST(CalibrateCommand, ConfidentlyWrongRunsAreMarkedSuspect) {
   CliRun ok = RunCli("calibrate " + args + " --out " + dir + "/ok --no-batch");
   EXPECT_EQ(ok.exit_code, 0) << ok.output;
   EXPECT_EQ(YAML::LoadFile(dir + "/ok/results.yaml")["status"].as<std::string>(), "ok");
+}
+
+// LiDARs at their datasheet noise (VLP-16: 3 cm): every sweep matches, the
+// errors stay within the 1 cm bounds of JointAndIndividualModesOnTheShortSuite
+// scaled by the noise ratio, and a run is either ok with the truth inside 3
+// sigma or marked suspect, never confidently wrong.
+TEST(CalibrateCommand, LidarAtThreeCentimetresOfRangeNoise) {
+  const std::string dir = testing::TempDir("calibrate_noise");
+  struct Case {
+    const char* name;
+    std::string scenario;
+    std::string from, to, extra;
+    double bound_deg, bound_m;
+  };
+  const std::string vlp = std::string(LVICALIB_SOURCE_DIR) + "/configs/sim/vlp16.yaml";
+  for (const Case& c : {Case{"ouster32", kShort, "range_noise_m: 0.01 ", "range_noise_m: 0.03 ", "", 0.15, 0.012},
+                        Case{"vlp16", vlp, "range_noise_m: 0.02 ", "range_noise_m: 0.03 ", "--duration 20", 0.15,
+                             0.012}}) {
+    std::ifstream in(c.scenario);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    std::string text = ss.str();
+    const size_t at = text.find(c.from);
+    ASSERT_NE(at, std::string::npos) << c.from;
+    text.replace(at, c.from.size(), c.to);
+    const std::string cfg = dir + "/" + c.name + ".yaml";
+    std::ofstream(cfg) << text;
+    const std::string args = Simulate(dir + "/" + c.name, cfg, c.extra);
+    CliRun r = RunCli("calibrate " + args + " --out " + dir + "/" + c.name + "_out");
+    ASSERT_TRUE(r.exit_code == 0 || r.exit_code == 3) << r.output;
+    auto gt = LoadGroundTruth(dir + "/" + c.name + "/gt.yaml");
+    ASSERT_TRUE(gt.ok());
+    const YAML::Node y = YAML::LoadFile(dir + "/" + c.name + "_out/results.yaml");
+    const std::string out = r.output;
+    const size_t m = out.find(" sweeps matched");
+    ASSERT_NE(m, std::string::npos) << out;
+    // "N of M sweeps matched": at least 98 %.
+    const size_t of = out.rfind(" of ", m);
+    const size_t start = out.find_last_of(' ', of - 1) + 1;
+    const int matched = std::stoi(out.substr(start, of - start)), total = std::stoi(out.substr(of + 4, m - of - 4));
+    EXPECT_GE(100 * matched, 98 * total) << c.name << ": " << matched << " of " << total;
+    const PoseError e_L = ErrorOf(PoseOf(y["smoothed"]["T_I_L"]), gt->T_I_L);
+    const PoseError e_C = ErrorOf(PoseOf(y["smoothed"]["T_I_C"]), gt->T_I_C);
+    std::printf("%s at 3 cm, joint smoothed: T_I_L %.4f deg %.2f mm, T_I_C %.4f deg %.2f mm, status %s\n", c.name,
+                e_L.rotation_deg, 1e3 * e_L.translation_m, e_C.rotation_deg, 1e3 * e_C.translation_m,
+                y["status"].as<std::string>().c_str());
+    EXPECT_LT(e_L.rotation_deg, c.bound_deg) << c.name;
+    EXPECT_LT(e_L.translation_m, c.bound_m) << c.name;
+    EXPECT_LT(e_C.rotation_deg, 0.05) << c.name;
+    EXPECT_LT(e_C.translation_m, 3e-3) << c.name;
+    if (r.exit_code == 0) {
+      ExpectTruthInside3Sigma(y["smoothed"], "I_L", gt->T_I_L);
+      ExpectTruthInside3Sigma(y["smoothed"], "I_C", gt->T_I_C);
+    } else {
+      EXPECT_EQ(y["status"].as<std::string>(), "suspect");
+      EXPECT_GE(y["quality_warnings"].size(), 1u);
+    }
+  }
 }
 
 }  // namespace
