@@ -62,7 +62,9 @@ MatchStats RunMatching(const SimRun& r, MatcherKind kind, bool deskew, int max_s
   double total_ms = 0;
   for (int k = 0; k < std::min(r.tl->scans, max_scans); ++k) {
     sim::SimScan sim = sim::SimulateLidarScan(r.s, *r.tl, *r.motion, *r.scene, k);
-    if (deskew) EXPECT_TRUE(DeskewScan(r.truth, T_I_L, &sim.scan).ok());
+    if (deskew) {
+      EXPECT_TRUE(DeskewScan(r.truth, T_I_L, &sim.scan).ok());
+    }
     if (k == 0) o = MatcherOptionsFor(sim.scan, o);
     if (!matcher) matcher.emplace(o);
     const PointsL pts = FilterScan(sim.scan, ScanFilterOptions{});

@@ -80,10 +80,12 @@ struct ScanMatcherOptions {
   /// Huber's scale in sigma_n (3: 99 % efficient on Gaussian residuals,
   /// edges and clutter down-weighted).
   double huber_sigmas = 3.0;
-  /// Point-to-plane fitness limit: (max_fitness_sigmas sigma_n)^2 plus
-  /// max_fitness_m2 (an allowance for what is not noise, e.g. the motion
-  /// smear of sweeps matched as recorded). A converged match of inliers has
-  /// about (1.2 sigma_n)^2.
+  /// Point-to-plane fitness limit: max_fitness_sigmas^2 times the larger of
+  /// sigma_n^2 and the first converged match's mean squared residual (map
+  /// noise, deskew residue and in-cell curvature add to the point noise: on
+  /// a dense 128-ring sweep the flattest cells' thickness was 2.1 mm and the
+  /// matches' residual 6.4 mm RMS), plus max_fitness_m2 (an allowance for
+  /// what is not noise, e.g. the motion smear of sweeps matched as recorded).
   double max_fitness_sigmas = 3.0;
   /// Smallest number of inliers a point-to-plane solve needs (6 DoF with a
   /// margin for outliers among them).

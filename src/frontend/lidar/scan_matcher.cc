@@ -172,6 +172,7 @@ struct ScanToMapMatcher::Impl {
   bool started = false;
   double noise_m = 0;  // sigma_n in use
   double planar_share = 1;  // share of the first sweep's points in plane cells of its own map
+  double first_fitness_m2 = -1;  // the first converged match's mean squared residual
   Pose last_keyframe;
   std::optional<Pose> last_pose, prev_pose;
   int64_t last_stamp = 0, prev_stamp = 0;
@@ -395,6 +396,9 @@ ScanMatch ScanToMapMatcher::Add(int64_t stamp_ns, const PointsL& points,
     result = run_pcl(*m.ndt);
   }
   out.T_L1_Lk = FromMatrix(result);
+  if (m.o.kind == MatcherKind::kPointToPlane && out.converged && m.first_fitness_m2 < 0) {
+    m.first_fitness_m2 = out.fitness_m2;
+  }
   const Vec6 jump = Minus(out.T_L1_Lk, guess);
   const double jump_deg = jump.head<3>().norm() * 180 / M_PI;
   if (!out.converged) {
@@ -405,9 +409,12 @@ ScanMatch ScanToMapMatcher::Add(int64_t stamp_ns, const PointsL& points,
                  std::to_string(m.o.min_inlier_fraction * m.planar_share * 100) + "%: " +
                  std::to_string(m.o.min_inlier_fraction * 100) + "% of the first sweep's " +
                  std::to_string(m.planar_share * 100) + "% in plane cells)";
-  } else if (const double limit = m.o.kind == MatcherKind::kPointToPlane
-                                       ? std::pow(m.o.max_fitness_sigmas * m.noise_m, 2) + m.o.max_fitness_m2
-                                       : m.o.max_point_fitness_m2;
+  } else if (const double limit =
+                 m.o.kind == MatcherKind::kPointToPlane
+                     ? m.o.max_fitness_sigmas * m.o.max_fitness_sigmas *
+                               std::max(m.noise_m * m.noise_m, m.first_fitness_m2) +
+                           m.o.max_fitness_m2
+                     : m.o.max_point_fitness_m2;
              !(out.fitness_m2 <= limit)) {
     out.reason = "fitness " + std::to_string(out.fitness_m2) + " m^2 above " + std::to_string(limit);
   } else if (jump.tail<3>().norm() > m.o.max_jump_m || jump_deg > m.o.max_jump_deg) {
