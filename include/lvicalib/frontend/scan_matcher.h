@@ -20,8 +20,8 @@
 // normal by the cosine of the incidence), or measured on the first sweep as
 // the median thickness sqrt(lambda_min) of the flattest third of its plane
 // cells (ranked by lambda_min / lambda_mid; a plane cell's thickness is the
-// noise, whatever the cell size). Measured on the simulator: 1 cm range noise
-// gives sigma_n = 0.8-0.9 cm, 3 cm gives 2.5 cm.
+// noise, whatever the cell size). Measured on the simulator (32-ring Ouster
+// layout): 1 cm range noise gives sigma_n = 5.1 mm, 3 cm 17 mm, 5 cm 29 mm.
 #pragma once
 
 #include <memory>
@@ -48,7 +48,8 @@ struct ScanMatcherOptions {
   double plane_cell_m = 0.3;           ///< voxel-plane map cell (point-to-plane)
   /// Point-to-plane: the matched share of a sweep must reach this fraction
   /// of the first sweep's share of points in plane cells of its own map (the
-  /// most the scene and the noise allow; 1 cm noise in a room: about 90 %).
+  /// most the scene and the noise allow; measured: 62 % at 1 cm, 49 % at
+  /// 3 cm, 21 % at 5 cm on the 32-ring suite).
   double min_inlier_fraction = 0.5;
   double map_voxel_m = 0.1;            ///< GICP / NDT map
   double max_correspondence_m = 0.5;   ///< GICP
