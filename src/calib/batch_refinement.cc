@@ -37,6 +37,11 @@ constexpr double kDeg = M_PI / 180.0;
 
 using Vec9 = Eigen::Matrix<double, 9, 1>;
 
+// How far before the first node the smoothed trajectory reaches, ns: four
+// times BatchOptions' default bound on the offsets' move (5 ms), so a sweep
+// placed at the first node still deskews after its offset moved earlier.
+constexpr int64_t kExtrapolateBeforeFirstNodeNs = 20000000;
+
 struct Observations {
   int first_scan_node = -1;
   std::vector<ScanPoseObservation> scans;
@@ -100,7 +105,7 @@ StatusOr<PoseTrajectory> SmoothedTrajectory(const State& s, const std::vector<Tr
   // with an offset that has since moved earlier still deskews (first order,
   // residuals/time_offset.h; the offsets move by a few ms at most after the
   // initialisation).
-  const int64_t kBefore = 20000000;  // ns
+  const int64_t kBefore = kExtrapolateBeforeFirstNodeNs;
   if (!nodes.empty()) {
     const ClockShift back{ImuRate{nodes[0].omega_I, s.V(0)}, 0.0};
     poses.push_back({nodes[0].t_ns - kBefore, back.At(s.NodePose(0), -NsToSeconds(kBefore))});

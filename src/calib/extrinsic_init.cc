@@ -34,6 +34,16 @@ std::vector<RotationInterval> Intervals(const std::vector<Item>& items, double m
   return out;
 }
 
+// The matches restamped at the times their poses hold (stamp plus
+// LidarOdometry::pose_time_offset_ns).
+std::vector<ScanMatch> MatchesAtPoseTime(const LidarOdometry& odo) {
+  std::vector<ScanMatch> out = odo.matches;
+  for (size_t i = 0; i < out.size() && i < odo.pose_time_offset_ns.size(); ++i) {
+    out[i].stamp_ns += odo.pose_time_offset_ns[i];
+  }
+  return out;
+}
+
 Quat CameraRelative(const CameraFrame* a, const CameraFrame* b) { return a->board.T_C_B.q * b->board.T_C_B.q.conjugate(); }
 Quat LidarRelative(const ScanMatch& a, const ScanMatch& b) { return a.T_L1_Lk.q.conjugate() * b.T_L1_Lk.q; }
 
@@ -45,11 +55,7 @@ std::vector<RotationInterval> CameraRotationIntervals(const std::vector<const Ca
 }
 
 std::vector<RotationInterval> LidarRotationIntervals(const LidarOdometry& odo, double max_gap_s) {
-  std::vector<ScanMatch> at_pose_time = odo.matches;
-  for (size_t i = 0; i < at_pose_time.size() && i < odo.pose_time_offset_ns.size(); ++i) {
-    at_pose_time[i].stamp_ns += odo.pose_time_offset_ns[i];
-  }
-  return Intervals(at_pose_time, max_gap_s, [](const ScanMatch& m) { return m.stamp_ns; }, LidarRelative);
+  return Intervals(MatchesAtPoseTime(odo), max_gap_s, [](const ScanMatch& m) { return m.stamp_ns; }, LidarRelative);
 }
 
 StatusOr<HandEyeResult> CameraRotationByHandEye(const std::vector<const CameraFrame*>& frames,
@@ -111,9 +117,7 @@ StatusOr<LidarInitialization> InitializeLidarRotation(SensorSource& source, cons
     return st.WithContext(odometry_says("sweeps as recorded", *raw));
   }
   if (out.offset_estimated) LOG(INFO) << "LiDAR clock offset, sweeps as recorded: " << out.offset.Describe();
-  std::vector<ScanMatch> raw_at_pose_time = raw->matches;  // the times the smeared poses hold
-  for (size_t i = 0; i < raw_at_pose_time.size(); ++i) raw_at_pose_time[i].stamp_ns += raw->pose_time_offset_ns[i];
-  auto first = LidarRotationByHandEye(raw_at_pose_time, gyro, out.offset.dt_s);
+  auto first = LidarRotationByHandEye(MatchesAtPoseTime(*raw), gyro, out.offset.dt_s);
   if (!first.ok()) return first.status().WithContext(where + ": " + odometry_says("sweeps as recorded", *raw));
   const Pose T_I_L(first->q_I_X, Vec3::Zero());
   LidarOdometryOptions shifted = options;
