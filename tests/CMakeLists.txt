@@ -1,6 +1,8 @@
-# Shared data (../shared/data/real beside the repository); a missing file
-# fails the test that needs it, it is never skipped silently.
-set(LVICALIB_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH "The project's shared/ folder")
+# Real data the tests read is vendored under tests/data/real (each set with
+# its PROVENANCE.md and license); nothing here reads outside the repository.
+# A missing file fails the test that needs it. Data whose license is not
+# compatible with the project's is opt-in: extra_data_test runs it when
+# LVICALIB_EXTRA_DATA names its folder and is reported as skipped otherwise.
 find_program(LVICALIB_DEBIAN_PYTHON python3 PATHS /usr/bin NO_DEFAULT_PATH)
 
 function(lvicalib_test name)
@@ -8,7 +10,7 @@ function(lvicalib_test name)
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE
-    LVICALIB_SHARED_DIR="${LVICALIB_SHARED_DIR}"
+    LVICALIB_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
     LVICALIB_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
     LVICALIB_BINARY="$<TARGET_FILE:lvicalib>"
     LVICALIB_DEBIAN_PYTHON="${LVICALIB_DEBIAN_PYTHON}")
@@ -36,6 +38,8 @@ lvicalib_test(camera_frontend_test SOURCES frontend/camera_frontend_test.cc io/t
               LIBS lvicalib_frontend lvicalib_sim opencv_core)
 lvicalib_test(lidar_frontend_test SOURCES frontend/lidar_frontend_test.cc io/test_bags.cc
               LIBS lvicalib_frontend lvicalib_sim)
+lvicalib_test(extra_data_test SOURCES frontend/extra_data_test.cc LIBS lvicalib_frontend lvicalib_io)
+set_tests_properties(extra_data_test PROPERTIES SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
 lvicalib_test(detect_command_test SOURCES cli/detect_command_test.cc io/test_bags.cc LIBS lvicalib_io)
 add_dependencies(detect_command_test lvicalib)
 lvicalib_test(residuals_test SOURCES residuals/residuals_test.cc residuals/acfr_plane_test.cc LIBS lvicalib_residuals)

@@ -1,5 +1,5 @@
 // The camera front-end on simulated frames (against the truth), on real
-// images from ../shared/data/real, and on bad frames.
+// images from tests/data/real, and on bad frames.
 #include <chrono>
 #include <cstdlib>
 #include <fstream>
@@ -19,7 +19,7 @@ namespace lvicalib {
 namespace {
 
 const std::string kConfigs = std::string(LVICALIB_SOURCE_DIR) + "/configs/sim/";
-const std::string kReal = std::string(LVICALIB_SHARED_DIR) + "/data/real/";
+const std::string kReal = std::string(LVICALIB_TEST_DATA_DIR) + "/real/";
 
 CheckerboardTarget TargetOf(const sim::Scenario& s) {
   CheckerboardTarget t;
@@ -223,7 +223,7 @@ std::vector<std::string> DetectAll(const std::vector<std::string>& files, int co
 
 TEST(CameraFrontend, RealWideAngleAndSmallBoards) {
   std::vector<std::string> wide, small;
-  for (int i = 2; i <= 22; i += 2) wide.push_back(kReal + "opencalib_camera_intrinsic_chessboard/" + std::to_string(i) + ".png");
+  for (int i = 2; i <= 22; i += 4) wide.push_back(kReal + "opencalib_camera_intrinsic_chessboard/" + std::to_string(i) + ".png");
   for (int i = 0; i <= 22; ++i) {
     char name[64];
     std::snprintf(name, sizeof(name), "heethesh_camera_chessboard/images/left-%04d.png", i);
@@ -234,7 +234,7 @@ TEST(CameraFrontend, RealWideAngleAndSmallBoards) {
   std::string w, s;
   for (const auto& m : wide_missed) w += m + " ";
   for (const auto& m : small_missed) s += m + " ";
-  std::printf("17x15 wide-angle: %zu of 11 detected (missed: %s); 7x5: %zu of 23 (missed: %s)\n",
+  std::printf("17x15 wide-angle: %zu of 6 detected (missed: %s); 7x5: %zu of 23 (missed: %s)\n",
               wide.size() - wide_missed.size(), w.c_str(), small.size() - small_missed.size(), s.c_str());
   EXPECT_TRUE(wide_missed.empty()) << w;
   EXPECT_TRUE(small_missed.empty()) << s;

@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include "frontend/board_test_util.h"
 #include "io/test_bags.h"
 #include "lvicalib/frontend/scan_matcher.h"
 #include "lvicalib/frontend/scan_preprocess.h"
@@ -13,6 +14,8 @@
 
 namespace lvicalib {
 namespace {
+using testing::PerturbedPrediction;
+using testing::XyzOf;
 
 const std::string kConfigs = std::string(LVICALIB_SOURCE_DIR) + "/configs/sim/";
 
@@ -149,75 +152,6 @@ TEST(ScanMatching, TrueTrajectoryBothMatchersAndTheEffectOfDeskewing) {
 namespace lvicalib {
 namespace {
 
-std::vector<Vec3> XyzOf(const RawCloud& c) {
-  int ox = -1, oy = -1, oz = -1;
-  for (const auto& f : c.layout.fields) {
-    if (f.name == "x") ox = f.offset;
-    if (f.name == "y") oy = f.offset;
-    if (f.name == "z") oz = f.offset;
-  }
-  std::vector<Vec3> out;
-  const size_t n = size_t(c.layout.width) * c.layout.height;
-  for (size_t i = 0; i < n; ++i) {
-    float x, y, z;
-    const uint8_t* p = c.data.data() + i * c.layout.point_step;
-    std::memcpy(&x, p + ox, 4);
-    std::memcpy(&y, p + oy, 4);
-    std::memcpy(&z, p + oz, 4);
-    if (std::isfinite(x) && std::isfinite(y) && std::isfinite(z) && (x != 0 || y != 0 || z != 0)) out.emplace_back(x, y, z);
-  }
-  return out;
-}
-
-/// A board centre frame at `c` with normal `n` (z) and x along `x_hint`, perturbed.
-Pose PerturbedPrediction(const Vec3& c, const Vec3& n, const Vec3& x_hint, std::mt19937& rng,
-                         double shift_m, double tilt_deg) {
-  const Vec3 x = (x_hint - x_hint.dot(n) * n).normalized();
-  Mat3 R;
-  R.col(0) = x;
-  R.col(1) = n.cross(x);
-  R.col(2) = n;
-  std::normal_distribution<double> g(0, 1);
-  const Vec3 axis = Vec3(g(rng), g(rng), g(rng)).normalized();
-  const Vec3 dir = Vec3(g(rng), g(rng), g(rng)).normalized();
-  return Pose(ExpSO3(axis * tilt_deg * M_PI / 180) * R, c + shift_m * dir);
-}
-
-TEST(BoardPlane, RealHitszScansMatchTheAuthorsPlanes) {
-  const std::string dir = std::string(LVICALIB_SHARED_DIR) + "/data/real/hitsz_vlp16_board/pointcloud/";
-  std::mt19937 rng(3);
-  double max_angle = 0, max_dist = 0;
-  for (int i = 0; i < 8; ++i) {
-    auto scan = ReadPcd(dir + std::to_string(i) + ".pcd");
-    auto plane = ReadPcd(dir + "plane" + std::to_string(i) + ".pcd");
-    ASSERT_TRUE(scan.ok()) << scan.status().message();
-    ASSERT_TRUE(plane.ok()) << plane.status().message();
-    const std::vector<Vec3> pts = XyzOf(*scan), ref = XyzOf(*plane);
-    Vec3 n_ref;
-    double d_ref, rms_ref;
-    FitPlane(ref, &n_ref, &d_ref, &rms_ref);
-    Vec3 c = Vec3::Zero();
-    for (const auto& p : ref) c += p;
-    c /= ref.size();
-    // The board's long (1.2 m) side: the authors' points' principal axis.
-    Mat3 cov = Mat3::Zero();
-    for (const auto& p : ref) cov += (p - c) * (p - c).transpose();
-    Eigen::SelfAdjointEigenSolver<Mat3> es(cov);
-    const Vec3 long_axis = es.eigenvectors().col(2);
-    // A prediction 10 cm and 5 degrees off, as a rough extrinsic would give.
-    BoardPrediction pred{PerturbedPrediction(c, -n_ref, long_axis.cross(n_ref), rng, 0.10, 5.0), 0.89, 1.2};
-    auto got = ExtractBoardPlane(pts, pred, BoardPlaneOptions{});
-    ASSERT_TRUE(got.ok()) << "scan " << i << ": " << got.status().message();
-    const double angle = std::acos(std::min(1.0, got->n_L.dot(n_ref))) * 180 / M_PI;
-    max_angle = std::max(max_angle, angle);
-    max_dist = std::max(max_dist, std::abs(got->d_L - d_ref));
-    std::printf("  hitsz scan %d: %zu inliers (authors: %zu), normal %.3f deg, distance %.1f mm off\n", i,
-                got->inliers.size(), ref.size(), angle, 1e3 * std::abs(got->d_L - d_ref));
-  }
-  EXPECT_LT(max_angle, 1.0);
-  EXPECT_LT(max_dist, 0.02);
-}
-
 TEST(BoardPlane, SimulatedBoardWithTheTrueTrajectory) {
   const SimRun r = MakeRun("paper_suite");
   const Pose T_I_L = r.s.T_I_L();
@@ -338,7 +272,7 @@ void CheckDeskewOfRealSweep(const std::string& pcd, int64_t stamp_ns, const std:
 }
 
 TEST(Deskew, RealSweepsWithTheirOwnPerPointTimes) {
-  const std::string real = std::string(LVICALIB_SHARED_DIR) + "/data/real/";
+  const std::string real = std::string(LVICALIB_TEST_DATA_DIR) + "/real/";
   // Nebula VLP-16: uint32 ns 'time_stamp' relative to the header stamp.
   CheckDeskewOfRealSweep(real + "nebula_vlp16_scan/1673400472138016708.pcd", 1673400472138016708, "time_stamp");
   // OpenCalib 64-beam: float64 absolute 'timestamp'; stamped at the sweep start.

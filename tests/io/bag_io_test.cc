@@ -400,7 +400,7 @@ TEST(BagReader, EveryImageEncodingRoundTripsThroughABag) {
 }
 
 TEST(BagReader, RealImagesThroughCompressedAndRawMessages) {
-  const std::string real = std::string(LVICALIB_SHARED_DIR) + "/data/real/";
+  const std::string real = std::string(LVICALIB_TEST_DATA_DIR) + "/real/";
   struct RealImage {
     std::string file, format;
     int width, height;

@@ -1,4 +1,4 @@
-// Real clouds from ../shared/data/real, written into a ROS1 bag by the test
+// Real clouds from tests/data/real, written into a ROS1 bag by the test
 // and read back through the bag reader: the per-point times must come out
 // right for two real field layouts.
 #include <cstring>
@@ -15,7 +15,7 @@
 namespace lvicalib {
 namespace {
 
-const std::string kReal = std::string(LVICALIB_SHARED_DIR) + "/data/real/";
+const std::string kReal = std::string(LVICALIB_TEST_DATA_DIR) + "/real/";
 
 std::vector<LidarScan> WriteAndReadBack(const RawCloud& raw, int64_t stamp_ns,
                                         StreamReport* report) {

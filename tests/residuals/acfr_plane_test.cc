@@ -12,7 +12,7 @@
 namespace lvicalib {
 namespace {
 
-const std::string kDir = std::string(LVICALIB_SHARED_DIR) + "/data/real/acfr_vlp16_chessboard_features/";
+const std::string kDir = std::string(LVICALIB_TEST_DATA_DIR) + "/real/acfr_vlp16_chessboard_features/";
 
 std::vector<Vec3> ReadTriples(const std::string& path) {
   std::ifstream in(path);
