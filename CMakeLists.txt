@@ -116,7 +116,7 @@ add_library(lvicalib_frontend
   src/frontend/lidar/scan_matcher.cc
   src/frontend/lidar/board_plane.cc)
 target_link_libraries(lvicalib_frontend
-  PUBLIC lvicalib_core lvicalib_io lvicalib_config
+  PUBLIC lvicalib_core lvicalib_residuals lvicalib_io lvicalib_config
   PRIVATE opencv_core opencv_imgproc opencv_imgcodecs opencv_calib3d ${PCL_LIBRARIES} Threads::Threads)
 target_include_directories(lvicalib_frontend SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(lvicalib_frontend PRIVATE ${PCL_DEFINITIONS})

@@ -96,7 +96,8 @@ BENCHMARK(BM_LidarImuPoseFactor);
 
 void BM_CameraLidarPlaneFactor(benchmark::State& state) {
   const PlaneObservation pl{Vec3(0, 0, 1), 2.0}, pc{Vec3(0, 0, 1), 2.0};
-  const CameraLidarPlaneFactor f(pl, pc, PlaneNoise{0.01, 0.003, 0.001, 0.001}, Pose(), Pose(), Pose(), Pose());
+  const CameraLidarPlaneFactor f(pl, pc, PlaneNoise{IsotropicPlaneCovariance(pl.n, -pl.d * pl.n, 0.01, 0.003),
+                                                   IsotropicPlaneCovariance(pc.n, -pc.d * pc.n, 0.001, 0.001)}, Pose(), Pose(), Pose(), Pose());
   Evaluate(state, f, {Block(Pose()), Block(Pose()), Block(Pose()), Block(Pose())});
 }
 BENCHMARK(BM_CameraLidarPlaneFactor);

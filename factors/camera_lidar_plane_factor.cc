@@ -13,13 +13,7 @@ CameraLidarPlaneFactor::CameraLidarPlaneFactor(const PlaneObservation& plane_L, 
     : plane_L_(plane_L), plane_C_(plane_C), shift_i_(shift_i), shift_j_(shift_j) {
   CameraLidarPlaneJacobians J;
   CameraLidarPlaneResidual(plane_L, plane_C, T_W_Ii, T_W_Ij, T_I_L, T_I_C, &J);
-  Eigen::Matrix<double, 8, 8> Rm = Eigen::Matrix<double, 8, 8>::Zero();
-  Rm.block<3, 3>(0, 0) = Mat3::Identity() * n.lidar_angle_rad * n.lidar_angle_rad;
-  Rm(3, 3) = n.lidar_distance_m * n.lidar_distance_m;
-  Rm.block<3, 3>(4, 4) = Mat3::Identity() * n.camera_angle_rad * n.camera_angle_rad;
-  Rm(7, 7) = n.camera_distance_m * n.camera_distance_m;
-  Eigen::Matrix4d R = J.d_r_d_planes * Rm * J.d_r_d_planes.transpose();
-  R.diagonal().array() += 1e-12;
+  const Eigen::Matrix4d R = CameraLidarPlaneResidualCovariance(J, n.lidar, n.camera);
   Eigen::Matrix4d info = R.inverse();
   info = 0.5 * (info + info.transpose());
   sqrt_info_ = Eigen::LLT<Eigen::Matrix4d>(info).matrixL().transpose();

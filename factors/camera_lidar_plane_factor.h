@@ -2,9 +2,9 @@
 // shared with the EKF): the board plane of scan i in L against the board
 // plane of image j in C, through T_W_Ii, T_W_Ij, T_I_L, T_I_C.
 //   Residual (4) = S r, r = CameraLidarPlaneResidual(...), S^T S = R^-1 with
-//   R = J_planes Sigma_planes J_planes^T (+1e-12 I) evaluated once, at the
-//   construction state: plane noise isotropic in angle for the normals,
-//   metres for the distances.
+//   R = CameraLidarPlaneResidualCovariance (the planes' 4x4 covariances
+//   mapped through the measurement Jacobians) evaluated once, at the
+//   construction state.
 //   Scan i was taken at its stamp plus dt_I_L, image j at its stamp plus
 //   dt_I_C; the nodes hold the poses at the stamps plus the offsets they were
 //   placed with (residuals/time_offset.h), entering through ClockShift::At.
@@ -21,8 +21,9 @@
 
 namespace lvicalib {
 
+/// The covariances of [n_L, d_L] and [n_C, d_C] (residuals/camera_lidar_plane.h).
 struct PlaneNoise {
-  double lidar_angle_rad = 0, lidar_distance_m = 0, camera_angle_rad = 0, camera_distance_m = 0;
+  PlaneCovariance lidar = PlaneCovariance::Zero(), camera = PlaneCovariance::Zero();
 };
 
 class CameraLidarPlaneFactor final : public ceres::SizedCostFunction<4, 7, 7, 7, 7, 1, 1> {

@@ -183,7 +183,7 @@ StatusOr<Observations> Rematch(const CalibrationData& d, CalibrationMode mode, c
     pp.frame_node = partner;
     const CameraFrame& f = *d.frames[nodes[partner].frame];
     pp.plane_C = {f.n_C, f.d_C};
-    CameraPlaneNoise(f, fo, &pp.camera_angle_rad, &pp.camera_distance_m);
+    pp.covariance_C = CameraPlaneNoise(f, d.board_extent ? &*d.board_extent : nullptr, fo);
     out.planes.push_back(pp);
   };
   LVICALIB_RETURN_IF_ERROR(d.ForEachSweep("re-matching sweeps", progress_on, on_scan));
@@ -311,7 +311,7 @@ class BatchProblem {
         // A sweep and an image that share a node (closer than
         // FilterRunOptions::min_node_gap_s) would pass one pose block twice.
         if (pp.scan_node == pp.frame_node) continue;
-        const PlaneNoise n{pp.lidar_angle_rad, pp.lidar_distance_m, pp.camera_angle_rad, pp.camera_distance_m};
+        const PlaneNoise n{pp.covariance_L, pp.covariance_C};
         const ClockShift si = ScanShift(nodes[pp.scan_node]), sj = FrameShift(d_, nodes[pp.frame_node]);
         data_blocks_.push_back(P.AddResidualBlock(
             new CameraLidarPlaneFactor(pp.plane_L, pp.plane_C, n, si.At(s->NodePose(pp.scan_node), s->dt_I_L),

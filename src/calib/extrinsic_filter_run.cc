@@ -68,14 +68,12 @@ Status CalibrationData::ForEachSweep(const std::string& stage, bool progress_on,
   return st;
 }
 
-void CameraPlaneNoise(const CameraFrame& f, const FilterRunOptions& o, double* s_a, double* s_d) {
-  const Mat6& C = f.board.covariance;
-  const Mat3 R = f.board.T_C_B.R();
-  const double var_a = std::max({(R.col(0).transpose() * C.block<3, 3>(0, 0) * R.col(0))(0),
-                                 (R.col(1).transpose() * C.block<3, 3>(0, 0) * R.col(1))(0), 0.0});
-  const double var_d = std::max(0.0, (f.n_C.transpose() * C.block<3, 3>(3, 3) * f.n_C)(0));
-  *s_a = std::max(o.camera_plane_angle_deg * kDeg, std::sqrt(var_a));
-  *s_d = std::max(o.camera_plane_distance_m, std::sqrt(var_d));
+PlaneCovariance CameraPlaneNoise(const CameraFrame& f, const BoardExtent* e, const FilterRunOptions& o) {
+  const Vec3 centre_B =
+      e ? Vec3(0.5 * (e->x_min + e->x_max), 0.5 * (e->y_min + e->y_max), 0.0) : Vec3::Zero();
+  return BoardPlaneCovarianceInCamera(f.board.T_C_B, f.board.covariance) +
+         IsotropicPlaneCovariance(f.n_C, f.board.T_C_B * centre_B, o.camera_plane_extra_angle_deg * kDeg,
+                                  o.camera_plane_extra_distance_m);
 }
 
 bool FindSweepBoardPlane(const CalibrationData& d, const FilterRunOptions& o, const LidarScan& scan,
@@ -90,16 +88,13 @@ bool FindSweepBoardPlane(const CalibrationData& d, const FilterRunOptions& o, co
   auto plane = ExtractBoardPlane(ScanPointsL(scan), PredictBoard(T_Lk_B, Pose(), *d.board_extent), bo);
   if (!plane.ok()) return false;
   out->plane_L = {plane->n_L, plane->d_L};
-  LidarPlaneNoise(*plane, *d.board_extent, o, &out->lidar_angle_rad, &out->lidar_distance_m);
+  out->covariance_L = LidarPlaneNoise(*plane, o);
   return true;
 }
 
-void LidarPlaneNoise(const LidarBoardPlane& plane, const BoardExtent& e, const FilterRunOptions& o, double* s_a,
-                     double* s_d) {
-  const double n = static_cast<double>(std::max<size_t>(1, plane.inliers.size()));
-  const double half = 0.25 * (e.width() + e.height());
-  *s_d = std::max(o.lidar_plane_distance_m, plane.rms_m / std::sqrt(n));
-  *s_a = std::max(o.lidar_plane_angle_deg * kDeg, plane.rms_m / (half * std::sqrt(n)));
+PlaneCovariance LidarPlaneNoise(const LidarBoardPlane& plane, const FilterRunOptions& o) {
+  return plane.covariance + IsotropicPlaneCovariance(plane.n_L, plane.centroid_L, o.lidar_plane_extra_angle_deg * kDeg,
+                                                     o.lidar_plane_extra_distance_m);
 }
 
 Mat6 ScanCovariance(const Mat6& information, const FilterRunOptions& o) {
@@ -186,7 +181,7 @@ class FilterDriver {
     PlanePairObservation plane;
     if (mode_ == CalibrationMode::kJoint && FindSweepBoardPlane(d_, o_, scan, T_W_Ik, T_I_L, DtC(), &plane)) {
       ++out->planes_found;
-      ekf_.HoldScanPlane(plane.plane_L, plane.lidar_angle_rad, plane.lidar_distance_m);
+      ekf_.HoldScanPlane(plane.plane_L, plane.covariance_L);
       plane.scan_node = node < 0 ? AddNode(stamp) : node;
       pending_plane_ = plane;
     }
@@ -253,13 +248,11 @@ class FilterDriver {
     const int node = AddNode();
     nodes[node].frame = static_cast<int>(next_frame_ - 1);
     if (mode_ == CalibrationMode::kJoint) {
-      double s_a, s_d;
-      CameraPlaneNoise(f, o_, &s_a, &s_d);
-      if (ekf_.UpdatePlanePair({f.n_C, f.d_C}, s_a, s_d) && pending_plane_.scan_node >= 0) {
+      const PlaneCovariance cov_C = CameraPlaneNoise(f, d_.board_extent ? &*d_.board_extent : nullptr, o_);
+      if (ekf_.UpdatePlanePair({f.n_C, f.d_C}, cov_C) && pending_plane_.scan_node >= 0) {
         pending_plane_.frame_node = node;
         pending_plane_.plane_C = {f.n_C, f.d_C};
-        pending_plane_.camera_angle_rad = s_a;
-        pending_plane_.camera_distance_m = s_d;
+        pending_plane_.covariance_C = cov_C;
         plane_pairs.push_back(pending_plane_);
       }
       pending_plane_ = PlanePairObservation{};

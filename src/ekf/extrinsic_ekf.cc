@@ -36,7 +36,7 @@ void ExtrinsicEkf::DropScanClone() {
   P_.block<kDim, 6>(0, kScan).setZero();
 }
 
-void ExtrinsicEkf::HoldScanPlane(const PlaneObservation& plane_L, double sigma_angle, double sigma_d) {
+void ExtrinsicEkf::HoldScanPlane(const PlaneObservation& plane_L, const PlaneCovariance& covariance) {
   DropScanClone();
   scan_held_ = true;
   T_W_Ii_ = imu_.nav.T_W_I;
@@ -46,11 +46,10 @@ void ExtrinsicEkf::HoldScanPlane(const PlaneObservation& plane_L, double sigma_a
   P_.block<kDim, 6>(0, kScan) = P_.block<kDim, 6>(0, 0);
   P_.block<6, 6>(kScan, kScan) = P_.block<6, 6>(0, 0);
   plane_L_ = plane_L;
-  plane_L_sigma_angle_ = sigma_angle;
-  plane_L_sigma_d_ = sigma_d;
+  plane_L_covariance_ = covariance;
 }
 
-bool ExtrinsicEkf::UpdatePlanePair(const PlaneObservation& plane_C, double sigma_angle, double sigma_d) {
+bool ExtrinsicEkf::UpdatePlanePair(const PlaneObservation& plane_C, const PlaneCovariance& covariance) {
   if (!scan_held_) return false;
   CameraLidarPlaneJacobians J;
   // The sweep's pose at its stamp plus the current LiDAR offset; the image's is now.
@@ -65,14 +64,7 @@ bool ExtrinsicEkf::UpdatePlanePair(const PlaneObservation& plane_C, double sigma
   H.block<4, 6>(0, kC) = J.d_r_d_T_I_C;
   H.block<4, 1>(0, kDtL) = J.d_r_d_T_W_Ii * J_delta;
   H.block<4, 1>(0, kDtC) = J.d_r_d_T_W_Ij * rate().Tangent();
-  // Plane noise: normals isotropic in angle, distances in metres.
-  Eigen::Matrix<double, 8, 8> Rm = Eigen::Matrix<double, 8, 8>::Zero();
-  Rm.block<3, 3>(0, 0) = Mat3::Identity() * plane_L_sigma_angle_ * plane_L_sigma_angle_;
-  Rm(3, 3) = plane_L_sigma_d_ * plane_L_sigma_d_;
-  Rm.block<3, 3>(4, 4) = Mat3::Identity() * sigma_angle * sigma_angle;
-  Rm(7, 7) = sigma_d * sigma_d;
-  Eigen::MatrixXd R = J.d_r_d_planes * Rm * J.d_r_d_planes.transpose();
-  R.diagonal().array() += 1e-12;  // the unit-norm directions carry no noise
+  const Eigen::MatrixXd R = CameraLidarPlaneResidualCovariance(J, plane_L_covariance_, covariance);
   const bool ok = Update(H, -r, R);
   DropScanClone();
   if (ok) ++plane_updates_;

@@ -37,4 +37,32 @@ Vec4 CameraLidarPlaneResidual(const PlaneObservation& L, const PlaneObservation&
   return r;
 }
 
+PlaneCovariance PlaneCovarianceAboutPoint(const Vec3& c, const Mat3& S_tilt, double var_c_m2) {
+  PlaneCovariance P = PlaneCovariance::Zero();
+  const Vec3 Sc = S_tilt * c;
+  P.block<3, 3>(0, 0) = S_tilt;
+  P.block<3, 1>(0, 3) = -Sc;
+  P.block<1, 3>(3, 0) = -Sc.transpose();
+  P(3, 3) = c.dot(Sc) + var_c_m2;
+  return P;
+}
+
+PlaneCovariance IsotropicPlaneCovariance(const Vec3& n, const Vec3& c, double sigma_angle_rad,
+                                         double sigma_distance_m) {
+  const Mat3 tangent = Mat3::Identity() - n * n.transpose();
+  return PlaneCovarianceAboutPoint(c, sigma_angle_rad * sigma_angle_rad * tangent,
+                                   sigma_distance_m * sigma_distance_m);
+}
+
+Eigen::Matrix4d CameraLidarPlaneResidualCovariance(const CameraLidarPlaneJacobians& J, const PlaneCovariance& cov_L,
+                                                   const PlaneCovariance& cov_C) {
+  Eigen::Matrix<double, 8, 8> Rm = Eigen::Matrix<double, 8, 8>::Zero();
+  Rm.block<4, 4>(0, 0) = cov_L;
+  Rm.block<4, 4>(4, 4) = cov_C;
+  Eigen::Matrix4d R = J.d_r_d_planes * Rm * J.d_r_d_planes.transpose();
+  R = 0.5 * (R + R.transpose());
+  R.diagonal().array() += 1e-12;  // the unit-norm direction of r_R carries no noise
+  return R;
+}
+
 }  // namespace lvicalib

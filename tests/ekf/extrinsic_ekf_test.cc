@@ -83,7 +83,7 @@ void RunFilter(bool use_lidar, bool use_planes = false) {
         if (pl.d < 0) pl = PlaneObservation{-pl.n, -pl.d};
         pl.n = (pl.n + 0.1 * deg * Vec3(unit(rng), unit(rng), unit(rng))).normalized();
         pl.d += 0.003 * unit(rng);
-        ekf.HoldScanPlane(pl, 0.1 * deg, 0.003);
+        ekf.HoldScanPlane(pl, IsotropicPlaneCovariance(pl.n, -pl.d * pl.n, 0.1 * deg, 0.003));
       }
       ++scan;
     }
@@ -104,7 +104,7 @@ void RunFilter(bool use_lidar, bool use_planes = false) {
         PlaneObservation pc{-T_C_B.R().col(2), T_C_B.R().col(2).dot(T_C_B.t)};
         pc.n = (pc.n + 0.05 * deg * Vec3(unit(rng), unit(rng), unit(rng))).normalized();
         pc.d += 0.001 * unit(rng);
-        ekf.UpdatePlanePair(pc, 0.05 * deg, 0.001);
+        ekf.UpdatePlanePair(pc, IsotropicPlaneCovariance(pc.n, -pc.d * pc.n, 0.05 * deg, 0.001));
       }
       ++j;
     }

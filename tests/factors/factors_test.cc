@@ -180,8 +180,13 @@ TEST(Factors, CameraLidarPlaneJacobians) {
     const PlaneObservation pl{RandomVec(1).normalized(), 2.0 + N() * 0.1};
     const PlaneObservation pc{RandomVec(1).normalized(), 1.5 + N() * 0.1};
     const Pose Ti = RandomPose(), Tj = RandomPose(), L = RandomPose(1, 0.2), C = RandomPose(1, 0.2);
-    const CameraLidarPlaneFactor f(pl, pc, PlaneNoise{0.002, 0.003, 0.001, 0.001}, Ti, Tj, L, C, RandomShift(),
-                                   RandomShift());
+    // Centres off the foot of the perpendicular: tilt and distance correlated.
+    const auto centre = [](const PlaneObservation& p) {
+      return Vec3(-p.d * p.n + (Mat3::Identity() - p.n * p.n.transpose()) * RandomVec(1));
+    };
+    const PlaneNoise noise{IsotropicPlaneCovariance(pl.n, centre(pl), 0.002, 0.003),
+                           IsotropicPlaneCovariance(pc.n, centre(pc), 0.001, 0.001)};
+    const CameraLidarPlaneFactor f(pl, pc, noise, Ti, Tj, L, C, RandomShift(), RandomShift());
     ExpectJacobiansCorrect(f, {Block(Ti), Block(Tj), Block(L), Block(C), {0.01 * N()}, {0.01 * N()}},
                            {&kPose, &kPose, &kPose, &kPose, nullptr, nullptr}, 1e-6);
   }

@@ -87,10 +87,15 @@ struct FilterRunOptions {
   double scan_covariance_scale = 10.0;
   double scan_rotation_floor_deg = 0.03;
   double scan_translation_floor_m = 0.003;
-  /// Board-plane noise in the LiDAR (floors on the fit's own uncertainty)
-  /// and in the camera (floors on the PnP covariance).
-  double lidar_plane_angle_deg = 0.5, lidar_plane_distance_m = 0.003;
-  double camera_plane_angle_deg = 0.03, camera_plane_distance_m = 0.0005;
+  /// Board-plane noise: the LiDAR's from its fit statistics
+  /// (PlaneFitCovariance), the camera's from the board pose's covariance
+  /// (BoardPlaneCovarianceInCamera), each plus these 1-sigma, added as a tilt
+  /// about the plane's centre and a shift along its normal, for what the
+  /// statistics cannot see (a range bias that varies over the board, a beam
+  /// or lens model error). 0 by default: on the simulator the statistics
+  /// alone are the noise; a rig with such errors sets them.
+  double lidar_plane_extra_angle_deg = 0.0, lidar_plane_extra_distance_m = 0.0;
+  double camera_plane_extra_angle_deg = 0.0, camera_plane_extra_distance_m = 0.0;
   /// A sweep's board plane is searched only with an accepted image this near.
   double plane_image_window_s = 0.1;
   double history_period_s = 0.05;  ///< history rows at most this often
@@ -136,7 +141,7 @@ struct ScanPoseObservation {
 struct PlanePairObservation {
   int scan_node = -1, frame_node = -1;
   PlaneObservation plane_L, plane_C;
-  double lidar_angle_rad = 0, lidar_distance_m = 0, camera_angle_rad = 0, camera_distance_m = 0;
+  PlaneCovariance covariance_L = PlaneCovariance::Zero(), covariance_C = PlaneCovariance::Zero();
 };
 
 using Mat14 = Eigen::Matrix<double, 14, 14>;
@@ -172,15 +177,13 @@ struct FilterSolution {
 /// its information) scaled, plus the floors of `options`.
 Mat6 ScanCovariance(const Mat6& information, const FilterRunOptions& options);
 
-/// Board-plane noise (1-sigma) of an image, from its PnP covariance
-/// (rotation about the board's in-plane axes, translation along the normal),
-/// floored by the options.
-void CameraPlaneNoise(const CameraFrame& frame, const FilterRunOptions& options, double* sigma_angle_rad,
-                      double* sigma_distance_m);
-/// Board-plane noise of a sweep's plane fit: distance rms / sqrt(n), tilt
-/// rms / (half the board's size sqrt(n)), floored by the options.
-void LidarPlaneNoise(const LidarBoardPlane& plane, const BoardExtent& extent, const FilterRunOptions& options,
-                     double* sigma_angle_rad, double* sigma_distance_m);
+/// Covariance of an image's board plane [n_C, d_C]: its board pose's,
+/// mapped (BoardPlaneCovarianceInCamera), plus the options' extra noise
+/// about the board's centre (its outline's, when `extent` is given).
+PlaneCovariance CameraPlaneNoise(const CameraFrame& frame, const BoardExtent* extent, const FilterRunOptions& options);
+/// Covariance of a sweep's board plane [n_L, d_L]: the fit's
+/// (PlaneFitCovariance) plus the options' extra noise about the centroid.
+PlaneCovariance LidarPlaneNoise(const LidarBoardPlane& plane, const FilterRunOptions& options);
 
 /// The board plane of a deskewed sweep whose IMU pose is T_W_Ik (W = the
 /// board frame, so the board is predicted at T_I_L^-1 T_W_Ik^-1), searched

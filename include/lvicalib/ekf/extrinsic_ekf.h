@@ -64,11 +64,12 @@ class ExtrinsicEkf {
   bool UpdateScanPose(const Pose& z_T_L1_Lk, const Mat6& covariance);
 
   /// The LiDAR's board plane in a scan at the current IMU time: clones the
-  /// pose, replacing any plane still waiting for its image.
-  void HoldScanPlane(const PlaneObservation& plane_L, double sigma_angle_rad, double sigma_d_m);
+  /// pose, replacing any plane still waiting for its image. `covariance`
+  /// of [n_L, d_L] (residuals/camera_lidar_plane.h).
+  void HoldScanPlane(const PlaneObservation& plane_L, const PlaneCovariance& covariance);
   /// The camera's board plane in the image at the current IMU time: updates
   /// with the waiting scan plane (if any), then drops the scan clone.
-  bool UpdatePlanePair(const PlaneObservation& plane_C, double sigma_angle_rad, double sigma_d_m);
+  bool UpdatePlanePair(const PlaneObservation& plane_C, const PlaneCovariance& covariance);
 
   const ImuState& imu() const { return imu_; }
   const Pose& T_I_L() const { return T_I_L_; }
@@ -117,7 +118,7 @@ class ExtrinsicEkf {
   ImuRate rate_Ii_;
   double dt_I_L_at_Ii_ = 0;
   PlaneObservation plane_L_;
-  double plane_L_sigma_angle_ = 0, plane_L_sigma_d_ = 0;
+  PlaneCovariance plane_L_covariance_ = PlaneCovariance::Zero();
   void DropScanClone();
 };
 

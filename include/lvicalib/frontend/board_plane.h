@@ -11,6 +11,7 @@
 
 #include "lvicalib/frontend/scan_preprocess.h"
 #include "lvicalib/lie.h"
+#include "lvicalib/residuals/camera_lidar_plane.h"
 #include "lvicalib/status.h"
 
 namespace lvicalib {
@@ -46,6 +47,10 @@ struct LidarBoardPlane {
   double d_L = 0.0;
   std::vector<Vec3> inliers;
   double rms_m = 0.0;  ///< inlier distance to the plane
+  double range_sigma_m = 0.0;  ///< the LiDAR's range noise measured on the inliers
+  Vec3 centroid_L = Vec3::Zero();  ///< of the inliers
+  /// Of [n_L, d_L], from the fit statistics (FitPlaneWithRangeNoise).
+  PlaneCovariance covariance = PlaneCovariance::Zero();
 };
 
 /// The board's outline in B: x in [x_min, x_max], y in [y_min, y_max].
@@ -74,5 +79,40 @@ StatusOr<LidarBoardPlane> ExtractBoardPlane(const std::vector<Vec3>& points_L,
 
 /// Least-squares plane through points, normal towards the origin.
 void FitPlane(const std::vector<Vec3>& points, Vec3* n, double* d, double* rms);
+
+/// A plane fitted to LiDAR points whose noise is along each beam (range
+/// noise): point i = true point + g_i b_i, b_i = p_i / |p_i| (the sensor at
+/// the origin), g_i ~ N(0, sigma_r^2).
+///
+/// Bias: the plain total-least-squares fit (FitPlane) is biased for such
+/// noise on a board seen off its normal. The scatter about the centroid
+/// gains E[sum g_i^2 b_i b_i^T], whose normal-tangent entries
+/// sigma_r^2 sum (n.b_i)(u.b_i) tilt the fitted normal by about
+/// sigma_r^2 sin(2 theta) / (2 var_u), theta the incidence and var_u the
+/// in-plane variance of the points along u, whatever their number: 0.36
+/// degrees for 3 cm noise on a 0.9 m board at 40 degrees, more than the fit's
+/// own 1-sigma (tests/frontend/plane_covariance_test.cc). The fit here
+/// subtracts that expectation, sigma_r^2 (1 - 1/N) sum b_i b_i^T, from the
+/// scatter before taking its smallest eigenvector,
+/// with sigma_r^2 = sum r_i^2 / sum (n.b_i)^2 (N / (N - 3)) measured on the
+/// fit's own residuals r_i, iterated.
+///
+/// Covariance (first order, residuals/camera_lidar_plane.h's model): with
+/// q_i = p_i - c, in-plane eigenvectors u_k and eigenvalues lambda_k of the
+/// corrected scatter, the tilt coordinates a_k = -sum (u_k.q_i) r_i /
+/// lambda_k and the centroid's shift along n, sum r_i / N, have the
+/// covariance of those sums with Var(r_i) = sigma_r^2 (n.b_i)^2; then
+/// d n = sum a_k u_k, d d = -d n . c - d c_n.
+struct RangeNoisePlaneFit {
+  Vec3 n = Vec3::UnitZ();  ///< towards the sensor
+  double d = 0;
+  Vec3 centroid = Vec3::Zero();
+  double range_sigma_m = 0;  ///< sigma_r measured on the residuals
+  double rms_m = 0;          ///< residual RMS along the normal
+  PlaneCovariance covariance = PlaneCovariance::Identity();
+};
+/// Needs at least 4 points (fewer: a unit covariance, never used by the
+/// callers, which need min_inliers).
+RangeNoisePlaneFit FitPlaneWithRangeNoise(const std::vector<Vec3>& points_L, int iterations = 3);
 
 }  // namespace lvicalib

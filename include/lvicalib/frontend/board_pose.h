@@ -16,6 +16,7 @@
 
 #include "lvicalib/camera_model.h"
 #include "lvicalib/lie.h"
+#include "lvicalib/residuals/camera_lidar_plane.h"
 #include "lvicalib/status.h"
 
 namespace lvicalib {
@@ -34,6 +35,21 @@ inline void BoardPlaneInCamera(const Pose& T_C_B, Vec3* n_C, double* d_C) {
   const Vec3 z_B_in_C = T_C_B.R().col(2);
   *n_C = -z_B_in_C;
   *d_C = z_B_in_C.dot(T_C_B.t);
+}
+
+/// The covariance of the board plane [n_C, d_C] from the covariance of the
+/// board pose (6x6 [dtheta; dt], perturbation above): with R = R_C_B,
+/// t = t_C_B, e3 = z_B,
+///   d n_C = R [e3]x dtheta,   d d_C = -t^T R [e3]x dtheta + (R e3)^T dt,
+/// so the tilt-distance correlation of the pose carries over.
+inline PlaneCovariance BoardPlaneCovarianceInCamera(const Pose& T_C_B, const Mat6& covariance) {
+  const Mat3 R = T_C_B.R();
+  const Mat3 Re3x = R * Skew(Vec3(Vec3::UnitZ()));
+  Eigen::Matrix<double, 4, 6> J = Eigen::Matrix<double, 4, 6>::Zero();
+  J.block<3, 3>(0, 0) = Re3x;
+  J.block<1, 3>(3, 0) = -T_C_B.t.transpose() * Re3x;
+  J.block<1, 3>(3, 3) = R.col(2).transpose();
+  return J * covariance * J.transpose();
 }
 
 /// Needs >= 4 corners, not all collinear. Fails with a reason when the

@@ -24,6 +24,18 @@
 // Measurement Jacobians (to propagate the plane noise into the residual):
 //   d r_R / d n_C = I, d r_R / d n_L = -R_T; d r_p / d n_C = p_T^T,
 //   d r_p / d d_C = 1, d r_p / d d_L = -1.
+// Noise model: each plane's [n (3), d] has a full 4x4 covariance of rank 3
+// (PlaneCovariance). A plane is known through a point c on it (the centroid
+// of the LiDAR's inliers, the board's centre for the camera) and its normal:
+// a tilt dn (in the normal's tangent plane, covariance S) about c moves d by
+// -dn^T c, so
+//   Cov(n) = S,  Cov(n, d) = -S c,  Var(d) = c^T S c + var_c,
+// var_c the variance of c along the normal. Treating n and d as independent
+// (as DESIGN.md 4.3 did) drops the c^T S c term, which dominates for a board
+// seen off its normal (c's in-plane offset from the foot of the
+// perpendicular is metres: a 0.3 degree tilt moves d by 16 mm at 3 m).
+// Residual covariance: R = J_planes blockdiag(Cov_L, Cov_C) J_planes^T, plus
+// 1e-12 I for the unit-norm direction of r_R that carries no noise.
 // Caveat (DESIGN.md): [n_C, d_C] comes from the same corners as the
 // camera-IMU family, so both together count that information twice.
 #pragma once
@@ -41,6 +53,20 @@ struct PlaneObservation {
   double d = 0;            ///< distance of the plane from the sensor, m
 };
 
+/// Covariance of a plane's [n (3), d]: rotation-about-a-point model above.
+using PlaneCovariance = Eigen::Matrix4d;
+
+/// The covariance of [n, d] for a plane through `c` whose tilt has
+/// covariance `S_tilt` (3x3, in the normal's tangent plane: S n = 0) and
+/// whose point c moves along n with variance `var_c_m2`.
+PlaneCovariance PlaneCovarianceAboutPoint(const Vec3& c, const Mat3& S_tilt, double var_c_m2);
+
+/// An isotropic tilt of 1-sigma `sigma_angle_rad` about `c` and a shift of
+/// 1-sigma `sigma_distance_m` along n (for noise the fit statistics do not
+/// see; both 0 gives zero).
+PlaneCovariance IsotropicPlaneCovariance(const Vec3& n, const Vec3& c, double sigma_angle_rad,
+                                         double sigma_distance_m);
+
 struct CameraLidarPlaneJacobians {
   Eigen::Matrix<double, 4, 6> d_r_d_T_W_Ii, d_r_d_T_W_Ij, d_r_d_T_I_L, d_r_d_T_I_C;
   /// d r / d [n_L (3), d_L (1), n_C (3), d_C (1)]
@@ -54,5 +80,9 @@ Vec4 CameraLidarPlaneResidual(const PlaneObservation& plane_L,
                               const Pose& T_I_L,
                               const Pose& T_I_C,
                               CameraLidarPlaneJacobians* J = nullptr);
+
+/// R = J_planes blockdiag(cov_L, cov_C) J_planes^T + 1e-12 I (see above).
+Eigen::Matrix4d CameraLidarPlaneResidualCovariance(const CameraLidarPlaneJacobians& J, const PlaneCovariance& cov_L,
+                                                   const PlaneCovariance& cov_C);
 
 }  // namespace lvicalib

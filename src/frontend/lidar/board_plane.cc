@@ -24,6 +24,69 @@ void FitPlane(const std::vector<Vec3>& pts, Vec3* n, double* d, double* rms) {
   *rms = std::sqrt(std::max(0.0, es.eigenvalues()(0)) / std::max<size_t>(1, pts.size()));
 }
 
+RangeNoisePlaneFit FitPlaneWithRangeNoise(const std::vector<Vec3>& pts, int iterations) {
+  RangeNoisePlaneFit out;
+  const size_t N = pts.size();
+  if (N < 4) return out;
+  Vec3 c = Vec3::Zero();
+  std::vector<Vec3> b(N);
+  Mat3 scatter = Mat3::Zero(), beams = Mat3::Zero();
+  for (size_t i = 0; i < N; ++i) {
+    c += pts[i];
+    b[i] = pts[i].norm() > 0 ? Vec3(pts[i].normalized()) : Vec3::Zero();
+    beams += b[i] * b[i].transpose();
+  }
+  c /= static_cast<double>(N);
+  for (const auto& p : pts) scatter += (p - c) * (p - c).transpose();
+  // E[sum (dp_i - dc)(dp_i - dc)^T] = sigma_r^2 (1 - 1/N) sum b_i b_i^T.
+  beams *= 1.0 - 1.0 / static_cast<double>(N);
+  Eigen::SelfAdjointEigenSolver<Mat3> es(scatter);
+  Vec3 n = es.eigenvectors().col(0);
+  double sigma_r2 = 0;
+  for (int it = 0; it <= iterations; ++it) {
+    double sum_r2 = 0, sum_w = 0;
+    for (size_t i = 0; i < N; ++i) {
+      const double r = n.dot(pts[i] - c);
+      sum_r2 += r * r;
+      sum_w += std::pow(n.dot(b[i]), 2);
+    }
+    sigma_r2 = sum_w > 0 ? sum_r2 / sum_w * static_cast<double>(N) / static_cast<double>(N - 3) : 0.0;
+    if (it == iterations) break;
+    es.compute(scatter - sigma_r2 * beams);
+    n = es.eigenvectors().col(0);
+  }
+  // First-order covariance of [a_1, a_2, c_n] (see the header).
+  const Vec3 u[2] = {es.eigenvectors().col(1), es.eigenvectors().col(2)};
+  const double lambda[2] = {std::max(es.eigenvalues()(1), 1e-12), std::max(es.eigenvalues()(2), 1e-12)};
+  Mat3 C3 = Mat3::Zero();
+  for (size_t i = 0; i < N; ++i) {
+    const Vec3 q = pts[i] - c;
+    const Vec3 g(-u[0].dot(q) / lambda[0], -u[1].dot(q) / lambda[1], 1.0 / static_cast<double>(N));
+    C3 += sigma_r2 * std::pow(n.dot(b[i]), 2) * g * g.transpose();
+  }
+  out.n = n;
+  out.d = -n.dot(c);
+  if (out.d < 0) {
+    out.n = -out.n;
+    out.d = -out.d;
+  }
+  // d n = a_1 u_1 + a_2 u_2, d d = -d n . c - d c_n; flipping n flips all
+  // four rows together, which the covariance does not see.
+  Eigen::Matrix<double, 4, 3> M = Eigen::Matrix<double, 4, 3>::Zero();
+  M.block<3, 1>(0, 0) = u[0];
+  M.block<3, 1>(0, 1) = u[1];
+  M(3, 0) = -u[0].dot(c);
+  M(3, 1) = -u[1].dot(c);
+  M(3, 2) = -1.0;
+  out.covariance = M * C3 * M.transpose();
+  out.centroid = c;
+  out.range_sigma_m = std::sqrt(sigma_r2);
+  double sum_r2 = 0;
+  for (const auto& p : pts) sum_r2 += std::pow(out.n.dot(p) + out.d, 2);
+  out.rms_m = std::sqrt(sum_r2 / static_cast<double>(N));
+  return out;
+}
+
 StatusOr<LidarBoardPlane> ExtractBoardPlane(const std::vector<Vec3>& pts,
                                             const BoardPrediction& pred,
                                             const BoardPlaneOptions& o) {
@@ -73,7 +136,12 @@ StatusOr<LidarBoardPlane> ExtractBoardPlane(const std::vector<Vec3>& pts,
     return Status::Error("no plane with " + std::to_string(o.min_inliers) + " points near the predicted board (best " +
                          std::to_string(out.inliers.size()) + ")");
   }
-  FitPlane(out.inliers, &out.n_L, &out.d_L, &out.rms_m);
+  const RangeNoisePlaneFit fit = FitPlaneWithRangeNoise(out.inliers);
+  out.n_L = fit.n;
+  out.d_L = fit.d;
+  out.rms_m = fit.rms_m;
+  out.range_sigma_m = fit.range_sigma_m;
+  out.covariance = fit.covariance;
   // Checks against the prediction and the board's size.
   const Vec3 n_pred = pred.T_L_Bc.R().col(2);
   const double angle = std::acos(std::min(1.0, std::abs(n_pred.dot(out.n_L)))) * 180 / M_PI;
@@ -83,6 +151,7 @@ StatusOr<LidarBoardPlane> ExtractBoardPlane(const std::vector<Vec3>& pts,
   Vec3 mean = Vec3::Zero();
   for (const auto& p : out.inliers) mean += p;
   mean /= out.inliers.size();
+  out.centroid_L = mean;
   Mat3 cov = Mat3::Zero();
   for (const auto& p : out.inliers) cov += (p - mean) * (p - mean).transpose();
   Eigen::SelfAdjointEigenSolver<Mat3> es(cov);
