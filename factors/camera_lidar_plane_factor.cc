@@ -13,7 +13,7 @@ CameraLidarPlaneFactor::CameraLidarPlaneFactor(const PlaneObservation& plane_L, 
     : plane_L_(plane_L), plane_C_(plane_C), shift_i_(shift_i), shift_j_(shift_j) {
   CameraLidarPlaneJacobians J;
   CameraLidarPlaneResidual(plane_L, plane_C, T_W_Ii, T_W_Ij, T_I_L, T_I_C, &J);
-  const Eigen::Matrix4d R = CameraLidarPlaneResidualCovariance(J, n.lidar, n.camera);
+  const Eigen::Matrix4d R = CameraLidarPlaneResidualCovariance(J, plane_C.n, n.lidar, n.camera);
   Eigen::Matrix4d info = R.inverse();
   info = 0.5 * (info + info.transpose());
   sqrt_info_ = Eigen::LLT<Eigen::Matrix4d>(info).matrixL().transpose();

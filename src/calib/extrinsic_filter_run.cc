@@ -71,9 +71,19 @@ Status CalibrationData::ForEachSweep(const std::string& stage, bool progress_on,
 PlaneCovariance CameraPlaneNoise(const CameraFrame& f, const BoardExtent* e, const FilterRunOptions& o) {
   const Vec3 centre_B =
       e ? Vec3(0.5 * (e->x_min + e->x_max), 0.5 * (e->y_min + e->y_max), 0.0) : Vec3::Zero();
-  return BoardPlaneCovarianceInCamera(f.board.T_C_B, f.board.covariance) +
-         IsotropicPlaneCovariance(f.n_C, f.board.T_C_B * centre_B, o.camera_plane_extra_angle_deg * kDeg,
-                                  o.camera_plane_extra_distance_m);
+  if (o.plane_noise_model == FilterRunOptions::PlaneNoiseModel::kCoupled) {
+    return BoardPlaneCovarianceInCamera(f.board.T_C_B, f.board.covariance) +
+           IsotropicPlaneCovariance(f.n_C, f.board.T_C_B * centre_B, o.camera_plane_angle_deg * kDeg,
+                                    o.camera_plane_distance_m);
+  }
+  const Mat6& C = f.board.covariance;
+  const Mat3 R = f.board.T_C_B.R();
+  const double var_a = std::max({(R.col(0).transpose() * C.block<3, 3>(0, 0) * R.col(0))(0),
+                                 (R.col(1).transpose() * C.block<3, 3>(0, 0) * R.col(1))(0), 0.0});
+  const double var_d = std::max(0.0, (f.n_C.transpose() * C.block<3, 3>(3, 3) * f.n_C)(0));
+  // About the foot of the perpendicular: no tilt-distance correlation.
+  return IsotropicPlaneCovariance(f.n_C, -f.d_C * f.n_C, std::max(o.camera_plane_angle_deg * kDeg, std::sqrt(var_a)),
+                                  std::max(o.camera_plane_distance_m, std::sqrt(var_d)));
 }
 
 bool FindSweepBoardPlane(const CalibrationData& d, const FilterRunOptions& o, const LidarScan& scan,
@@ -88,13 +98,20 @@ bool FindSweepBoardPlane(const CalibrationData& d, const FilterRunOptions& o, co
   auto plane = ExtractBoardPlane(ScanPointsL(scan), PredictBoard(T_Lk_B, Pose(), *d.board_extent), bo);
   if (!plane.ok()) return false;
   out->plane_L = {plane->n_L, plane->d_L};
-  out->covariance_L = LidarPlaneNoise(*plane, o);
+  out->covariance_L = LidarPlaneNoise(*plane, *d.board_extent, o);
   return true;
 }
 
-PlaneCovariance LidarPlaneNoise(const LidarBoardPlane& plane, const FilterRunOptions& o) {
-  return plane.covariance + IsotropicPlaneCovariance(plane.n_L, plane.centroid_L, o.lidar_plane_extra_angle_deg * kDeg,
-                                                     o.lidar_plane_extra_distance_m);
+PlaneCovariance LidarPlaneNoise(const LidarBoardPlane& plane, const BoardExtent& e, const FilterRunOptions& o) {
+  if (o.plane_noise_model == FilterRunOptions::PlaneNoiseModel::kCoupled) {
+    return plane.covariance + IsotropicPlaneCovariance(plane.n_L, plane.centroid_L, o.lidar_plane_angle_deg * kDeg,
+                                                       o.lidar_plane_distance_m);
+  }
+  const double n = static_cast<double>(std::max<size_t>(1, plane.inliers.size()));
+  const double half = 0.25 * (e.width() + e.height());
+  return IsotropicPlaneCovariance(plane.n_L, -plane.d_L * plane.n_L,
+                                  std::max(o.lidar_plane_angle_deg * kDeg, plane.rms_m / (half * std::sqrt(n))),
+                                  std::max(o.lidar_plane_distance_m, plane.rms_m / std::sqrt(n)));
 }
 
 Mat6 ScanCovariance(const Mat6& information, const FilterRunOptions& o) {

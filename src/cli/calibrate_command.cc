@@ -24,6 +24,9 @@
 #include "lvicalib/logging.h"
 
 DEFINE_string(mode, "joint", "Calibration mode: joint, camera-imu or lidar-imu.");
+DEFINE_string(plane_noise, "independent",
+              "Board-plane noise model (FilterRunOptions::PlaneNoiseModel): independent (default; floored "
+              "sigmas, n and d independent) or coupled (full covariances from the fit statistics; for studies).");
 DEFINE_bool(compare_individual, false, "Also run the individual camera-imu and lidar-imu modes and report them.");
 DEFINE_string(ground_truth, "", "gt.yaml of a simulated recording: adds error rows.");
 DEFINE_double(camera_rate, 10.0, "Camera frames per second used (0: all).");
@@ -268,7 +271,7 @@ int RunCalibrate() {
     LidarOdometryOptions lo;
     lo.filter = data.scan_filter;
     lo.end_ns = imu.front().t_ns + SecondsToNs(still->duration_s + FLAGS_init_window);
-    if (in.rig.lidar_range_noise_m) lo.matcher.point_noise_m = *in.rig.lidar_range_noise_m;
+    if (in.rig.lidar_range_noise_m) lo.matcher.point_noise_m = lo.matcher.range_noise_m = *in.rig.lidar_range_noise_m;
     TimeOffsetSearchOptions so;
     so.max_abs_s = FLAGS_max_time_offset;
     auto init = InitializeLidarRotation(*in.source, in.lidar_topic, in.rig.lidar_time, *gyro, lo, so,
@@ -279,6 +282,7 @@ int RunCalibrate() {
     }
     if (init.ok()) {
       data.lidar_point_noise_m = init->point_noise_m;
+      if (in.rig.lidar_range_noise_m) data.lidar_range_noise_m = *in.rig.lidar_range_noise_m;
       std::printf("LiDAR point noise: %.1f mm (%s), median match residual %.1f mm\n", 1e3 * init->point_noise_m,
                   in.rig.lidar_range_noise_m ? "the rig's lidar.range_noise_m" : "measured on the first sweep",
                   1e3 * init->median_residual_m);
@@ -297,6 +301,11 @@ int RunCalibrate() {
 
   // The filter(s).
   FilterRunOptions fo;
+  if (FLAGS_plane_noise == "coupled") {
+    fo.plane_noise_model = FilterRunOptions::PlaneNoiseModel::kCoupled;
+  } else if (FLAGS_plane_noise != "independent") {
+    return Fail(Status::Error("--plane-noise: '" + FLAGS_plane_noise + "' is not independent or coupled"));
+  }
   if (FLAGS_pixel_sigma > 0) {
     fo.pixel_sigma = FLAGS_pixel_sigma;
   } else if (!data.frames.empty()) {

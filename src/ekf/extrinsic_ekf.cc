@@ -64,7 +64,7 @@ bool ExtrinsicEkf::UpdatePlanePair(const PlaneObservation& plane_C, const PlaneC
   H.block<4, 6>(0, kC) = J.d_r_d_T_I_C;
   H.block<4, 1>(0, kDtL) = J.d_r_d_T_W_Ii * J_delta;
   H.block<4, 1>(0, kDtC) = J.d_r_d_T_W_Ij * rate().Tangent();
-  const Eigen::MatrixXd R = CameraLidarPlaneResidualCovariance(J, plane_L_covariance_, covariance);
+  const Eigen::MatrixXd R = CameraLidarPlaneResidualCovariance(J, plane_C.n, plane_L_covariance_, covariance);
   const bool ok = Update(H, -r, R);
   DropScanClone();
   if (ok) ++plane_updates_;

@@ -54,14 +54,22 @@ PlaneCovariance IsotropicPlaneCovariance(const Vec3& n, const Vec3& c, double si
                                    sigma_distance_m * sigma_distance_m);
 }
 
-Eigen::Matrix4d CameraLidarPlaneResidualCovariance(const CameraLidarPlaneJacobians& J, const PlaneCovariance& cov_L,
-                                                   const PlaneCovariance& cov_C) {
+Eigen::Matrix4d CameraLidarPlaneResidualCovariance(const CameraLidarPlaneJacobians& J, const Vec3& n_C,
+                                                   const PlaneCovariance& cov_L, const PlaneCovariance& cov_C) {
   Eigen::Matrix<double, 8, 8> Rm = Eigen::Matrix<double, 8, 8>::Zero();
   Rm.block<4, 4>(0, 0) = cov_L;
   Rm.block<4, 4>(4, 4) = cov_C;
   Eigen::Matrix4d R = J.d_r_d_planes * Rm * J.d_r_d_planes.transpose();
   R = 0.5 * (R + R.transpose());
-  R.diagonal().array() += 1e-12;  // the unit-norm direction of r_R carries no noise
+  // r_R's component along n_C is second order (1 - cos of the angle between
+  // the normals): the planes' covariances give it no variance, and a tiny
+  // one there turns angle^2 / 2 into a large whitened residual that pulls
+  // the rotations. It gets the mean variance of the two tangent directions.
+  const Vec3 n = n_C.normalized();
+  const Mat3 tangent = Mat3::Identity() - n * n.transpose();
+  const double tangent_var = 0.5 * (tangent * R.block<3, 3>(0, 0) * tangent).trace();
+  R.block<3, 3>(0, 0) += tangent_var * n * n.transpose();
+  R.diagonal().array() += 1e-12;
   return R;
 }
 

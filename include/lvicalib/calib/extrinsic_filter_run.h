@@ -56,9 +56,12 @@ struct CalibrationData {
   /// else measured by the initialisation's odometry): the matchers' and the
   /// board-plane RANSAC's thresholds follow it (frontend/scan_matcher.h).
   double lidar_point_noise_m = 0;
+  /// The rig's lidar.range_noise_m; 0: each matcher measures it.
+  double lidar_range_noise_m = 0;
   ScanMatcherOptions MatcherBase() const {
     ScanMatcherOptions o;
     o.point_noise_m = lidar_point_noise_m;
+    o.range_noise_m = lidar_range_noise_m;
     return o;
   }
   // Initial extrinsics and their 1-sigma ([rotation rad; translation m]).
@@ -87,15 +90,27 @@ struct FilterRunOptions {
   double scan_covariance_scale = 10.0;
   double scan_rotation_floor_deg = 0.03;
   double scan_translation_floor_m = 0.003;
-  /// Board-plane noise: the LiDAR's from its fit statistics
-  /// (PlaneFitCovariance), the camera's from the board pose's covariance
-  /// (BoardPlaneCovarianceInCamera), each plus these 1-sigma, added as a tilt
-  /// about the plane's centre and a shift along its normal, for what the
-  /// statistics cannot see (a range bias that varies over the board, a beam
-  /// or lens model error). 0 by default: on the simulator the statistics
-  /// alone are the noise; a rig with such errors sets them.
-  double lidar_plane_extra_angle_deg = 0.0, lidar_plane_extra_distance_m = 0.0;
-  double camera_plane_extra_angle_deg = 0.0, camera_plane_extra_distance_m = 0.0;
+  /// Board-plane noise model (residuals/camera_lidar_plane.h):
+  /// kIndependent (the default): n and d independent, isotropic in angle,
+  /// the fit's own sigmas (LiDAR: distance rms / sqrt(n), tilt rms / (half
+  /// the board's size sqrt(n)); camera: the board pose's covariance)
+  /// floored by the four values below.
+  /// kCoupled: the full covariances from the statistics (the LiDAR's
+  /// FitPlaneWithRangeNoise, the camera's BoardPlaneCovarianceInCamera), with
+  /// the tilt-distance correlation, plus the four values below added as a
+  /// tilt about the plane's centre and a shift along its normal. Each model
+  /// is right in isolation against Monte Carlo
+  /// (tests/frontend/plane_covariance_test.cc), but kCoupled pulls T_I_L's
+  /// yaw by 0.05-0.07 degrees on the short suite (a systematic in the plane
+  /// pairs it exposes and kIndependent's floors hide, not yet found), so it
+  /// is for studies (--plane-noise coupled), not the default.
+  enum class PlaneNoiseModel { kIndependent, kCoupled };
+  PlaneNoiseModel plane_noise_model = PlaneNoiseModel::kIndependent;
+  /// 1-sigma: the floors (kIndependent) or the added noise (kCoupled) for
+  /// what the statistics cannot see (deskew residue, a range bias that
+  /// varies over the board, a beam or lens model error).
+  double lidar_plane_angle_deg = 0.5, lidar_plane_distance_m = 0.003;
+  double camera_plane_angle_deg = 0.03, camera_plane_distance_m = 0.0005;
   /// A sweep's board plane is searched only with an accepted image this near.
   double plane_image_window_s = 0.1;
   double history_period_s = 0.05;  ///< history rows at most this often
@@ -177,13 +192,13 @@ struct FilterSolution {
 /// its information) scaled, plus the floors of `options`.
 Mat6 ScanCovariance(const Mat6& information, const FilterRunOptions& options);
 
-/// Covariance of an image's board plane [n_C, d_C]: its board pose's,
-/// mapped (BoardPlaneCovarianceInCamera), plus the options' extra noise
-/// about the board's centre (its outline's, when `extent` is given).
+/// Covariance of an image's board plane [n_C, d_C] under the options'
+/// plane_noise_model (the board's centre from `extent`, when given).
 PlaneCovariance CameraPlaneNoise(const CameraFrame& frame, const BoardExtent* extent, const FilterRunOptions& options);
-/// Covariance of a sweep's board plane [n_L, d_L]: the fit's
-/// (PlaneFitCovariance) plus the options' extra noise about the centroid.
-PlaneCovariance LidarPlaneNoise(const LidarBoardPlane& plane, const FilterRunOptions& options);
+/// Covariance of a sweep's board plane [n_L, d_L] under the options'
+/// plane_noise_model.
+PlaneCovariance LidarPlaneNoise(const LidarBoardPlane& plane, const BoardExtent& extent,
+                                const FilterRunOptions& options);
 
 /// The board plane of a deskewed sweep whose IMU pose is T_W_Ik (W = the
 /// board frame, so the board is predicted at T_I_L^-1 T_W_Ik^-1), searched

@@ -35,6 +35,16 @@ struct BoardPlaneOptions {
   double ransac_threshold_m = 0.03;
   double Threshold() const { return point_noise_m > 0 ? ransac_sigmas * point_noise_m : ransac_threshold_m; }
   int ransac_iterations = 300;
+  /// After RANSAC, the inliers are chosen again around the refitted plane
+  /// within refit_sigmas times each point's expected spread sigma_r |n.b|
+  /// (sigma_r measured on the fit, b the beam), and the plane refitted,
+  /// refit_iterations times: a RANSAC band of 3 sigma_n cuts the board's
+  /// points at 1.7 sigma when the board is seen more squarely than the
+  /// cells sigma_n was measured on, which pulls the fit towards the random
+  /// 3-point plane and shrinks the measured noise. 4: a Gaussian point is
+  /// left out once in 16000.
+  double refit_sigmas = 4.0;
+  int refit_iterations = 3;
   int min_inliers = 30;
   double max_angle_deg = 20.0;      ///< fitted vs predicted normal
   double max_size_excess_m = 0.15;  ///< inlier extent beyond the board's size

@@ -34,8 +34,13 @@
 // (as DESIGN.md 4.3 did) drops the c^T S c term, which dominates for a board
 // seen off its normal (c's in-plane offset from the foot of the
 // perpendicular is metres: a 0.3 degree tilt moves d by 16 mm at 3 m).
-// Residual covariance: R = J_planes blockdiag(Cov_L, Cov_C) J_planes^T, plus
-// 1e-12 I for the unit-norm direction of r_R that carries no noise.
+// Residual covariance: R = J_planes blockdiag(Cov_L, Cov_C) J_planes^T. r_R
+// has 3 rows for 2 DoF: its component along n_C is second order (1 - cos of
+// the angle between the normals) and the planes give it no variance; it gets
+// the mean variance of r_R's two tangent directions, so it carries no
+// spurious weight (with 1e-12 there, as a rank-2 normal covariance would
+// leave it, angle^2 / 2 became a large whitened residual that pulled
+// T_I_L's yaw by 0.05 degrees on the short suite).
 // Caveat (DESIGN.md): [n_C, d_C] comes from the same corners as the
 // camera-IMU family, so both together count that information twice.
 #pragma once
@@ -81,8 +86,9 @@ Vec4 CameraLidarPlaneResidual(const PlaneObservation& plane_L,
                               const Pose& T_I_C,
                               CameraLidarPlaneJacobians* J = nullptr);
 
-/// R = J_planes blockdiag(cov_L, cov_C) J_planes^T + 1e-12 I (see above).
-Eigen::Matrix4d CameraLidarPlaneResidualCovariance(const CameraLidarPlaneJacobians& J, const PlaneCovariance& cov_L,
-                                                   const PlaneCovariance& cov_C);
+/// R = J_planes blockdiag(cov_L, cov_C) J_planes^T, plus, along n_C in
+/// r_R's rows, the mean variance of its two tangent directions (see above).
+Eigen::Matrix4d CameraLidarPlaneResidualCovariance(const CameraLidarPlaneJacobians& J, const Vec3& n_C,
+                                                   const PlaneCovariance& cov_L, const PlaneCovariance& cov_C);
 
 }  // namespace lvicalib

@@ -136,7 +136,17 @@ StatusOr<LidarBoardPlane> ExtractBoardPlane(const std::vector<Vec3>& pts,
     return Status::Error("no plane with " + std::to_string(o.min_inliers) + " points near the predicted board (best " +
                          std::to_string(out.inliers.size()) + ")");
   }
-  const RangeNoisePlaneFit fit = FitPlaneWithRangeNoise(out.inliers);
+  RangeNoisePlaneFit fit = FitPlaneWithRangeNoise(out.inliers);
+  for (int it = 0; it < o.refit_iterations; ++it) {
+    std::vector<Vec3> again;
+    for (const auto& p : region) {
+      const double spread = fit.range_sigma_m * std::abs(fit.n.dot(p.normalized()));
+      if (std::abs(fit.n.dot(p) + fit.d) < o.refit_sigmas * std::max(spread, 1e-6)) again.push_back(p);
+    }
+    if (static_cast<int>(again.size()) < o.min_inliers) break;
+    out.inliers = std::move(again);
+    fit = FitPlaneWithRangeNoise(out.inliers);
+  }
   out.n_L = fit.n;
   out.d_L = fit.d;
   out.rms_m = fit.rms_m;
