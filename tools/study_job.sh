@@ -4,7 +4,9 @@
 # (tools/study_row.py) and delete the bag.
 # Usage: tools/study_job.sh SEED OUT [DURATION_S]
 # Environment: LVICALIB_BIN (default build/lvicalib), LVICALIB_SCENARIO (the base
-# scenario: room and motion; default configs/sim/paper_suite.yaml).
+# scenario: room and motion; default configs/sim/paper_suite.yaml),
+# LVICALIB_CALIBRATE_ARGS (extra calibrate flags, split on spaces, e.g.
+# "--plane-noise coupled").
 set -uo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
 seed="$1"
@@ -23,7 +25,7 @@ if [ $sim_rc -eq 0 ]; then
   cal_start=$(date +%s%N)
   "$bin" calibrate --bag "$dir/sim/data.bag" --cam "$dir/sim/camchain.yaml" --imu "$dir/sim/imu.yaml" \
     --target "$dir/sim/target.yaml" --rig "$dir/sim/rig.yaml" --ground-truth "$dir/sim/gt.yaml" \
-    --out "$dir/calib" --cache-dir none --quiet >"$dir/calibrate.log" 2>&1
+    --out "$dir/calib" --cache-dir none --quiet ${LVICALIB_CALIBRATE_ARGS:-} >"$dir/calibrate.log" 2>&1
   cal_rc=$?
   cal_end=$(date +%s%N)
   /usr/bin/python3 -c "print(($cal_end - $cal_start) / 1e9)" >"$dir/calibrate_wall_s"

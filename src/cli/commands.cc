@@ -51,7 +51,7 @@ const std::vector<Command>& Commands() {
        {"bag", "cam", "imu", "target", "rig", "lidar_topic", "out", "mode", "compare_individual", "ground_truth",
         "camera_rate", "init_window", "cache_dir", "no_batch", "linear_solver", "outer_iterations", "threads",
         "pixel_sigma", "fixed_time_offsets", "time_offset_sigma", "max_time_offset", "max_gated_share",
-        "max_whitened_rms", "max_filter_smoother_sigmas"},
+        "max_whitened_rms", "max_filter_smoother_sigmas", "plane_noise"},
        &RunCalibrate},
   };
   return kCommands;
