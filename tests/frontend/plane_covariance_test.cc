@@ -45,6 +45,18 @@ Comparison Compare(const std::vector<Eigen::Vector4d>& errors, const PlaneCovari
   return c;
 }
 
+// Prints the comparison and checks the model against it: variances within
+// `tolerance` (relative), the correlation within 0.05, the NEES within 0.3 of 3.
+void ExpectConsistent(const char* what, const Comparison& c, double tolerance) {
+  std::printf("%s: var(d) ratio %.3f, tilt ratios %.3f %.3f, correlation model %.3f empirical %.3f, NEES %.3f of 3\n",
+              what, c.var_d_ratio, c.tilt_ratio[0], c.tilt_ratio[1], c.corr_model, c.corr_empirical, c.nees);
+  EXPECT_NEAR(c.var_d_ratio, 1.0, tolerance) << what;
+  EXPECT_NEAR(c.tilt_ratio[0], 1.0, tolerance) << what;
+  EXPECT_NEAR(c.tilt_ratio[1], 1.0, tolerance) << what;
+  EXPECT_NEAR(c.corr_empirical, c.corr_model, 0.05) << what;
+  EXPECT_NEAR(c.nees, 3.0, 0.3) << what;
+}
+
 TEST(PlaneCovariance, LidarFitMatchesMonteCarloForAnObliqueBoard) {
   // A 0.9 x 1.2 m board 3 m away, 40 degrees off the LiDAR's line of sight,
   // sampled by 8 rings, range noise 3 cm along each beam (a VLP-16's datasheet figure).
@@ -89,14 +101,8 @@ TEST(PlaneCovariance, LidarFitMatchesMonteCarloForAnObliqueBoard) {
   EXPECT_GT(std::abs(bias_plain(3)), 0.5 * sigma_d);  // the bias the correction is for
   EXPECT_LT(std::abs(bias(3)), 0.1 * sigma_d);
   const Comparison c = Compare(errors, mean_model, n_true);
-  std::printf("LiDAR fit (corrected): var(d) ratio %.3f, tilt ratios %.3f %.3f, correlation model %.3f empirical %.3f, NEES %.3f of 3\n",
-              c.var_d_ratio, c.tilt_ratio[0], c.tilt_ratio[1], c.corr_model, c.corr_empirical, c.nees);
-  EXPECT_NEAR(c.var_d_ratio, 1.0, 0.1);
-  EXPECT_NEAR(c.tilt_ratio[0], 1.0, 0.1);
-  EXPECT_NEAR(c.tilt_ratio[1], 1.0, 0.1);
+  ExpectConsistent("LiDAR fit (corrected)", c, 0.1);
   EXPECT_GT(std::abs(c.corr_model), 0.5);  // the oblique board's d is mostly its tilt
-  EXPECT_NEAR(c.corr_empirical, c.corr_model, 0.05);
-  EXPECT_NEAR(c.nees, 3.0, 0.3);
   // Without the correlation (n and d independent) the distance's variance
   // would be the centroid's alone, many times too small.
   EXPECT_GT(mean_model(3, 3), 10 * (0.03 * 0.03 / clean.size()));
@@ -139,14 +145,7 @@ TEST(PlaneCovariance, CameraBoardPlaneMatchesMonteCarlo) {
     errors.push_back((Eigen::Vector4d() << n - n_true, d - d_true).finished());
     mean_model += BoardPlaneCovarianceInCamera(est->T_C_B, est->covariance) / trials;
   }
-  const Comparison c = Compare(errors, mean_model, n_true);
-  std::printf("camera plane: var(d) ratio %.3f, tilt ratios %.3f %.3f, correlation model %.3f empirical %.3f, NEES %.3f of 3\n",
-              c.var_d_ratio, c.tilt_ratio[0], c.tilt_ratio[1], c.corr_model, c.corr_empirical, c.nees);
-  EXPECT_NEAR(c.var_d_ratio, 1.0, 0.15);
-  EXPECT_NEAR(c.tilt_ratio[0], 1.0, 0.15);
-  EXPECT_NEAR(c.tilt_ratio[1], 1.0, 0.15);
-  EXPECT_NEAR(c.corr_empirical, c.corr_model, 0.05);
-  EXPECT_NEAR(c.nees, 3.0, 0.3);
+  ExpectConsistent("camera plane", Compare(errors, mean_model, n_true), 0.15);
 }
 
 TEST(PlaneCovariance, AboutTheFootOfThePerpendicularTiltAndDistanceAreIndependent) {
