@@ -133,7 +133,7 @@ StatusOr<PoseTrajectory> SmoothedTrajectory(const State& s, const std::vector<Tr
 // T_I_L, and re-extracts the board planes, onto the existing nodes.
 StatusOr<Observations> Rematch(const CalibrationData& d, CalibrationMode mode, const State& s,
                                const std::vector<TrajectoryNode>& nodes, int first_scan_node,
-                               const FilterRunOptions& fo, bool progress_on) {
+                               const FilterRunOptions& fo, double scan_noise_scale, bool progress_on) {
   auto traj = SmoothedTrajectory(s, nodes, *d.imu);
   if (!traj.ok()) return traj.status();
   Observations out;
@@ -167,7 +167,7 @@ StatusOr<Observations> Rematch(const CalibrationData& d, CalibrationMode mode, c
       if (!m.accepted) return;
       out.first_scan_node = node;
     } else if (m.accepted) {
-      out.scans.push_back({node, m.T_L1_Lk, ScanCovariance(m.information, fo)});
+      out.scans.push_back({node, m.T_L1_Lk, scan_noise_scale * ScanCovariance(m.information, fo)});
     }
     if (mode != CalibrationMode::kJoint) return;
     int partner = -1;
@@ -590,7 +590,7 @@ StatusOr<BatchSolution> RefineBatch(const CalibrationData& d, CalibrationMode mo
   const int outer = UsesLidar(mode) ? std::max(1, o.max_outer_iterations) : 1;
   for (int it = 0; it < outer; ++it) {
     if (it > 0) {
-      auto re = Rematch(d, mode, s, nodes, obs.first_scan_node, fo, o.progress);
+      auto re = Rematch(d, mode, s, nodes, obs.first_scan_node, fo, filter.scan_noise_scale, o.progress);
       if (!re.ok()) return re.status();
       if (re->first_scan_node != obs.first_scan_node) {
         LOG(WARNING) << "the first sweep did not match again; keeping the previous observations";

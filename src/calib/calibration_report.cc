@@ -96,6 +96,8 @@ void WriteSolution(std::ostream& y, const std::string& indent, const ReportedSol
       << ", planes: " << s.filter->plane_updates << ", gated: " << s.filter->rejected << "}\n";
     y << indent << "gated: {corners: " << s.filter->corner_gated << ", scans: " << s.filter->scan_gated
       << ", planes: " << s.filter->plane_gated << "}\n";
+    y << indent << "scan_noise_scale: " << s.filter->scan_noise_scale
+      << "  # the matcher's scan-pose covariance times this, from the innovations\n";
   }
   if (s.batch) {
     const BatchSolution& b = *s.batch;

@@ -131,6 +131,7 @@ bool ExtrinsicEkf::Update(const Eigen::MatrixXd& H, const Eigen::VectorXd& y, co
   Eigen::MatrixXd S = H * P_ * H.transpose() + R;
   const Eigen::LDLT<Eigen::MatrixXd> ldlt(S);
   const double chi2 = y.dot(ldlt.solve(y));
+  last_chi2_ = chi2;
   if (chi2 > ChiSquareQuantile(rows, options_.gate_probability)) {
     VLOG(1) << "update of " << rows << " rows gated: chi2 " << chi2 << " above "
             << ChiSquareQuantile(rows, options_.gate_probability);

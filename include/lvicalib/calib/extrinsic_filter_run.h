@@ -88,6 +88,16 @@ struct FilterRunOptions {
   /// times `scan_covariance_scale`, plus these floors (1-sigma) for what the
   /// matcher cannot see: the map's own error and residual distortion.
   double scan_covariance_scale = 10.0;
+  /// Covariance matching of the scan poses: the matcher's covariance is a
+  /// Hessian's (it ignores the map's error and the correlation of a
+  /// structured scene's residuals), right within a factor that depends on
+  /// the LiDAR and the scene. Over blocks of scan_noise_block scan updates
+  /// the scan-pose covariance is multiplied by the block's median NIS
+  /// (y^T S^-1 y, gated updates included) over the chi-square median of 6
+  /// DoF, never below 1 (the floors above stay): the median NIS of a
+  /// consistent filter is that median. 30 updates (3 s at 10 Hz) put the
+  /// median's relative 1-sigma near 0.25. 0 turns it off.
+  int scan_noise_block = 30;
   double scan_rotation_floor_deg = 0.03;
   double scan_translation_floor_m = 0.003;
   /// Board-plane noise model (residuals/camera_lidar_plane.h):
@@ -171,6 +181,9 @@ struct FilterSolution {
   Vec3 g_W = Vec3::Zero(), b_g = Vec3::Zero(), b_a = Vec3::Zero();
   int corner_updates = 0, scan_updates = 0, plane_updates = 0, rejected = 0;
   int corner_gated = 0, scan_gated = 0, plane_gated = 0;  ///< refused by the gate, per family
+  /// The scan-pose covariance's final factor from covariance matching
+  /// (FilterRunOptions::scan_noise_block); the batch uses it too.
+  double scan_noise_scale = 1.0;
   int64_t scans = 0, scans_matched = 0, planes_found = 0;
   std::vector<std::string> warnings;  ///< weakly observed directions, skipped data
   std::vector<FilterHistoryRow> history;

@@ -92,6 +92,8 @@ class ExtrinsicEkf {
   /// Updates refused by the chi-square gate, per family.
   int corner_gated() const { return corner_gated_; }
   int scan_gated() const { return scan_gated_; }
+  /// The normalised innovation squared y^T S^-1 y of the last update, gated or not.
+  double last_chi2() const { return last_chi2_; }
   int plane_gated() const { return plane_gated_; }
 
  private:
@@ -113,6 +115,7 @@ class ExtrinsicEkf {
   Options options_;
   int updates_ = 0, rejected_ = 0, scan_updates_ = 0, plane_updates_ = 0;
   int corner_gated_ = 0, scan_gated_ = 0, plane_gated_ = 0;
+  double last_chi2_ = 0;
   bool scan_held_ = false;
   Pose T_W_Ii_;
   ImuRate rate_Ii_;
