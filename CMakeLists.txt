@@ -77,7 +77,8 @@ target_link_libraries(lvicalib_residuals PUBLIC lvicalib_core)
 add_library(lvicalib_ekf
   src/ekf/imu_propagation.cc
   src/ekf/initialization.cc
-  src/ekf/extrinsic_ekf.cc)
+  src/ekf/extrinsic_ekf.cc
+  src/ekf/innovation_scale.cc)
 target_link_libraries(lvicalib_ekf PUBLIC lvicalib_core lvicalib_residuals)
 
 # lvicalib_config: Kalibr-style and rig YAML files (yaml-cpp kept private).

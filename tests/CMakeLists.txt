@@ -43,7 +43,7 @@ set_tests_properties(extra_data_test PROPERTIES SKIP_REGULAR_EXPRESSION "\\[  SK
 lvicalib_test(detect_command_test SOURCES cli/detect_command_test.cc io/test_bags.cc LIBS lvicalib_io)
 add_dependencies(detect_command_test lvicalib)
 lvicalib_test(residuals_test SOURCES residuals/residuals_test.cc residuals/acfr_plane_test.cc LIBS lvicalib_residuals)
-lvicalib_test(ekf_test SOURCES ekf/imu_propagation_test.cc ekf/initialization_test.cc ekf/extrinsic_ekf_test.cc LIBS lvicalib_ekf lvicalib_sim)
+lvicalib_test(ekf_test SOURCES ekf/imu_propagation_test.cc ekf/initialization_test.cc ekf/extrinsic_ekf_test.cc ekf/innovation_scale_test.cc LIBS lvicalib_ekf lvicalib_sim)
 lvicalib_test(calibrate_command_test SOURCES cli/calibrate_command_test.cc io/test_bags.cc
               LIBS lvicalib_io lvicalib_config yaml-cpp)
 add_dependencies(calibrate_command_test lvicalib)

@@ -9,6 +9,7 @@
 
 #include <Eigen/Dense>
 
+#include "lvicalib/ekf/innovation_scale.h"
 #include "lvicalib/imu_integration.h"
 #include "lvicalib/logging.h"
 #include "lvicalib/progress.h"
@@ -132,6 +133,7 @@ class FilterDriver {
                size_t k, const ImuSample& start)
       : d_(d), mode_(mode), o_(o), ekf_(*ekf), imu_(*d.imu), k_(k), last_(start), t0_(start.t_ns) {
     recent_.push_back({start.t_ns, ekf_.imu().nav.T_W_I});
+    scan_noise = InnovationScale(6, o.scan_noise_block);
     while (next_frame_ < d_.frames.size() && FrameTime(*d_.frames[next_frame_]) <= t0_) ++next_frame_;
   }
 
@@ -187,9 +189,9 @@ class FilterDriver {
         node = AddNode(stamp);
         first_scan_node = node;
       } else {
-        const Mat6 cov = scan_noise_scale * ScanCovariance(m.information, o_);
+        const Mat6 cov = scan_noise.scale() * ScanCovariance(m.information, o_);
         const bool used = ekf_.UpdateScanPose(m.T_L1_Lk, cov);
-        MatchScanNoise();
+        scan_noise.Add(ekf_.last_chi2());
         node = AddNode(stamp);
         if (used) scan_poses.push_back({node, m.T_L1_Lk, cov});
       }
@@ -218,24 +220,9 @@ class FilterDriver {
   std::vector<PlanePairObservation> plane_pairs;
   std::map<std::string, int64_t> refused_;
   int64_t deskew_failed_ = 0;
-  double scan_noise_scale = 1.0;
+  InnovationScale scan_noise{6, 0};  ///< FilterRunOptions::scan_noise_block, set by the constructor
 
  private:
-  /// Covariance matching (FilterRunOptions::scan_noise_block).
-  void MatchScanNoise() {
-    if (o_.scan_noise_block <= 0) return;
-    block_nis_.push_back(ekf_.last_chi2());
-    if (static_cast<int>(block_nis_.size()) < o_.scan_noise_block) return;
-    std::nth_element(block_nis_.begin(), block_nis_.begin() + block_nis_.size() / 2, block_nis_.end());
-    const double ratio = block_nis_[block_nis_.size() / 2] / ChiSquareQuantile(6, 0.5);
-    const double before = scan_noise_scale;
-    scan_noise_scale = std::max(1.0, scan_noise_scale * ratio);
-    VLOG(1) << "scan-pose noise: block median NIS / chi-square median " << ratio << ", scale " << before << " -> "
-            << scan_noise_scale;
-    block_nis_.clear();
-  }
-  std::vector<double> block_nis_;
-
   void PropagateTo(int64_t t_ns) {
     while (k_ + 1 < imu_.size() && imu_[k_ + 1].t_ns <= t_ns) {
       if (imu_[k_ + 1].t_ns > last_.t_ns) ekf_.Propagate(last_, imu_[k_ + 1]);
@@ -451,7 +438,7 @@ StatusOr<FilterSolution> RunExtrinsicFilter(const CalibrationData& d, Calibratio
   out.nodes = std::move(driver.nodes);
   out.first_scan_node = driver.first_scan_node;
   out.scan_poses = std::move(driver.scan_poses);
-  out.scan_noise_scale = driver.scan_noise_scale;
+  out.scan_noise_scale = driver.scan_noise.scale();
   out.plane_pairs = std::move(driver.plane_pairs);
   if (!out.T_I_C.Matrix().allFinite() || !out.T_I_L.Matrix().allFinite() || !out.covariance.allFinite()) {
     return Status::Error("the filter diverged (non-finite state) in mode " + CalibrationModeName(mode));

@@ -91,12 +91,12 @@ struct FilterRunOptions {
   /// Covariance matching of the scan poses: the matcher's covariance is a
   /// Hessian's (it ignores the map's error and the correlation of a
   /// structured scene's residuals), right within a factor that depends on
-  /// the LiDAR and the scene. Over blocks of scan_noise_block scan updates
-  /// the scan-pose covariance is multiplied by the block's median NIS
-  /// (y^T S^-1 y, gated updates included) over the chi-square median of 6
-  /// DoF, never below 1 (the floors above stay): the median NIS of a
-  /// consistent filter is that median. 30 updates (3 s at 10 Hz) put the
-  /// median's relative 1-sigma near 0.25. 0 turns it off.
+  /// the LiDAR and the scene. Every scan_noise_block scan updates the
+  /// scan-pose covariance's factor is set from the innovations so far
+  /// (ekf/innovation_scale.h: the median NIS of a consistent filter is the
+  /// chi-square median), never below 1 (the floors above stay). 30 updates
+  /// (3 s at 10 Hz) between steps: the first step's median then has a
+  /// relative 1-sigma near 0.25. 0 turns it off.
   int scan_noise_block = 30;
   double scan_rotation_floor_deg = 0.03;
   double scan_translation_floor_m = 0.003;
