@@ -299,7 +299,7 @@ class BatchProblem {
     if (lidar) {
       for (const auto& m : obs.scans) {
         data_blocks_.push_back(P.AddResidualBlock(
-            new LidarImuPoseFactor(m.T_L1_Lk, m.covariance, ScanShift(nodes[obs.first_scan_node]),
+            new LidarImuPoseFactor(m.T_L1_Lk, pose_noise_scale_ * m.covariance, ScanShift(nodes[obs.first_scan_node]),
                                    ScanShift(nodes[m.node])),
             MakeLoss(o_.loss, o_.loss_scale_sigma), s->pose[obs.first_scan_node].data(), s->pose[m.node].data(),
             s->T_I_L.data(), &s->dt_I_L));
@@ -311,7 +311,7 @@ class BatchProblem {
         // A sweep and an image that share a node (closer than
         // FilterRunOptions::min_node_gap_s) would pass one pose block twice.
         if (pp.scan_node == pp.frame_node) continue;
-        const PlaneNoise n{pp.covariance_L, pp.covariance_C};
+        const PlaneNoise n{plane_noise_scale_ * pp.covariance_L, plane_noise_scale_ * pp.covariance_C};
         const ClockShift si = ScanShift(nodes[pp.scan_node]), sj = FrameShift(d_, nodes[pp.frame_node]);
         data_blocks_.push_back(P.AddResidualBlock(
             new CameraLidarPlaneFactor(pp.plane_L, pp.plane_C, n, si.At(s->NodePose(pp.scan_node), s->dt_I_L),
@@ -537,6 +537,39 @@ class BatchProblem {
     return std::sqrt(sum / r.size());
   }
   double ImuWhitenedRms() const { return WhitenedRms(imu_blocks_); }
+  /// The variance inflation 1 + 2 sum_k rho_k of a family's whitened
+  /// residuals in time order (`rows` per block), rho_k the lag-k
+  /// autocorrelation averaged over the rows, summed while positive (at most
+  /// max_lag): N correlated residuals carry the information of N / that
+  /// many independent ones. 1 when they are white.
+  double CorrelationInflation(const std::vector<ceres::ResidualBlockId>& blocks, int rows, int max_lag) const {
+    if (blocks.size() < 10) return 1.0;
+    ceres::Problem::EvaluateOptions eo;
+    eo.residual_blocks = blocks;
+    eo.apply_loss_function = false;
+    eo.num_threads = Threads();
+    std::vector<double> r;
+    if (!problem_->Evaluate(eo, nullptr, &r, nullptr, nullptr) || r.size() != blocks.size() * rows) return 1.0;
+    const int n = static_cast<int>(blocks.size());
+    std::vector<double> mean(rows, 0.0), var(rows, 0.0);
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < rows; ++j) mean[j] += r[i * rows + j] / n;
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < rows; ++j) var[j] += std::pow(r[i * rows + j] - mean[j], 2) / n;
+    double inflation = 1.0;
+    for (int k = 1; k <= std::min(max_lag, n / 4); ++k) {
+      double rho = 0;
+      for (int j = 0; j < rows; ++j) {
+        if (!(var[j] > 0)) continue;
+        double c = 0;
+        for (int i = 0; i + k < n; ++i) c += (r[i * rows + j] - mean[j]) * (r[(i + k) * rows + j] - mean[j]);
+        rho += c / ((n - k) * var[j]) / rows;
+      }
+      if (rho <= 0) break;
+      inflation += 2 * rho;
+    }
+    return inflation;
+  }
   void Whitened(ResidualRms* r) const {
     r->whitened_corner = WhitenedRms(corner_blocks_);
     r->whitened_pose = WhitenedRms(pose_blocks_);
@@ -559,6 +592,11 @@ class BatchProblem {
   std::vector<ceres::ResidualBlockId> corner_blocks_, pose_blocks_, plane_blocks_, imu_blocks_;
  public:
   int corners_left_out_ = 0;
+  /// Variance scales on the scan poses (on top of the filter's) and the
+  /// planes (BatchOptions::estimate_family_noise).
+  double pose_noise_scale_ = 1.0, plane_noise_scale_ = 1.0;
+  double pose_spread_scale_ = 1.0, pose_correlation_scale_ = 1.0;  ///< pose_noise_scale_ is their product
+  const std::vector<ceres::ResidualBlockId>& pose_blocks() const { return pose_blocks_; }
   double dt_I_C_placed_ = 0, dt_I_L_placed_ = 0;  // the filter's final offsets
 };
 
@@ -588,8 +626,10 @@ StatusOr<BatchSolution> RefineBatch(const CalibrationData& d, CalibrationMode mo
   bp.dt_I_L_placed_ = filter.dt_I_L_s;
   LVICALIB_RETURN_IF_ERROR(bp.Preintegrate(nodes, s));
   const int outer = UsesLidar(mode) ? std::max(1, o.max_outer_iterations) : 1;
-  for (int it = 0; it < outer; ++it) {
-    if (it > 0) {
+  bool last_pass = false;
+  for (int it = 0; it < outer + 1; ++it) {
+    if (it == outer && !last_pass) break;
+    if (it > 0 && !last_pass) {
       auto re = Rematch(d, mode, s, nodes, obs.first_scan_node, fo, filter.scan_noise_scale, o.progress);
       if (!re.ok()) return re.status();
       if (re->first_scan_node != obs.first_scan_node) {
@@ -644,11 +684,46 @@ StatusOr<BatchSolution> RefineBatch(const CalibrationData& d, CalibrationMode mo
       nodes[k].b_g = s.Bg(k);
       nodes[k].b_a = s.Ba(k);
     }
-    if (it > 0 && bi.change_I_C_deg < o.outer_tolerance_deg && bi.change_I_C_m < o.outer_tolerance_m &&
-        bi.change_I_L_deg < o.outer_tolerance_deg && bi.change_I_L_m < o.outer_tolerance_m) {
-      break;
+    if (last_pass) break;
+    const bool converged = it > 0 && bi.change_I_C_deg < o.outer_tolerance_deg &&
+                           bi.change_I_C_m < o.outer_tolerance_m && bi.change_I_L_deg < o.outer_tolerance_deg &&
+                           bi.change_I_L_m < o.outer_tolerance_m;
+    // Variance components: scale a LiDAR family up to its residuals' spread.
+    bool rescaled = false;
+    if (o.estimate_family_noise && UsesLidar(mode)) {
+      ResidualRms w;
+      bp.Whitened(&w);
+      // Spread (RMS above 1) and correlation in time (sweeps matched to a
+      // common map share its error) both scale the scan poses' variance.
+      // The spread part compounds (RMS -> 1); the correlation part is set
+      // (scaling does not change a correlation). A change below 10 % is not
+      // worth another solve.
+      const double rms_spread = w.whitened_pose * std::sqrt(bp.pose_correlation_scale_);
+      const double spread = bp.pose_spread_scale_ * std::max(1.0, rms_spread * rms_spread);
+      const double corr = bp.CorrelationInflation(bp.pose_blocks(), 6, o.max_correlation_lag);
+      if (std::abs(spread * corr / bp.pose_noise_scale_ - 1.0) > 0.1) {
+        bp.pose_spread_scale_ = spread;
+        bp.pose_correlation_scale_ = corr;
+        bp.pose_noise_scale_ = spread * corr;
+        rescaled = true;
+      }
+      if (mode == CalibrationMode::kJoint && w.whitened_plane > 1.05) {
+        bp.plane_noise_scale_ *= w.whitened_plane * w.whitened_plane;
+        rescaled = true;
+      }
+      if (rescaled) {
+        VLOG(1) << "batch noise scales: scan poses " << bp.pose_noise_scale_ << ", planes " << bp.plane_noise_scale_;
+      }
+    }
+    // The last outer iteration (or convergence) solves once more, on the
+    // same observations, when the scales moved.
+    if (converged || it + 1 == outer) {
+      if (!rescaled) break;
+      last_pass = true;
     }
   }
+  out.scan_pose_noise_scale = bp.pose_noise_scale_;
+  out.plane_noise_scale = bp.plane_noise_scale_;
   out.T_I_C = s.C();
   out.T_I_L = s.L();
   out.dt_I_C_s = s.dt_I_C;

@@ -121,6 +121,9 @@ void WriteSolution(std::ostream& y, const std::string& indent, const ReportedSol
     y << indent << "# per family, residual RMS in units of the noise the problem assumed (1: the model fits)\n";
     y << indent << "whitened_residual_rms: {corners: " << b.rms.whitened_corner << ", scan_poses: "
       << b.rms.whitened_pose << ", planes: " << b.rms.whitened_plane << "}\n";
+    y << indent << "# the noise (variance) scales the batch estimated from those residuals (1: as modelled)\n";
+    y << indent << "noise_scales: {scan_poses: " << b.scan_pose_noise_scale << ", planes: " << b.plane_noise_scale
+      << "}\n";
     Vector3(y, indent, "gravity_W", b.g_W);
     if (!b.nodes.empty()) {
       Vector3(y, indent, "gyro_bias", b.nodes.back().b_g);

@@ -29,6 +29,21 @@ struct BatchOptions {
   int max_iterations = 50;
   int threads = 0;  ///< 0: all cores
   int max_outer_iterations = 3;
+  /// Noise re-estimated from the data (variance components): after each
+  /// outer iteration, a LiDAR family (scan poses, planes) whose whitened
+  /// residual RMS is above 1 has its noise scaled by RMS^2 for the next
+  /// solve (only up: the sensors' models are lower bounds), and the solve
+  /// repeats once more with the final scales before the covariance, so
+  /// ceres::Covariance reflects the spread the residuals show. The filter's
+  /// scan-pose scale (FilterSolution::scan_noise_scale) is the start.
+  /// The scan poses' variance is also scaled by the correlation in time of
+  /// their whitened residuals, 1 + 2 sum of the positive lag autocorrelations
+  /// up to max_correlation_lag sweeps: sweeps matched against one map share
+  /// its error, which per-sweep covariances treat as independent (on
+  /// 16-ring LiDARs the truth ended 3 sigma out with white-looking RMS).
+  /// 50 sweeps: 5 s at 10 Hz, longer than a keyframe's reach.
+  bool estimate_family_noise = true;
+  int max_correlation_lag = 50;
   /// How far the batch may move a clock offset from the filter's, s: the
   /// nodes stay at the filter's times and the measurements reach them by a
   /// first-order shift (residuals/time_offset.h), whose error at 5 ms is
@@ -78,6 +93,10 @@ struct BatchSolution {
   Vec3 g_W = Vec3::Zero();
   std::vector<TrajectoryNode> nodes;  ///< the smoothed trajectory
   ResidualRms rms;
+  /// The noise scales (variances) the final solve used on the scan poses
+  /// (on top of the filter's scan_noise_scale) and the planes
+  /// (BatchOptions::estimate_family_noise; 1: as modelled).
+  double scan_pose_noise_scale = 1.0, plane_noise_scale = 1.0;
   std::vector<BatchIteration> iterations;
   std::string linear_solver;
   int residual_blocks = 0, parameters = 0;
