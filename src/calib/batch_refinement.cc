@@ -595,7 +595,6 @@ class BatchProblem {
   /// Variance scales on the scan poses (on top of the filter's) and the
   /// planes (BatchOptions::estimate_family_noise).
   double pose_noise_scale_ = 1.0, plane_noise_scale_ = 1.0;
-  double pose_spread_scale_ = 1.0, pose_correlation_scale_ = 1.0;  ///< pose_noise_scale_ is their product
   const std::vector<ceres::ResidualBlockId>& pose_blocks() const { return pose_blocks_; }
   double dt_I_C_placed_ = 0, dt_I_L_placed_ = 0;  // the filter's final offsets
 };
@@ -693,22 +692,23 @@ StatusOr<BatchSolution> RefineBatch(const CalibrationData& d, CalibrationMode mo
     if (o.estimate_family_noise && UsesLidar(mode)) {
       ResidualRms w;
       bp.Whitened(&w);
-      // Spread (RMS above 1) and correlation in time (sweeps matched to a
-      // common map share its error) both scale the scan poses' variance.
-      // The spread part compounds (RMS -> 1); the correlation part is set
-      // (scaling does not change a correlation). A change below 10 % is not
-      // worth another solve.
-      const double rms_spread = w.whitened_pose * std::sqrt(bp.pose_correlation_scale_);
-      const double spread = bp.pose_spread_scale_ * std::max(1.0, rms_spread * rms_spread);
+      // The variance the residuals show against the model as given (scale
+      // 1): their mean square, rho0^2, times, for the scan poses, the
+      // correlation in time (sweeps matched to a common map share its
+      // error). The scale is that, never below 1: a model already
+      // conservative in spread (rho0 << 1, as on the default suites) absorbs
+      // the correlation. A change below 10 % is not worth another solve.
+      const double rho0_pose = w.whitened_pose * std::sqrt(bp.pose_noise_scale_);
       const double corr = bp.CorrelationInflation(bp.pose_blocks(), 6, o.max_correlation_lag);
-      if (std::abs(spread * corr / bp.pose_noise_scale_ - 1.0) > 0.1) {
-        bp.pose_spread_scale_ = spread;
-        bp.pose_correlation_scale_ = corr;
-        bp.pose_noise_scale_ = spread * corr;
+      const double pose_scale = std::max(1.0, rho0_pose * rho0_pose * corr);
+      if (std::abs(pose_scale / bp.pose_noise_scale_ - 1.0) > 0.1) {
+        bp.pose_noise_scale_ = pose_scale;
         rescaled = true;
       }
-      if (mode == CalibrationMode::kJoint && w.whitened_plane > 1.05) {
-        bp.plane_noise_scale_ *= w.whitened_plane * w.whitened_plane;
+      const double rho0_plane = w.whitened_plane * std::sqrt(bp.plane_noise_scale_);
+      const double plane_scale = std::max(1.0, rho0_plane * rho0_plane);
+      if (mode == CalibrationMode::kJoint && std::abs(plane_scale / bp.plane_noise_scale_ - 1.0) > 0.1) {
+        bp.plane_noise_scale_ = plane_scale;
         rescaled = true;
       }
       if (rescaled) {

@@ -30,12 +30,13 @@ struct BatchOptions {
   int threads = 0;  ///< 0: all cores
   int max_outer_iterations = 3;
   /// Noise re-estimated from the data (variance components): after each
-  /// outer iteration, a LiDAR family (scan poses, planes) whose whitened
-  /// residual RMS is above 1 has its noise scaled by RMS^2 for the next
-  /// solve (only up: the sensors' models are lower bounds), and the solve
-  /// repeats once more with the final scales before the covariance, so
-  /// ceres::Covariance reflects the spread the residuals show. The filter's
-  /// scan-pose scale (FilterSolution::scan_noise_scale) is the start.
+  /// outer iteration, each LiDAR family's variance is scaled by the mean
+  /// square of its residuals whitened by the model as given (times, for the
+  /// scan poses, the correlation inflation below), never below 1 (the
+  /// sensors' models are lower bounds), and the solve repeats once more
+  /// with the final scales before the covariance, so ceres::Covariance
+  /// reflects what the residuals show. On top of the filter's scan-pose
+  /// scale (FilterSolution::scan_noise_scale).
   /// The scan poses' variance is also scaled by the correlation in time of
   /// their whitened residuals, 1 + 2 sum of the positive lag autocorrelations
   /// up to max_correlation_lag sweeps: sweeps matched against one map share
