@@ -697,17 +697,17 @@ StatusOr<BatchSolution> RefineBatch(const CalibrationData& d, CalibrationMode mo
       // correlation in time (sweeps matched to a common map share its
       // error). The scale is that, never below 1: a model already
       // conservative in spread (rho0 << 1, as on the default suites) absorbs
-      // the correlation. A change below 10 % is not worth another solve.
+      // the correlation.
       const double rho0_pose = w.whitened_pose * std::sqrt(bp.pose_noise_scale_);
       const double corr = bp.CorrelationInflation(bp.pose_blocks(), 6, o.max_correlation_lag);
       const double pose_scale = std::max(1.0, rho0_pose * rho0_pose * corr);
-      if (std::abs(pose_scale / bp.pose_noise_scale_ - 1.0) > 0.1) {
+      if (std::abs(pose_scale / bp.pose_noise_scale_ - 1.0) > o.noise_scale_tolerance) {
         bp.pose_noise_scale_ = pose_scale;
         rescaled = true;
       }
       const double rho0_plane = w.whitened_plane * std::sqrt(bp.plane_noise_scale_);
       const double plane_scale = std::max(1.0, rho0_plane * rho0_plane);
-      if (mode == CalibrationMode::kJoint && std::abs(plane_scale / bp.plane_noise_scale_ - 1.0) > 0.1) {
+      if (mode == CalibrationMode::kJoint && std::abs(plane_scale / bp.plane_noise_scale_ - 1.0) > o.noise_scale_tolerance) {
         bp.plane_noise_scale_ = plane_scale;
         rescaled = true;
       }

@@ -271,7 +271,7 @@ int RunCalibrate() {
     LidarOdometryOptions lo;
     lo.filter = data.scan_filter;
     lo.end_ns = imu.front().t_ns + SecondsToNs(still->duration_s + FLAGS_init_window);
-    if (in.rig.lidar_range_noise_m) lo.matcher.point_noise_m = lo.matcher.range_noise_m = *in.rig.lidar_range_noise_m;
+    if (in.rig.lidar_range_noise_m) lo.matcher.point_noise_m = *in.rig.lidar_range_noise_m;
     TimeOffsetSearchOptions so;
     so.max_abs_s = FLAGS_max_time_offset;
     auto init = InitializeLidarRotation(*in.source, in.lidar_topic, in.rig.lidar_time, *gyro, lo, so,
@@ -282,7 +282,6 @@ int RunCalibrate() {
     }
     if (init.ok()) {
       data.lidar_point_noise_m = init->point_noise_m;
-      if (in.rig.lidar_range_noise_m) data.lidar_range_noise_m = *in.rig.lidar_range_noise_m;
       std::printf("LiDAR point noise: %.1f mm (%s), median match residual %.1f mm\n", 1e3 * init->point_noise_m,
                   in.rig.lidar_range_noise_m ? "the rig's lidar.range_noise_m" : "measured on the first sweep",
                   1e3 * init->median_residual_m);

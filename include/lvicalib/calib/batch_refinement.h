@@ -45,6 +45,10 @@ struct BatchOptions {
   /// 50 sweeps: 5 s at 10 Hz, longer than a keyframe's reach.
   bool estimate_family_noise = true;
   int max_correlation_lag = 50;
+  /// A noise scale that moved by less than this fraction does not earn
+  /// another solve (0.1: the scale's own relative error from a few hundred
+  /// residuals is of that order).
+  double noise_scale_tolerance = 0.1;
   /// How far the batch may move a clock offset from the filter's, s: the
   /// nodes stay at the filter's times and the measurements reach them by a
   /// first-order shift (residuals/time_offset.h), whose error at 5 ms is

@@ -56,12 +56,9 @@ struct CalibrationData {
   /// else measured by the initialisation's odometry): the matchers' and the
   /// board-plane RANSAC's thresholds follow it (frontend/scan_matcher.h).
   double lidar_point_noise_m = 0;
-  /// The rig's lidar.range_noise_m; 0: each matcher measures it.
-  double lidar_range_noise_m = 0;
   ScanMatcherOptions MatcherBase() const {
     ScanMatcherOptions o;
     o.point_noise_m = lidar_point_noise_m;
-    o.range_noise_m = lidar_range_noise_m;
     return o;
   }
   // Initial extrinsics and their 1-sigma ([rotation rad; translation m]).

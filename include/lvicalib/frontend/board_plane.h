@@ -57,7 +57,6 @@ struct LidarBoardPlane {
   double d_L = 0.0;
   std::vector<Vec3> inliers;
   double rms_m = 0.0;  ///< inlier distance to the plane
-  double range_sigma_m = 0.0;  ///< the LiDAR's range noise measured on the inliers
   Vec3 centroid_L = Vec3::Zero();  ///< of the inliers
   /// Of [n_L, d_L], from the fit statistics (FitPlaneWithRangeNoise).
   PlaneCovariance covariance = PlaneCovariance::Zero();

@@ -62,15 +62,6 @@ struct ScanMatcherOptions {
   double max_fitness_m2 = 0.0;
   /// Point-to-plane noise sigma_n, m; 0: measured on the first sweep (above).
   double point_noise_m = 0.0;
-  /// Range noise sigma_r along each beam, m (the rig's lidar.range_noise_m);
-  /// 0: measured on the first sweep, as the median over its flattest third
-  /// of plane cells of thickness / rms(n.b), b the beams. Used to remove
-  /// the bias that range noise puts on the normals of surfaces seen
-  /// obliquely (the expected sigma_r^2 b b^T of each point is subtracted
-  /// from a cell's covariance before its normal is taken; see
-  /// frontend/board_plane.h for the same correction of the board's plane).
-  double range_noise_m = 0.0;
-  bool correct_range_bias = false;
   /// A cell is a plane when lambda_min < flat_ratio lambda_mid (scale-free:
   /// 20 times more extended than thick), or when its thickness is within
   /// flat_thickness_sigmas sigma_n (the noise explains it) and the cell is at

@@ -150,7 +150,6 @@ StatusOr<LidarBoardPlane> ExtractBoardPlane(const std::vector<Vec3>& pts,
   out.n_L = fit.n;
   out.d_L = fit.d;
   out.rms_m = fit.rms_m;
-  out.range_sigma_m = fit.range_sigma_m;
   out.covariance = fit.covariance;
   // Checks against the prediction and the board's size.
   const Vec3 n_pred = pred.T_L_Bc.R().col(2);
@@ -161,7 +160,7 @@ StatusOr<LidarBoardPlane> ExtractBoardPlane(const std::vector<Vec3>& pts,
   Vec3 mean = Vec3::Zero();
   for (const auto& p : out.inliers) mean += p;
   mean /= out.inliers.size();
-  out.centroid_L = mean;
+  out.centroid_L = fit.centroid;
   Mat3 cov = Mat3::Zero();
   for (const auto& p : out.inliers) cov += (p - mean) * (p - mean).transpose();
   Eigen::SelfAdjointEigenSolver<Mat3> es(cov);

@@ -68,65 +68,34 @@ class PlaneVoxelMap {
   /// sigma_n from one sweep: the median thickness sqrt(lambda_min) of the
   /// flattest third (by lambda_min / lambda_mid) of its cells of at least 10
   /// points; 0 with fewer than 9 such cells.
-  /// Also the range noise sigma_r (*range_m): the same cells' median of
-  /// sqrt(lambda_min / mean (n.b)^2), b the beams (range noise projects on
-  /// a cell's normal by n.b), over cells with mean (n.b)^2 >= 0.1.
-  static double MeasureNoise(const std::vector<Vec3>& pts, double cell_m, double* range_m = nullptr) {
+  static double MeasureNoise(const std::vector<Vec3>& pts, double cell_m) {
     ScanMatcherOptions o;
     PlaneVoxelMap m(cell_m, o, 0.0);
-    m.Insert(pts, Vec3::Zero());
-    struct Flat {
-      double ratio, thickness, range;
-    };
-    std::vector<Flat> cells;
+    m.Insert(pts);
+    std::vector<std::pair<double, double>> cells;  // (ratio, thickness)
     for (const auto& [key, c] : m.cells_) {
       if (c.n < 10) continue;
       const Vec3 mean = c.sum / c.n;
       const Mat3 cov = c.outer / c.n - mean * mean.transpose();
-      const Eigen::SelfAdjointEigenSolver<Mat3> es(cov);
-      const Vec3 ev = es.eigenvalues();
+      const Vec3 ev = Eigen::SelfAdjointEigenSolver<Mat3>(cov, Eigen::EigenvaluesOnly).eigenvalues();
       if (!(ev(1) > 0)) continue;
-      const Vec3 nrm = es.eigenvectors().col(0);
-      const double cos2 = nrm.dot(c.beams * nrm) / c.n;
-      cells.push_back({std::max(0.0, ev(0)) / ev(1), std::sqrt(std::max(0.0, ev(0))),
-                       cos2 >= 0.1 ? std::sqrt(std::max(0.0, ev(0)) / cos2) : -1.0});
+      cells.emplace_back(std::max(0.0, ev(0)) / ev(1), std::sqrt(std::max(0.0, ev(0))));
     }
     if (cells.size() < 9) return 0.0;
-    std::sort(cells.begin(), cells.end(), [](const Flat& a, const Flat& b) { return a.ratio < b.ratio; });
-    std::vector<double> flat, range;
-    for (size_t i = 0; i < cells.size() / 3; ++i) {
-      flat.push_back(cells[i].thickness);
-      if (cells[i].range > 0) range.push_back(cells[i].range);
-    }
+    std::sort(cells.begin(), cells.end());
+    std::vector<double> flat;
+    for (size_t i = 0; i < cells.size() / 3; ++i) flat.push_back(cells[i].second);
     std::nth_element(flat.begin(), flat.begin() + flat.size() / 2, flat.end());
-    if (range_m) {
-      *range_m = 0;
-      if (!range.empty()) {
-        std::nth_element(range.begin(), range.begin() + range.size() / 2, range.end());
-        *range_m = range[range.size() / 2];
-      }
-    }
     return flat[flat.size() / 2];
   }
 
-  /// Range noise sigma_r for the normals' bias correction (0: none). A cell
-  /// of n points along beams b_i gains sigma_r^2 (1 - 1/n) sum b_i b_i^T / n
-  /// in its covariance, which tilts the normal of a surface seen obliquely
-  /// by about sigma_r^2 sin(2 theta) / (2 var_u) (frontend/board_plane.h):
-  /// 3 degrees for 3 cm noise on a 0.3 m cell at 45 degrees. The normal is
-  /// taken from the covariance less that term; flatness from the raw one.
-  void set_range_noise(double sigma_r_m) { range_sigma2_ = sigma_r_m * sigma_r_m; }
-
-  /// Points in the map frame, seen from `origin` (the sensor, same frame).
-  void Insert(const std::vector<Vec3>& pts, const Vec3& origin) {
+  void Insert(const std::vector<Vec3>& pts) {
     std::vector<Key> touched;
     for (const Vec3& p : pts) {
       const Key k = KeyOf(p);
       Cell& c = cells_[k];
       c.sum += p;
       c.outer += p * p.transpose();
-      const Vec3 ray = p - origin;
-      if (ray.norm() > 0) c.beams += ray.normalized() * ray.normalized().transpose();
       ++c.n;
       if (!c.dirty) {
         c.dirty = true;
@@ -161,7 +130,6 @@ class PlaneVoxelMap {
   struct Cell {
     Vec3 sum = Vec3::Zero();
     Mat3 outer = Mat3::Zero();
-    Mat3 beams = Mat3::Zero();  // sum of b b^T, b the unit beam of each point
     int n = 0;
     bool dirty = false, flat = false;
     Plane plane;
@@ -186,13 +154,8 @@ class PlaneVoxelMap {
                                (ev(0) < max_thickness2_ && ev(0) * extent_ratio2_ < ev(1)));
     c->plane.mean = mean;
     c->plane.normal = es.eigenvectors().col(0);
-    if (c->flat && range_sigma2_ > 0) {
-      const Mat3 corrected = cov - range_sigma2_ * (1.0 - 1.0 / c->n) * c->beams / c->n;
-      c->plane.normal = Eigen::SelfAdjointEigenSolver<Mat3>(corrected).eigenvectors().col(0);
-    }
   }
   double inv_;
-  double range_sigma2_ = 0;
   double flat_ratio_, max_thickness2_, extent_ratio2_;
   std::unordered_map<Key, Cell, Hash> cells_;
 };
@@ -208,7 +171,6 @@ struct ScanToMapMatcher::Impl {
   std::unique_ptr<pcl::NormalDistributionsTransform<pcl::PointXYZ, pcl::PointXYZ>> ndt;
   bool started = false;
   double noise_m = 0;  // sigma_n in use
-  double range_noise_m = 0;  // sigma_r in use (the normals' bias correction)
   double planar_share = 1;  // share of the first sweep's points in plane cells of its own map
   double first_fitness_m2 = -1;  // the first converged match's mean squared residual
   Pose last_keyframe;
@@ -254,14 +216,11 @@ struct ScanToMapMatcher::Impl {
     const Eigen::Matrix3f R = T_L1_Lk.R().cast<float>();
     const Eigen::Vector3f t = T_L1_Lk.t.cast<float>();
     if (o.kind == MatcherKind::kPointToPlane) {
-      if (!planes) {
-        planes = std::make_unique<PlaneVoxelMap>(o.plane_cell_m, o, noise_m);
-        if (o.correct_range_bias) planes->set_range_noise(range_noise_m);
-      }
+      if (!planes) planes = std::make_unique<PlaneVoxelMap>(o.plane_cell_m, o, noise_m);
       std::vector<Vec3> world;
       world.reserve(pts.size());
       for (const auto& p : pts) world.push_back(T_L1_Lk * p.cast<double>());
-      planes->Insert(world, T_L1_Lk.t);
+      planes->Insert(world);
     } else {
       for (const auto& p : pts) map_points.push_back(R * p + t);
       RebuildMap();
@@ -373,15 +332,11 @@ ScanMatch ScanToMapMatcher::Add(int64_t stamp_ns, const PointsL& points,
       return out;
     }
     m.noise_m = m.o.point_noise_m;
-    m.range_noise_m = m.o.range_noise_m;
-    if (m.o.kind == MatcherKind::kPointToPlane && (!(m.noise_m > 0) || !(m.range_noise_m > 0))) {
+    if (m.o.kind == MatcherKind::kPointToPlane && !(m.noise_m > 0)) {
       std::vector<Vec3> pts;
       pts.reserve(points.size());
       for (const auto& p : points) pts.push_back(p.cast<double>());
-      double range_m = 0;
-      const double measured = PlaneVoxelMap::MeasureNoise(pts, m.o.plane_cell_m, &range_m);
-      if (!(m.noise_m > 0)) m.noise_m = measured;
-      if (!(m.range_noise_m > 0)) m.range_noise_m = range_m;
+      m.noise_m = PlaneVoxelMap::MeasureNoise(pts, m.o.plane_cell_m);
       if (!(m.noise_m > 0)) {
         out.reason = "first scan has too few plane cells (of " + std::to_string(m.o.plane_cell_m) +
                      " m) to measure the LiDAR's noise; set lidar.range_noise_m in the rig YAML";
@@ -397,8 +352,7 @@ ScanMatch ScanToMapMatcher::Add(int64_t stamp_ns, const PointsL& points,
       size_t in_planes = 0;
       for (const auto& p : points) in_planes += m.planes->Find(p.cast<double>()) != nullptr;
       m.planar_share = static_cast<double>(in_planes) / points.size();
-      VLOG(1) << "first sweep: point noise " << m.noise_m << " m, range noise " << m.range_noise_m << " m, "
-              << m.planar_share * 100
+      VLOG(1) << "first sweep: point noise " << m.noise_m << " m, " << m.planar_share * 100
               << "% of its points in plane cells";
     }
     out.T_L1_Lk = Pose();
