@@ -60,6 +60,7 @@ target_include_directories(lvicalib_ros SYSTEM INTERFACE
 add_library(lvicalib_core
   src/core/pose_trajectory.cc
   src/core/progress.cc
+  src/core/output_files.cc
   src/core/camera_model.cc
   src/core/imu_integration.cc)
 target_include_directories(lvicalib_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

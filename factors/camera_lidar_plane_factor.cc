@@ -3,6 +3,7 @@
 #include <Eigen/Dense>
 
 #include "factors/right_quaternion_manifold.h"
+#include "factors/sqrt_information.h"
 
 namespace lvicalib {
 
@@ -14,9 +15,7 @@ CameraLidarPlaneFactor::CameraLidarPlaneFactor(const PlaneObservation& plane_L, 
   CameraLidarPlaneJacobians J;
   CameraLidarPlaneResidual(plane_L, plane_C, T_W_Ii, T_W_Ij, T_I_L, T_I_C, &J);
   const Eigen::Matrix4d R = CameraLidarPlaneResidualCovariance(J, plane_C.n, n.lidar, n.camera);
-  Eigen::Matrix4d info = R.inverse();
-  info = 0.5 * (info + info.transpose());
-  sqrt_info_ = Eigen::LLT<Eigen::Matrix4d>(info).matrixL().transpose();
+  ok_ = SqrtInformation<4>(R, "camera-LiDAR plane factor", &sqrt_info_, &failure_);
 }
 
 bool CameraLidarPlaneFactor::Evaluate(double const* const* x, double* residuals, double** jacobians) const {

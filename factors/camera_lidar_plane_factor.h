@@ -14,6 +14,8 @@
 //   times PoseMinusJacobian.
 #pragma once
 
+#include <string>
+
 #include <ceres/sized_cost_function.h>
 
 #include "lvicalib/residuals/camera_lidar_plane.h"
@@ -33,8 +35,14 @@ class CameraLidarPlaneFactor final : public ceres::SizedCostFunction<4, 7, 7, 7,
                          const Pose& T_W_Ii, const Pose& T_W_Ij, const Pose& T_I_L, const Pose& T_I_C,
                          const ClockShift& shift_i = ClockShift{}, const ClockShift& shift_j = ClockShift{});
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+  /// False when the noise covariance could not be factorised (failure() says
+  /// why); such a factor must not be added to a problem.
+  bool ok() const { return ok_; }
+  const std::string& failure() const { return failure_; }
 
  private:
+  bool ok_ = false;
+  std::string failure_;
   PlaneObservation plane_L_, plane_C_;
   Eigen::Matrix4d sqrt_info_;
   ClockShift shift_i_, shift_j_;

@@ -3,13 +3,12 @@
 #include <Eigen/Dense>
 
 #include "factors/right_quaternion_manifold.h"
+#include "factors/sqrt_information.h"
 
 namespace lvicalib {
 
 ImuPreintegrationFactor::ImuPreintegrationFactor(const ImuPreintegration* p) : p_(p) {
-  Mat9 info = p->covariance().inverse();
-  info = 0.5 * (info + info.transpose());
-  sqrt_info_ = Eigen::LLT<Mat9>(info).matrixL().transpose();
+  ok_ = SqrtInformation<9>(p->covariance(), "IMU preintegration factor", &sqrt_info_, &failure_);
 }
 
 Eigen::Matrix<double, 9, 1> ImuPreintegrationFactor::Residual(

@@ -23,6 +23,8 @@
 // Noise: the preintegrated covariance (9x9, rad, m/s, m).
 #pragma once
 
+#include <string>
+
 #include <memory>
 
 #include <ceres/sized_cost_function.h>
@@ -38,6 +40,10 @@ class ImuPreintegrationFactor final : public ceres::SizedCostFunction<9, 7, 9, 7
   explicit ImuPreintegrationFactor(const ImuPreintegration* preintegration);
 
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+  /// False when the noise covariance could not be factorised (failure() says
+  /// why); such a factor must not be added to a problem.
+  bool ok() const { return ok_; }
+  const std::string& failure() const { return failure_; }
 
   /// Unwhitened residual and tangent Jacobians (9x6, 9x9, 9x6, 9x9, 9x3), for tests.
   static Eigen::Matrix<double, 9, 1> Residual(const ImuPreintegration& p, const Pose& T_W_Ii,
@@ -48,6 +54,8 @@ class ImuPreintegrationFactor final : public ceres::SizedCostFunction<9, 7, 9, 7
                                               Eigen::Matrix<double, 9, 3>* J_g);
 
  private:
+  bool ok_ = false;
+  std::string failure_;
   const ImuPreintegration* p_;
   Mat9 sqrt_info_;
 };

@@ -3,6 +3,7 @@
 #include <Eigen/Dense>
 
 #include "factors/right_quaternion_manifold.h"
+#include "factors/sqrt_information.h"
 #include "lvicalib/residuals/lidar_imu_pose.h"
 
 namespace lvicalib {
@@ -10,9 +11,7 @@ namespace lvicalib {
 LidarImuPoseFactor::LidarImuPoseFactor(const Pose& z, const Mat6& covariance, const ClockShift& shift_1,
                                        const ClockShift& shift_k)
     : z_(z), shift_1_(shift_1), shift_k_(shift_k) {
-  Mat6 info = covariance.inverse();
-  info = 0.5 * (info + info.transpose());
-  sqrt_info_ = Eigen::LLT<Mat6>(info).matrixL().transpose();
+  ok_ = SqrtInformation<6>(covariance, "scan-pose factor", &sqrt_info_, &failure_);
 }
 
 bool LidarImuPoseFactor::Evaluate(double const* const* x, double* residuals, double** jacobians) const {

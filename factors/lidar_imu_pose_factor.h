@@ -14,6 +14,8 @@
 //   times PoseMinusJacobian; d r / d dt_I_L sums both shifts.
 #pragma once
 
+#include <string>
+
 #include <ceres/sized_cost_function.h>
 
 #include "lvicalib/lie.h"
@@ -26,8 +28,14 @@ class LidarImuPoseFactor final : public ceres::SizedCostFunction<6, 7, 7, 7, 1> 
   LidarImuPoseFactor(const Pose& z_T_L1_Lk, const Mat6& covariance, const ClockShift& shift_1 = ClockShift{},
                      const ClockShift& shift_k = ClockShift{});
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+  /// False when the noise covariance could not be factorised (failure() says
+  /// why); such a factor must not be added to a problem.
+  bool ok() const { return ok_; }
+  const std::string& failure() const { return failure_; }
 
  private:
+  bool ok_ = false;
+  std::string failure_;
   Pose z_;
   Mat6 sqrt_info_;
   ClockShift shift_1_, shift_k_;

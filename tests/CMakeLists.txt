@@ -21,7 +21,7 @@ function(lvicalib_test name)
   endif()
 endfunction()
 
-lvicalib_test(lie_test SOURCES core/lie_test.cc core/pose_trajectory_test.cc LIBS lvicalib_core)
+lvicalib_test(lie_test SOURCES core/lie_test.cc core/pose_trajectory_test.cc core/output_files_test.cc LIBS lvicalib_core)
 lvicalib_test(pointcloud_test SOURCES io/pointcloud_test.cc LIBS lvicalib_io)
 lvicalib_test(image_decode_test SOURCES io/image_decode_test.cc LIBS lvicalib_io ${OpenCV_LIBS})
 lvicalib_test(bag_io_test SOURCES io/bag_io_test.cc io/test_bags.cc LIBS lvicalib_io)

@@ -18,11 +18,11 @@ BUILD_DIR="${LVICALIB_BUILD_DIR:-build}"
 cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release >/dev/null
 cmake --build "$BUILD_DIR" -j"$(nproc)" --target lvicalib
 
-"$BUILD_DIR/lvicalib" simulate --scenario configs/sim/paper_suite.yaml --out "$OUT" "$@"
+"$BUILD_DIR/lvicalib" simulate --scenario configs/sim/paper_suite.yaml --out "$OUT" --force "$@"
 "$BUILD_DIR/lvicalib" info --bag "$OUT/data.bag" --cam "$OUT/camchain.yaml" \
   --imu "$OUT/imu.yaml" --rig "$OUT/rig.yaml"
 "$BUILD_DIR/lvicalib" calibrate --bag "$OUT/data.bag" --cam "$OUT/camchain.yaml" \
   --imu "$OUT/imu.yaml" --target "$OUT/target.yaml" --rig "$OUT/rig.yaml" \
-  --compare-individual --ground-truth "$OUT/gt.yaml" --out "$OUT/calib"
+  --compare-individual --ground-truth "$OUT/gt.yaml" --out "$OUT/calib" --force
 echo
 echo "Ground truth of the recording: $OUT/gt.yaml; calibration: $OUT/calib/results.yaml"

@@ -18,14 +18,14 @@ dir="$out/$seed"
 mkdir -p "$dir"
 extra=()
 [ -n "$duration" ] && extra=(--duration "$duration")
-"$bin" simulate --scenario "$base" --random-rig "$seed" --out "$dir/sim" --quiet "${extra[@]}" >"$dir/simulate.log" 2>&1
+"$bin" simulate --scenario "$base" --random-rig "$seed" --out "$dir/sim" --force --quiet "${extra[@]}" >"$dir/simulate.log" 2>&1
 sim_rc=$?
 cal_rc=99
 if [ $sim_rc -eq 0 ]; then
   cal_start=$(date +%s%N)
   "$bin" calibrate --bag "$dir/sim/data.bag" --cam "$dir/sim/camchain.yaml" --imu "$dir/sim/imu.yaml" \
     --target "$dir/sim/target.yaml" --rig "$dir/sim/rig.yaml" --ground-truth "$dir/sim/gt.yaml" \
-    --out "$dir/calib" --cache-dir none --quiet ${LVICALIB_CALIBRATE_ARGS:-} >"$dir/calibrate.log" 2>&1
+    --out "$dir/calib" --force --cache-dir none --quiet ${LVICALIB_CALIBRATE_ARGS:-} >"$dir/calibrate.log" 2>&1
   cal_rc=$?
   cal_end=$(date +%s%N)
   /usr/bin/python3 -c "print(($cal_end - $cal_start) / 1e9)" >"$dir/calibrate_wall_s"

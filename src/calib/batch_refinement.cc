@@ -231,7 +231,7 @@ class BatchProblem {
   }
 
   // Builds the problem over `s` (which must outlive it).
-  void Build(State* s, const std::vector<TrajectoryNode>& nodes, const Observations& obs) {
+  Status Build(State* s, const std::vector<TrajectoryNode>& nodes, const Observations& obs) {
     ceres::Problem::Options po;
     po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
     po.loss_function_ownership = ceres::TAKE_OWNERSHIP;
@@ -265,7 +265,12 @@ class BatchProblem {
     if (cam) offset_block(&s->dt_I_C, d_.sigma_dt_I_C0, dt_I_C_placed_);
     if (lidar) offset_block(&s->dt_I_L, d_.sigma_dt_I_L0, dt_I_L_placed_);
     for (size_t k = 0; k + 1 < nodes.size(); ++k) {
-      data_blocks_.push_back(P.AddResidualBlock(new ImuPreintegrationFactor(pre_[k].get()), nullptr,
+      auto imu = std::make_unique<ImuPreintegrationFactor>(pre_[k].get());
+      if (!imu->ok()) {
+        return Status::Error(imu->failure() + " between the nodes at " + std::to_string(nodes[k].t_ns) +
+                             " and " + std::to_string(nodes[k + 1].t_ns) + " ns (IMU stamps)");
+      }
+      data_blocks_.push_back(P.AddResidualBlock(imu.release(), nullptr,
                                                 s->pose[k].data(), s->vb[k].data(), s->pose[k + 1].data(),
                                                 s->vb[k + 1].data(), s->g.data()));
       imu_blocks_.push_back(data_blocks_.back());
@@ -298,9 +303,14 @@ class BatchProblem {
     }
     if (lidar) {
       for (const auto& m : obs.scans) {
+        auto f = std::make_unique<LidarImuPoseFactor>(m.T_L1_Lk, pose_noise_scale_ * m.covariance,
+                                                      ScanShift(nodes[obs.first_scan_node]), ScanShift(nodes[m.node]));
+        if (!f->ok()) {
+          if (numerically_dropped_++ == 0) first_drop_ = f->failure();
+          continue;
+        }
         data_blocks_.push_back(P.AddResidualBlock(
-            new LidarImuPoseFactor(m.T_L1_Lk, pose_noise_scale_ * m.covariance, ScanShift(nodes[obs.first_scan_node]),
-                                   ScanShift(nodes[m.node])),
+            f.release(),
             MakeLoss(o_.loss, o_.loss_scale_sigma), s->pose[obs.first_scan_node].data(), s->pose[m.node].data(),
             s->T_I_L.data(), &s->dt_I_L));
         pose_blocks_.push_back(data_blocks_.back());
@@ -313,9 +323,15 @@ class BatchProblem {
         if (pp.scan_node == pp.frame_node) continue;
         const PlaneNoise n{plane_noise_scale_ * pp.covariance_L, plane_noise_scale_ * pp.covariance_C};
         const ClockShift si = ScanShift(nodes[pp.scan_node]), sj = FrameShift(d_, nodes[pp.frame_node]);
+        auto f = std::make_unique<CameraLidarPlaneFactor>(
+            pp.plane_L, pp.plane_C, n, si.At(s->NodePose(pp.scan_node), s->dt_I_L),
+            sj.At(s->NodePose(pp.frame_node), s->dt_I_C), s->L(), s->C(), si, sj);
+        if (!f->ok()) {
+          if (numerically_dropped_++ == 0) first_drop_ = f->failure();
+          continue;
+        }
         data_blocks_.push_back(P.AddResidualBlock(
-            new CameraLidarPlaneFactor(pp.plane_L, pp.plane_C, n, si.At(s->NodePose(pp.scan_node), s->dt_I_L),
-                                       sj.At(s->NodePose(pp.frame_node), s->dt_I_C), s->L(), s->C(), si, sj),
+            f.release(),
             MakeLoss(o_.loss, o_.loss_scale_sigma), s->pose[pp.scan_node].data(), s->pose[pp.frame_node].data(),
             s->T_I_L.data(), s->T_I_C.data(), &s->dt_I_L, &s->dt_I_C));
         plane_blocks_.push_back(data_blocks_.back());
@@ -335,6 +351,7 @@ class BatchProblem {
     }
     // Gauge: the board fixes W with the camera; without it, the first node.
     if (!cam) P.SetParameterBlockConstant(s->pose[0].data());
+    return Status::Ok();
   }
 
   ceres::Solver::Summary Solve() {
@@ -592,6 +609,10 @@ class BatchProblem {
   std::vector<ceres::ResidualBlockId> corner_blocks_, pose_blocks_, plane_blocks_, imu_blocks_;
  public:
   int corners_left_out_ = 0;
+  /// Scan-pose and plane factors left out because their covariance could not
+  /// be factorised (SqrtInformation), and the first reason.
+  int numerically_dropped_ = 0;
+  std::string first_drop_;
   /// Variance scales on the scan poses (on top of the filter's) and the
   /// planes (BatchOptions::estimate_family_noise).
   double pose_noise_scale_ = 1.0, plane_noise_scale_ = 1.0;
@@ -643,10 +664,16 @@ StatusOr<BatchSolution> RefineBatch(const CalibrationData& d, CalibrationMode mo
     const double dtC0 = s.dt_I_C, dtL0 = s.dt_I_L;
     const auto t0 = std::chrono::steady_clock::now();
     bp.corners_left_out_ = 0;
-    bp.Build(&s, nodes, obs);
+    bp.numerically_dropped_ = 0;
+    LVICALIB_RETURN_IF_ERROR(bp.Build(&s, nodes, obs).WithContext("batch (" + CalibrationModeName(mode) + ")"));
     if (bp.corners_left_out_ > 0) {
       LOG(WARNING) << "batch (" << CalibrationModeName(mode) << "): " << bp.corners_left_out_
                    << " corners cannot be projected at the filter's state and are left out";
+    }
+    if (bp.numerically_dropped_ > 0) {
+      LOG(WARNING) << "batch (" << CalibrationModeName(mode) << "): " << bp.numerically_dropped_
+                   << " scan-pose or plane observations left out, their noise not factorisable; the first: "
+                   << bp.first_drop_;
     }
     if (VLOG_IS_ON(1)) {
       ResidualRms r0;
@@ -662,8 +689,11 @@ StatusOr<BatchSolution> RefineBatch(const CalibrationData& d, CalibrationMode mo
     bi.final_cost = summary.final_cost;
     bi.scans_matched = static_cast<int>(obs.scans.size());
     bi.plane_pairs = static_cast<int>(obs.planes.size());
-    if (summary.termination_type == ceres::FAILURE || !std::isfinite(summary.final_cost)) {
-      return Status::Error("the batch solve failed (" + CalibrationModeName(mode) + "): " + summary.message);
+    // Ceres' own verdict: a solve that ended in FAILURE or USER_FAILURE is
+    // not usable, and its parameters are never written as a result.
+    if (!summary.IsSolutionUsable() || !std::isfinite(summary.final_cost)) {
+      return Status::Error("the batch solve failed (" + CalibrationModeName(mode) + "): " +
+                           ceres::TerminationTypeToString(summary.termination_type) + ", " + summary.message);
     }
     const auto dC = ErrorOfPoses(s.C(), C0), dL = ErrorOfPoses(s.L(), L0);
     bi.change_I_C_deg = dC.first;

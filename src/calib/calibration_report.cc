@@ -2,8 +2,9 @@
 
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <sstream>
+
+#include "lvicalib/output_files.h"
 
 namespace lvicalib {
 namespace {
@@ -93,7 +94,8 @@ void WriteSolution(std::ostream& y, const std::string& indent, const ReportedSol
     Vector3(y, indent, "gyro_bias", s.filter->b_g);
     Vector3(y, indent, "accel_bias", s.filter->b_a);
     y << indent << "updates: {corners: " << s.filter->corner_updates << ", scans: " << s.filter->scan_updates
-      << ", planes: " << s.filter->plane_updates << ", gated: " << s.filter->rejected << "}\n";
+      << ", planes: " << s.filter->plane_updates << ", gated: " << s.filter->rejected
+      << ", not factorisable: " << s.filter->singular_updates << "}\n";
     y << indent << "gated: {corners: " << s.filter->corner_gated << ", scans: " << s.filter->scan_gated
       << ", planes: " << s.filter->plane_gated << "}\n";
     y << indent << "scan_noise_scale: " << s.filter->scan_noise_scale
@@ -130,12 +132,10 @@ void WriteSolution(std::ostream& y, const std::string& indent, const ReportedSol
       Vector3(y, indent, "accel_bias", b.nodes.back().b_a);
     }
     y << indent << "solver: {linear_solver: " << b.linear_solver << ", nodes: " << b.nodes.size()
-      << ", residual_blocks: " << b.residual_blocks << ", parameters: " << b.parameters
-      << ", covariance_s: " << b.covariance_s << ", wall_s: " << b.wall_s << "}\n";
+      << ", residual_blocks: " << b.residual_blocks << ", parameters: " << b.parameters << "}\n";
     y << indent << "outer_iterations:\n";
     for (const auto& it : b.iterations) {
-      y << indent << "  - {ceres_iterations: " << it.ceres_iterations << ", solve_s: " << it.solve_s
-        << ", initial_cost: " << it.initial_cost << ", final_cost: " << it.final_cost
+      y << indent << "  - {ceres_iterations: " << it.ceres_iterations << ", initial_cost: " << it.initial_cost << ", final_cost: " << it.final_cost
         << ", scans: " << it.scans_matched << ", planes: " << it.plane_pairs << ", change_I_C: ["
         << it.change_I_C_deg << ", " << it.change_I_C_m << "], change_I_L: [" << it.change_I_L_deg << ", "
         << it.change_I_L_m << "], change_dt_s: [" << it.change_dt_I_C_s << ", " << it.change_dt_I_L_s << "]}\n";
@@ -266,19 +266,31 @@ Status WriteResultsYaml(const std::string& path, const CalibrationReport& report
       chained("chained_smoothed", CombineIndividual(*report.smoothed_camera_imu, *report.smoothed_lidar_imu));
     }
   }
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream f(tmp);
-    f << y.str();
-    if (!f) return Status::Error(path + ": cannot write");
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) return Status::Error(path + ": cannot write");
-  return Status::Ok();
+  return WriteFileAtomically(path, y.str());
+}
+
+Status WriteTimingsYaml(const std::string& path, const CalibrationReport& report, double wall_s) {
+  std::ostringstream y;
+  y.precision(6);
+  y << "# lvicalib calibrate: where the time went (s, wall clock). Kept apart from results.yaml, which is\n"
+    << "# byte-identical across runs of the same inputs.\n"
+    << "wall_s: " << wall_s << "\n";
+  auto batch = [&](const char* key, const std::optional<BatchSolution>& b) {
+    if (!b) return;
+    y << key << ": {wall_s: " << b->wall_s << ", covariance_s: " << b->covariance_s << ", solve_s: [";
+    for (size_t i = 0; i < b->iterations.size(); ++i) y << (i ? ", " : "") << b->iterations[i].solve_s;
+    y << "]}\n";
+  };
+  batch("smoothed", report.smoothed);
+  batch("smoothed_camera_imu", report.smoothed_camera_imu);
+  batch("smoothed_lidar_imu", report.smoothed_lidar_imu);
+  return WriteFileAtomically(path, y.str());
 }
 
 Status WriteFilterHistoryCsv(const std::string& path, const FilterSolution& s) {
-  FILE* f = std::fopen(path.c_str(), "w");
-  if (!f) return Status::Error(path + ": cannot write");
+  auto out = OutputFile::Create(path);
+  if (!out.ok()) return out.status();
+  FILE* f = (*out)->stream();
   std::fprintf(f, "# EKF history, mode %s: each extrinsic DoF and its 3-sigma bound (deg, m), then the clock\n"
                "# offsets and their 3-sigma (s, t_I = t_S + dt_I_S)\nt_s",
                CalibrationModeName(s.mode).c_str());
@@ -293,8 +305,7 @@ Status WriteFilterHistoryCsv(const std::string& path, const FilterSolution& s) {
     for (int i = 0; i < 6; ++i) std::fprintf(f, ",%.9g,%.6g", r.I_L(i), r.three_sigma_I_L(i));
     std::fprintf(f, ",%.9g,%.6g,%.9g,%.6g\n", r.dt_I_C_s, r.three_sigma_dt_I_C_s, r.dt_I_L_s, r.three_sigma_dt_I_L_s);
   }
-  const bool ok = std::fclose(f) == 0;
-  return ok ? Status::Ok() : Status::Error(path + ": cannot write");
+  return (*out)->Commit();
 }
 
 std::string FormatCalibrationTable(const CalibrationReport& report) {

@@ -431,6 +431,11 @@ StatusOr<FilterSolution> RunExtrinsicFilter(const CalibrationData& d, Calibratio
   out.scan_updates = ekf.scan_updates();
   out.plane_updates = ekf.plane_updates();
   out.rejected = ekf.rejected();
+  out.singular_updates = ekf.singular();
+  if (out.singular_updates > 0) {
+    LOG(WARNING) << "filter (" << CalibrationModeName(mode) << "): " << out.singular_updates
+                 << " updates refused, their innovation covariance not positive definite";
+  }
   out.corner_gated = ekf.corner_gated();
   out.scan_gated = ekf.scan_gated();
   out.plane_gated = ekf.plane_gated();

@@ -22,6 +22,7 @@
 #include "lvicalib/config/rig_config.h"
 #include "lvicalib/imu_integration.h"
 #include "lvicalib/logging.h"
+#include "lvicalib/output_files.h"
 
 DEFINE_string(mode, "joint", "Calibration mode: joint, camera-imu or lidar-imu.");
 DEFINE_string(plane_noise, "independent",
@@ -141,7 +142,11 @@ int RunCalibrate() {
   const bool need_camera = UsesCamera(*mode) || compare;
   const bool need_lidar = UsesLidar(*mode) || compare;
   // An unwritable --out is refused now, not after the calibration.
-  if (Status st = EnsureOutputDir(FLAGS_out); !st.ok()) return Fail(st);
+  if (Status st = PrepareOutputFolder(FLAGS_out,
+                                      OutputFolderOptions{FLAGS_force, {"results.yaml", "filter_history.csv", "timings.yaml"}});
+      !st.ok()) {
+    return Fail(st);
+  }
   Inputs in;
   if (Status st = Open(need_camera, need_lidar, &in); !st.ok()) return Fail(st);
   std::optional<GroundTruth> truth;
@@ -423,9 +428,10 @@ int RunCalibrate() {
   }
   if (Status st = WriteResultsYaml(FLAGS_out + "/results.yaml", report); !st.ok()) return Fail(st);
   if (Status st = WriteFilterHistoryCsv(FLAGS_out + "/filter_history.csv", *main); !st.ok()) return Fail(st);
-  std::printf("%s", FormatCalibrationTable(report).c_str());
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-  std::printf("\nWrote %s/results.yaml and filter_history.csv (%.1f s)\n", FLAGS_out.c_str(), wall);
+  if (Status st = WriteTimingsYaml(FLAGS_out + "/timings.yaml", report, wall); !st.ok()) return Fail(st);
+  std::printf("%s", FormatCalibrationTable(report).c_str());
+  std::printf("\nWrote %s/results.yaml, filter_history.csv and timings.yaml (%.1f s)\n", FLAGS_out.c_str(), wall);
   if (!report.quality_warnings.empty()) {
     std::printf("\nSUSPECT: the result is written but failed %zu quality check(s); do not use it as is:\n",
                 report.quality_warnings.size());

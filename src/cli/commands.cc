@@ -9,6 +9,7 @@
 #include <gflags/gflags.h>
 
 #include "lvicalib/logging.h"
+#include "lvicalib/output_files.h"
 #include "lvicalib/progress.h"
 
 DEFINE_bool(quiet, false, "No progress output (progress is also off when stderr is not a TTY).");
@@ -30,25 +31,25 @@ const std::vector<Command>& Commands() {
        &RunInfo},
       {"simulate",
        "Simulate a scenario: a ROS1 bag, Kalibr configs, rig YAML and ground truth.",
-       "--scenario configs/sim/NAME.yaml --out DIR [--seed N] [--duration S] [--threads N] "
+       "--scenario configs/sim/NAME.yaml --out DIR [--force] [--seed N] [--duration S] [--threads N] "
        "[--camera-offset S] [--lidar-offset S] [--random-rig SEED]",
-       {"scenario", "out", "seed", "duration", "threads", "camera_offset", "lidar_offset", "random_rig"},
+       {"scenario", "out", "force", "seed", "duration", "threads", "camera_offset", "lidar_offset", "random_rig"},
        &RunSimulate},
       {"detect",
        "Run the front-ends alone: board corners and poses per frame, LiDAR odometry.",
-       "--bag FILE|DIR --cam camchain.yaml --target target.yaml --out DIR [--lidar-topic T] "
+       "--bag FILE|DIR --cam camchain.yaml --target target.yaml --out DIR [--force] [--lidar-topic T] "
        "[--imu imu.yaml --rig rig.yaml] [--every-nth N] [--max-rate HZ] [--method classic|sb]",
-       {"bag", "cam", "target", "out", "lidar_topic", "imu", "rig", "every_nth", "max_rate",
+       {"bag", "cam", "target", "out", "force", "lidar_topic", "imu", "rig", "every_nth", "max_rate",
         "max_reproj_px", "method", "cache_dir", "overlays"},
        &RunDetect},
       {"calibrate",
        "Calibrate T_I_L and T_I_C: front-ends, initialization without a guess, the EKF (filtered) and the Ceres "
        "batch (smoothed) with covariances.",
-       "--bag FILE|DIR --imu imu.yaml --out DIR [--cam camchain.yaml --target target.yaml] [--lidar-topic TOPIC] "
+       "--bag FILE|DIR --imu imu.yaml --out DIR [--force] [--cam camchain.yaml --target target.yaml] [--lidar-topic TOPIC] "
        "[--rig rig.yaml] [--mode joint|camera-imu|lidar-imu] [--compare-individual] [--ground-truth gt.yaml] "
        "[--camera-rate HZ] [--pixel-sigma PX] [--no-batch] [--linear-solver sparse_normal_cholesky|sparse_schur] "
        "[--outer-iterations N] [--fixed-time-offsets] [--time-offset-sigma S] [--max-time-offset S]",
-       {"bag", "cam", "imu", "target", "rig", "lidar_topic", "out", "mode", "compare_individual", "ground_truth",
+       {"bag", "cam", "imu", "target", "rig", "lidar_topic", "out", "force", "mode", "compare_individual", "ground_truth",
         "camera_rate", "init_window", "cache_dir", "no_batch", "linear_solver", "outer_iterations", "threads",
         "pixel_sigma", "fixed_time_offsets", "time_offset_sigma", "max_time_offset", "max_gated_share",
         "max_whitened_rms", "max_filter_smoother_sigmas", "plane_noise"},
@@ -149,6 +150,9 @@ int Main(int argc, char** argv) {
   if (!CheckFlagOwnership(*command)) return 1;
   google::InitGoogleLogging("lvicalib");
   google::InstallFailureSignalHandler();
+  // After glog's handler, which also takes SIGTERM: an interrupt removes the
+  // temporary names of unfinished outputs (lvicalib/output_files.h).
+  InstallInterruptCleanup();
   Progress::SetQuiet(FLAGS_quiet);
   return command->run();
 }

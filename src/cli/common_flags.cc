@@ -1,11 +1,9 @@
 #include "common_flags.h"
 
 #include <cstdlib>
-#include <filesystem>
-#include <fstream>
-#include <system_error>
 
 #include "lvicalib/logging.h"
+#include "lvicalib/output_files.h"
 
 DEFINE_string(bag, "", "Recording: a ROS1 .bag file or a folder (docs/folder_format.md).");
 DEFINE_string(cam, "", "Kalibr camchain.yaml (cam0 is used).");
@@ -13,7 +11,9 @@ DEFINE_string(imu, "", "Kalibr imu.yaml.");
 DEFINE_string(target, "", "Kalibr target yaml (checkerboard).");
 DEFINE_string(rig, "", "Rig YAML (configs/rig.example.yaml): LiDAR topic, time field, priors.");
 DEFINE_string(lidar_topic, "", "PointCloud2 topic of the LiDAR (overrides the rig YAML).");
-DEFINE_string(out, "", "Output folder (created if missing).");
+DEFINE_string(out, "", "Output folder (created if missing; an existing non-empty folder needs --force).");
+DEFINE_bool(force, false,
+            "Accept a non-empty --out: the command's own files in it are replaced, no other file is touched.");
 DEFINE_int32(threads, 0, "Worker threads (0: all cores).");
 DEFINE_string(cache_dir, "", "Detection cache folder (default ~/.cache/lvicalib; 'none' disables).");
 
@@ -41,28 +41,6 @@ StatusOr<CameraInputs> OpenCameraInputs() {
   return in;
 }
 
-Status EnsureOutputDir(const std::string& path) {
-  namespace fs = std::filesystem;
-  if (path.empty()) return Status::Error("the output folder is empty");
-  std::error_code ec;
-  const fs::path dir(path);
-  if (fs::exists(dir, ec) && !fs::is_directory(dir, ec)) {
-    return Status::Error(path + ": exists and is not a folder");
-  }
-  fs::create_directories(dir, ec);
-  if (ec) return Status::Error(path + ": cannot create the folder (" + ec.message() + ")");
-  // Writable? A probe file, removed at once.
-  const fs::path probe = dir / ".lvicalib-write-probe";
-  {
-    std::ofstream f(probe);
-    if (!f || !(f << "probe") || !(f.flush())) {
-      return Status::Error(path + ": the folder is not writable");
-    }
-  }
-  fs::remove(probe, ec);
-  return Status::Ok();
-}
-
 std::string DetectionCacheDir() {
   if (FLAGS_cache_dir == "none") return "";
   if (!FLAGS_cache_dir.empty()) return FLAGS_cache_dir;
@@ -70,7 +48,8 @@ std::string DetectionCacheDir() {
   const char* home = std::getenv("HOME");
   const std::string base = xdg ? xdg : (home ? std::string(home) + "/.cache" : "/tmp");
   const std::string dir = base + "/lvicalib";
-  if (Status st = EnsureOutputDir(dir); !st.ok()) {
+  // The cache folder holds earlier detections: a non-empty folder is expected.
+  if (Status st = PrepareOutputFolder(dir, OutputFolderOptions{/*force=*/true, {}}); !st.ok()) {
     LOG(WARNING) << st.message() << "; detections are not cached";
     return "";
   }

@@ -18,6 +18,7 @@ DECLARE_string(target);
 DECLARE_string(rig);
 DECLARE_string(lidar_topic);
 DECLARE_string(out);
+DECLARE_bool(force);
 DECLARE_int32(threads);
 DECLARE_string(cache_dir);
 
@@ -37,10 +38,6 @@ struct CameraInputs {
   const CameraConfig& camera() const { return chain.cameras.front(); }
 };
 StatusOr<CameraInputs> OpenCameraInputs();
-
-/// Creates `path` (and its parents) without a shell and checks that a file
-/// can be written in it; the error names the path and the cause.
-Status EnsureOutputDir(const std::string& path);
 
 /// The detection cache folder from --cache-dir: ~/.cache/lvicalib (or
 /// $XDG_CACHE_HOME/lvicalib) by default, created; empty for 'none'.

@@ -21,6 +21,7 @@
 #include "lvicalib/imu_integration.h"
 #include "common_flags.h"
 #include "lvicalib/logging.h"
+#include "lvicalib/output_files.h"
 #include "lvicalib/progress.h"
 
 DEFINE_int32(every_nth, 1, "Process every Nth camera frame.");
@@ -34,9 +35,12 @@ namespace {
 
 Status WriteCameraOutputs(const std::vector<CameraFrame>& frames) {
   const std::string corners_path = FLAGS_out + "/corners.csv", poses_path = FLAGS_out + "/board_poses.csv";
-  FILE* corners = std::fopen(corners_path.c_str(), "w");
-  FILE* poses = std::fopen(poses_path.c_str(), "w");
-  if (!corners || !poses) return Status::Error(FLAGS_out + ": cannot write corners.csv / board_poses.csv");
+  auto corners_file = OutputFile::Create(corners_path);
+  if (!corners_file.ok()) return corners_file.status();
+  auto poses_file = OutputFile::Create(poses_path);
+  if (!poses_file.ok()) return poses_file.status();
+  FILE* corners = (*corners_file)->stream();
+  FILE* poses = (*poses_file)->stream();
   std::fprintf(corners, "stamp_ns,corner_id,u,v\n");
   std::fprintf(poses, "stamp_ns,reproj_rms_px,tx,ty,tz,qx,qy,qz,qw\n");
   for (const auto& f : frames) {
@@ -50,9 +54,8 @@ Status WriteCameraOutputs(const std::vector<CameraFrame>& frames) {
                  static_cast<long long>(f.stamp_ns), f.board.rms_px, T.t.x(), T.t.y(), T.t.z(), T.q.x(),
                  T.q.y(), T.q.z(), T.q.w());
   }
-  std::fclose(corners);
-  std::fclose(poses);
-  return Status::Ok();
+  LVICALIB_RETURN_IF_ERROR((*corners_file)->Commit());
+  return (*poses_file)->Commit();
 }
 
 Status WriteOverlays(SensorSource& source, const std::string& topic, const std::vector<CameraFrame>& frames,
@@ -117,6 +120,7 @@ Status RunLidar(SensorSource& source, const std::vector<CameraFrame>& frames) {
   // Board planes, when the board can be predicted: both extrinsic priors and
   // the board's outline are in the rig YAML.
   const bool planes = rig.prior_T_I_L && rig.prior_T_I_C && rig.board_extent_m;
+  std::unique_ptr<OutputFile> plane_file;
   FILE* plane_out = nullptr;
   std::vector<const CameraFrame*> accepted;
   for (const auto& f : frames) {
@@ -126,8 +130,10 @@ Status RunLidar(SensorSource& source, const std::vector<CameraFrame>& frames) {
   if (planes) {
     const auto& e = *rig.board_extent_m;
     extent = BoardExtent{e[0], e[1], e[2], e[3]};
-    plane_out = std::fopen((FLAGS_out + "/board_planes.csv").c_str(), "w");
-    if (!plane_out) return Status::Error(FLAGS_out + "/board_planes.csv: cannot write");
+    auto f = OutputFile::Create(FLAGS_out + "/board_planes.csv");
+    if (!f.ok()) return f.status();
+    plane_file = std::move(f).value();
+    plane_out = plane_file->stream();
     std::fprintf(plane_out, "# board plane in the deskewed scan: n_L^T x + d_L = 0, n_L towards the LiDAR\n"
                             "stamp_ns,image_stamp_ns,nx,ny,nz,d_m,inliers,rms_m\n");
   } else {
@@ -161,11 +167,11 @@ Status RunLidar(SensorSource& source, const std::vector<CameraFrame>& frames) {
   };
   auto odo = RunLidarOdometry(source, FLAGS_lidar_topic, rig.lidar_time, gyro ? &*gyro : nullptr,
                               gyro ? &T_I_L : nullptr, lo, on_deskewed);
-  if (plane_out) std::fclose(plane_out);
   if (!odo.ok()) return odo.status();
-  const std::string path = FLAGS_out + "/lidar_odometry.csv";
-  FILE* out = std::fopen(path.c_str(), "w");
-  if (!out) return Status::Error(path + ": cannot write");
+  if (plane_file) LVICALIB_RETURN_IF_ERROR(plane_file->Commit());
+  auto odo_file = OutputFile::Create(FLAGS_out + "/lidar_odometry.csv");
+  if (!odo_file.ok()) return odo_file.status();
+  FILE* out = (*odo_file)->stream();
   std::fprintf(out, "# T_L1_Lk: pose of scan k in the first scan's LiDAR frame; fitness: mean squared "
                     "point-to-plane residual (m^2)\nstamp_ns,tx,ty,tz,qx,qy,qz,qw,fitness\n");
   for (const ScanMatch& m : odo->matches) {
@@ -173,7 +179,7 @@ Status RunLidar(SensorSource& source, const std::vector<CameraFrame>& frames) {
     std::fprintf(out, "%lld,%.9f,%.9f,%.9f,%.12f,%.12f,%.12f,%.12f,%.3g\n", static_cast<long long>(m.stamp_ns),
                  T.t.x(), T.t.y(), T.t.z(), T.q.x(), T.q.y(), T.q.z(), T.q.w(), m.fitness_m2);
   }
-  std::fclose(out);
+  LVICALIB_RETURN_IF_ERROR((*odo_file)->Commit());
   std::printf("LiDAR '%s': %s; per-point time %s\n", FLAGS_lidar_topic.c_str(), odo->Describe().c_str(),
               odo->time_used.Describe().c_str());
   if (planes) {
@@ -190,7 +196,12 @@ int RunDetect() {
   if (FLAGS_bag.empty() || FLAGS_cam.empty() || FLAGS_target.empty() || FLAGS_out.empty()) {
     return Fail(Status::Error("lvicalib detect: --bag, --cam, --target and --out are required"));
   }
-  if (Status st = EnsureOutputDir(FLAGS_out); !st.ok()) return Fail(st);
+  if (Status st = PrepareOutputFolder(
+          FLAGS_out, OutputFolderOptions{FLAGS_force, {"corners.csv", "board_poses.csv", "overlay_<stamp>.png",
+                                                        "board_planes.csv", "lidar_odometry.csv"}});
+      !st.ok()) {
+    return Fail(st);
+  }
   auto in = OpenCameraInputs();
   if (!in.ok()) return Fail(in.status());
   SensorSource& source = *in->source;

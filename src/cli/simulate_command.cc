@@ -2,7 +2,6 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <fstream>
 #include <tuple>
 #include <iostream>
 
@@ -10,6 +9,7 @@
 
 #include "common_flags.h"
 #include "lvicalib/logging.h"
+#include "lvicalib/output_files.h"
 #include "lvicalib/sim/random_rig.h"
 #include "lvicalib/sim/simulator.h"
 
@@ -54,6 +54,12 @@ int RunSimulate() {
     }
     *out = v;
   }
+  if (Status st = PrepareOutputFolder(
+          FLAGS_out, OutputFolderOptions{FLAGS_force, {"data.bag", "gt_trajectory.csv", "camchain.yaml", "imu.yaml",
+                                                        "target.yaml", "rig.yaml", "gt.yaml", "random_rig.yaml"}});
+      !st.ok()) {
+    return Fail(st);
+  }
   sim::SimulateOptions options;
   options.out_dir = FLAGS_out;
   if (FLAGS_seed >= 0) options.seed = static_cast<uint64_t>(FLAGS_seed);
@@ -73,12 +79,7 @@ int RunSimulate() {
     drawn.dt_I_C_s = scenario->camera.dt_I_C_s;  // after --camera-offset / --lidar-offset
     drawn.dt_I_L_s = scenario->lidar.dt_I_L_s;
     drawn.duration_s = options.duration_s ? *options.duration_s : scenario->duration_s;
-    std::ofstream f(FLAGS_out + "/random_rig.yaml");
-    f << drawn.Yaml();
-    if (!f) {
-      LOG(ERROR) << FLAGS_out << "/random_rig.yaml: cannot write";
-      return 1;
-    }
+    if (Status st = WriteFileAtomically(FLAGS_out + "/random_rig.yaml", drawn.Yaml()); !st.ok()) return Fail(st);
     std::printf("Random rig %lld: %s", static_cast<long long>(FLAGS_random_rig), drawn.Yaml().c_str());
   }
   return 0;

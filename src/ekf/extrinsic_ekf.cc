@@ -130,8 +130,17 @@ bool ExtrinsicEkf::Update(const Eigen::MatrixXd& H, const Eigen::VectorXd& y, co
   const int rows = static_cast<int>(y.size());
   Eigen::MatrixXd S = H * P_ * H.transpose() + R;
   const Eigen::LDLT<Eigen::MatrixXd> ldlt(S);
-  const double chi2 = y.dot(ldlt.solve(y));
+  // S = H P H^T + R is positive definite unless P or R lost it (or a NaN
+  // came in): such an update is refused and counted, never applied.
+  const double chi2 = ldlt.info() == Eigen::Success && ldlt.isPositive() ? y.dot(ldlt.solve(y)) : NAN;
   last_chi2_ = chi2;
+  if (!std::isfinite(chi2) || chi2 < 0 || !S.allFinite()) {
+    ++singular_;
+    LOG_FIRST_N(WARNING, 3) << "EKF update of " << rows << " rows refused: its innovation covariance "
+                            << (S.allFinite() ? "is not positive definite" : "has a non-finite entry")
+                            << (y.allFinite() ? "" : " (and the innovation is not finite)");
+    return false;
+  }
   if (chi2 > ChiSquareQuantile(rows, options_.gate_probability)) {
     VLOG(1) << "update of " << rows << " rows gated: chi2 " << chi2 << " above "
             << ChiSquareQuantile(rows, options_.gate_probability);

@@ -1,6 +1,7 @@
 #include "lvicalib/sim/simulator.h"
 
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <atomic>
 #include <chrono>
@@ -12,6 +13,7 @@
 #include "lvicalib/io/image_decode.h"
 #include "lvicalib/io/pointcloud_encoder.h"
 #include "lvicalib/logging.h"
+#include "lvicalib/output_files.h"
 #include "lvicalib/progress.h"
 #include "lvicalib/sim/camera_renderer.h"
 #include "lvicalib/sim/sensors.h"
@@ -19,7 +21,6 @@
 namespace lvicalib::sim {
 namespace {
 
-constexpr char kPartial[] = ".partial";
 constexpr double kChunkS = 1.0;
 
 struct ScanOut {
@@ -89,6 +90,13 @@ StatusOr<SimulateReport> Simulate(Scenario s, const SimulateOptions& o) {
   const BagCompression compression = s.bag_compression == "lz4"   ? BagCompression::kLz4
                                      : s.bag_compression == "bz2" ? BagCompression::kBz2
                                                                   : BagCompression::kNone;
+  // Every output is written under a temporary name, removed on failure or
+  // on SIGINT/SIGTERM, and moved into place only when all are complete.
+  const char* kNames[] = {"data.bag", "gt_trajectory.csv", "camchain.yaml", "imu.yaml",
+                          "target.yaml", "rig.yaml", "gt.yaml"};
+  std::vector<std::unique_ptr<TemporaryPath>> outputs;
+  for (const char* name : kNames) outputs.push_back(std::make_unique<TemporaryPath>(o.out_dir + "/" + name));
+  const std::string kPartial = ".partial-" + std::to_string(getpid());
   auto writer = BagWriter::Create(bag_path + kPartial, compression);
   if (!writer.ok()) return writer.status();
   const std::string traj_path = o.out_dir + "/gt_trajectory.csv";
@@ -217,16 +225,10 @@ StatusOr<SimulateReport> Simulate(Scenario s, const SimulateOptions& o) {
     progress.Update(c + 1);
   }
   progress.Finish();
-  std::fclose(traj);
+  if (std::ferror(traj) || std::fclose(traj) != 0) return WriteError(traj_path, errno);
   LVICALIB_RETURN_IF_ERROR((*writer)->Close());
   LVICALIB_RETURN_IF_ERROR(WriteScenarioFiles(s, o.out_dir, kPartial));
-  for (const char* name : {"data.bag", "gt_trajectory.csv", "camchain.yaml", "imu.yaml",
-                           "target.yaml", "rig.yaml", "gt.yaml"}) {
-    const std::string final_path = o.out_dir + "/" + name;
-    if (std::rename((final_path + kPartial).c_str(), final_path.c_str()) != 0) {
-      return Status::Error(final_path + ": cannot move the finished file into place");
-    }
-  }
+  for (auto& out : outputs) LVICALIB_RETURN_IF_ERROR(out->Commit());
   struct stat st;
   if (stat(bag_path.c_str(), &st) == 0) report.bag_bytes = st.st_size;
   report.wall_s =

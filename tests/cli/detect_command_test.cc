@@ -1,5 +1,10 @@
 // End-to-end: lvicalib simulate, then lvicalib detect on its output.
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 
 #include <gtest/gtest.h>
@@ -59,11 +64,69 @@ TEST(DetectCommand, SimulateThenDetectWritesEveryOutput) {
   EXPECT_EQ(odom.size(), 2u + 49u);
   std::ifstream overlay(out + "/overlay_" + poses[1].substr(0, poses[1].find(',')) + ".png");
   EXPECT_TRUE(overlay.good());
-  // Second run: the detections come from the cache.
-  CliRun again = RunCli("detect --bag " + sim + "/data.bag --cam " + sim + "/camchain.yaml --target " + sim +
-                        "/target.yaml --out " + out + " --cache-dir " + dir + "/cache --quiet");
+  // Second run into the same folder: refused without --force, and nothing
+  // in it is touched.
+  std::ofstream(out + "/notes.txt") << "the user's notes";
+  const std::string second = "detect --bag " + sim + "/data.bag --cam " + sim + "/camchain.yaml --target " + sim +
+                             "/target.yaml --out " + out + " --cache-dir " + dir + "/cache --quiet";
+  const auto corners_before = Lines(out + "/corners.csv");
+  CliRun refused = RunCli(second);
+  EXPECT_EQ(refused.exit_code, 1) << refused.output;
+  EXPECT_NE(refused.output.find(out + ": the output folder is not empty"), std::string::npos) << refused.output;
+  EXPECT_NE(refused.output.find("--force"), std::string::npos) << refused.output;
+  EXPECT_EQ(Lines(out + "/corners.csv"), corners_before);
+  // With --force: the detections come from the cache, the command's own
+  // files are replaced, and the user's file stays.
+  CliRun again = RunCli(second + " --force");
   ASSERT_EQ(again.exit_code, 0) << again.output;
   EXPECT_NE(again.output.find("(from cache)"), std::string::npos) << again.output;
+  EXPECT_EQ(Lines(out + "/notes.txt"), std::vector<std::string>{"the user's notes"});
+  EXPECT_EQ(Lines(out + "/corners.csv").size(), corners_before.size());
+  for (const auto& e : std::filesystem::directory_iterator(out)) {
+    EXPECT_EQ(e.path().filename().string().find(".partial-"), std::string::npos) << e.path();
+  }
+}
+
+TEST(SimulateCommand, RefusesToOverwriteAUsersFilesAndLeavesNothingWhenInterrupted) {
+  const std::string dir = testing::TempDir("simulate_out");
+  const std::string scenario = std::string(LVICALIB_SOURCE_DIR) + "/configs/sim/short_test.yaml";
+  // The outside probe's case: a user's data.bag in --out.
+  std::filesystem::create_directories(dir + "/user");
+  std::ofstream(dir + "/user/data.bag") << "the user's recording";
+  CliRun s = RunCli("simulate --scenario " + scenario + " --out " + dir + "/user --duration 2 --quiet");
+  EXPECT_EQ(s.exit_code, 1) << s.output;
+  EXPECT_NE(s.output.find(dir + "/user: the output folder is not empty (1 entries: data.bag)"), std::string::npos)
+      << s.output;
+  EXPECT_EQ(Lines(dir + "/user/data.bag"), std::vector<std::string>{"the user's recording"});
+
+  // SIGINT and SIGTERM while the bag is being written: no file stays, partial
+  // or final, and the signal ends the process.
+  for (int sig : {SIGINT, SIGTERM}) {
+    const std::string out = dir + "/sig" + std::to_string(sig);
+    const pid_t pid = fork();
+    ASSERT_GE(pid, 0);
+    if (pid == 0) {
+      execl(LVICALIB_BINARY, LVICALIB_BINARY, "simulate", "--scenario", scenario.c_str(), "--out", out.c_str(),
+            "--duration", "30", "--quiet", static_cast<char*>(nullptr));
+      _exit(127);
+    }
+    bool writing = false;
+    for (int i = 0; i < 600 && !writing; ++i) {
+      usleep(50000);
+      std::error_code ec;
+      for (const auto& e : std::filesystem::directory_iterator(out, ec)) {
+        if (e.path().filename().string().rfind("data.bag.partial-", 0) == 0 && e.file_size(ec) > 0) writing = true;
+      }
+    }
+    ASSERT_TRUE(writing) << "the simulation never started writing " << out;
+    kill(pid, sig);
+    int status = 0;
+    ASSERT_EQ(waitpid(pid, &status, 0), pid);
+    EXPECT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == sig) << "exit status " << status;
+    std::vector<std::string> left;
+    for (const auto& e : std::filesystem::directory_iterator(out)) left.push_back(e.path().filename().string());
+    EXPECT_TRUE(left.empty()) << "left after signal " << sig << ": " << (left.empty() ? "" : left.front());
+  }
 }
 
 TEST(DetectCommand, BadArgumentsAndAmbiguousBoards) {

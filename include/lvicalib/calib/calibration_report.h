@@ -50,6 +50,9 @@ struct CalibrationReport {
 
 /// results.yaml: filtered, smoothed, individual.
 Status WriteResultsYaml(const std::string& path, const CalibrationReport& report);
+/// timings.yaml: the run's wall time and the batch's solve and covariance
+/// times, apart from results.yaml so that it is byte-identical across runs.
+Status WriteTimingsYaml(const std::string& path, const CalibrationReport& report, double wall_s);
 /// t_s, then per DoF of T_I_C and T_I_L the value and its 3-sigma bound
 /// (degrees for roll/pitch/yaw, metres for x/y/z).
 Status WriteFilterHistoryCsv(const std::string& path, const FilterSolution& s);

@@ -177,6 +177,8 @@ struct FilterSolution {
   Mat14 covariance_with_offsets = Mat14::Zero();
   Vec3 g_W = Vec3::Zero(), b_g = Vec3::Zero(), b_a = Vec3::Zero();
   int corner_updates = 0, scan_updates = 0, plane_updates = 0, rejected = 0;
+  /// Updates refused because their innovation covariance was not positive definite.
+  int singular_updates = 0;
   int corner_gated = 0, scan_gated = 0, plane_gated = 0;  ///< refused by the gate, per family
   /// The scan-pose covariance's final factor from covariance matching
   /// (FilterRunOptions::scan_noise_block); the batch uses it too.

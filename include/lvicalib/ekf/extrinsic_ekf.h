@@ -87,6 +87,9 @@ class ExtrinsicEkf {
   const Pose& T_W_I1() const { return T_W_I1_; }
   int updates() const { return updates_; }
   int rejected() const { return rejected_; }
+  /// Updates refused because the innovation covariance could not be
+  /// factorised (not positive definite, or not finite).
+  int singular() const { return singular_; }
   int scan_updates() const { return scan_updates_; }
   int plane_updates() const { return plane_updates_; }
   /// Updates refused by the chi-square gate, per family.
@@ -113,6 +116,7 @@ class ExtrinsicEkf {
   bool Update(const Eigen::MatrixXd& H, const Eigen::VectorXd& y, const Eigen::MatrixXd& R);
   ImuNoise noise_;
   Options options_;
+  int singular_ = 0;
   int updates_ = 0, rejected_ = 0, scan_updates_ = 0, plane_updates_ = 0;
   int corner_gated_ = 0, scan_gated_ = 0, plane_gated_ = 0;
   double last_chi2_ = 0;

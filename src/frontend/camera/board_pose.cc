@@ -95,7 +95,12 @@ StatusOr<BoardPose> SolveBoardPose(const CameraModel& cam, const std::vector<Vec
     for (int tries = 0; tries < 10 && !improved; ++tries) {
       Mat6 Ad = JtJ;
       Ad.diagonal() *= (1.0 + mu);
-      const Vec6 delta = -Ad.ldlt().solve(Jtr);
+      const Eigen::LDLT<Mat6> ldlt(Ad);
+      if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) {
+        mu *= 10;
+        continue;
+      }
+      const Vec6 delta = -ldlt.solve(Jtr);
       const Pose candidate = Plus(T, delta);
       double c2;
       if (Cost(cam, candidate, X, z, &c2) && c2 < cost) {
@@ -115,7 +120,15 @@ StatusOr<BoardPose> SolveBoardPose(const CameraModel& cam, const std::vector<Vec
   out.T_C_B = T;
   out.rms_px = std::sqrt(cost / n);
   const double dof = std::max<double>(1.0, 2.0 * n - 6.0);
-  out.covariance = (cost / dof) * JtJ.inverse();
+  // The covariance needs J^T J invertible: six independent directions in the
+  // corners' Jacobian (no degenerate view, no non-finite corner).
+  const Eigen::LDLT<Mat6> jtj(JtJ);
+  if (jtj.info() != Eigen::Success || !jtj.isPositive() || !(jtj.vectorD().minCoeff() > 0)) {
+    return Status::Error("the board pose's normal equations are singular (a degenerate view of the corners)");
+  }
+  out.covariance = (cost / dof) * jtj.solve(Mat6::Identity());
+  out.covariance = 0.5 * (out.covariance + out.covariance.transpose());
+  if (!out.covariance.allFinite()) return Status::Error("the board pose's covariance is not finite");
   return out;
 }
 

@@ -15,6 +15,7 @@
 
 #include "lvicalib/io/image_decode.h"
 #include "lvicalib/logging.h"
+#include "lvicalib/output_files.h"
 #include "lvicalib/progress.h"
 
 namespace lvicalib {
@@ -65,9 +66,9 @@ class BoundedQueue {
 };
 
 bool WriteCache(const std::string& path, const std::vector<CameraFrame>& frames) {
-  const std::string tmp = path + ".tmp" + std::to_string(getpid());
-  FILE* f = std::fopen(tmp.c_str(), "w");
-  if (!f) return false;
+  auto out = OutputFile::Create(path);
+  if (!out.ok()) return false;
+  FILE* f = (*out)->stream();
   std::fprintf(f, "lvicalib-camera-cache %d %zu\n", kCacheVersion, frames.size());
   for (const auto& fr : frames) {
     const Pose& T = fr.board.T_C_B;
@@ -79,8 +80,7 @@ bool WriteCache(const std::string& path, const std::vector<CameraFrame>& frames)
     for (int i = 0; i < 36; ++i) std::fprintf(f, " %.9g", fr.board.covariance.data()[i]);
     std::fprintf(f, "\n");
   }
-  const bool ok = std::fclose(f) == 0;
-  return ok && std::rename(tmp.c_str(), path.c_str()) == 0;
+  return (*out)->Commit().ok();
 }
 
 bool ReadCache(const std::string& path, std::vector<CameraFrame>* frames) {

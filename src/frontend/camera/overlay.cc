@@ -5,6 +5,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "lvicalib/io/image_decode.h"
+#include "lvicalib/output_files.h"
 
 namespace lvicalib {
 
@@ -34,7 +35,9 @@ Status WriteCornerOverlay(const ImageMessage& msg, const CameraFrame& frame,
                 FrameVerdictName(frame.verdict).c_str(), frame.board.rms_px);
   cv::putText(bgr, text, cv::Point(10, 30), cv::FONT_HERSHEY_SIMPLEX, 0.8, colour, 2, cv::LINE_AA);
   try {
-    if (!cv::imwrite(path, bgr)) return Status::Error(path + ": cannot write the overlay");
+    std::vector<uchar> png;
+    if (!cv::imencode(".png", bgr, png)) return Status::Error(path + ": cannot encode the overlay");
+    return WriteFileAtomically(path, std::string(png.begin(), png.end()));
   } catch (const cv::Exception& e) {
     return Status::Error(path + ": " + e.what());
   }

@@ -264,7 +264,11 @@ struct ScanToMapMatcher::Impl {
         ++inliers;
       }
       if (inliers < o.min_inliers) break;
-      const Vec6 delta = -H.ldlt().solve(b);
+      // H is a sum of J^T J: positive semi-definite unless a point was not
+      // finite. A failed factorisation ends the match (not converged).
+      const Eigen::LDLT<Mat6> ldlt(H);
+      if (ldlt.info() != Eigen::Success) break;
+      const Vec6 delta = -ldlt.solve(b);
       if (!delta.allFinite()) break;
       T = Plus(T, delta);
       if (it >= 3 && delta.head<3>().norm() < 1e-7 && delta.tail<3>().norm() < 1e-6) {
