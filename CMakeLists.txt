@@ -20,6 +20,15 @@ endif()
 # breaks Eigen alignment.
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 
+# tools/test.sh --sanitize: AddressSanitizer and UndefinedBehaviorSanitizer
+# over the project's code (Debian's libraries stay uninstrumented). UB is
+# fatal, so a finding fails its test.
+option(LVICALIB_SANITIZE "Build with -fsanitize=address,undefined" OFF)
+if(LVICALIB_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Ceres 2.1 REQUIRED)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d)

@@ -387,16 +387,124 @@ class BatchProblem {
     return o_.threads > 0 ? o_.threads : std::max(1u, std::thread::hardware_concurrency());
   }
 
-  // ceres::Covariance of the extrinsic and clock-offset blocks, in the
+  // The problem's parameter blocks other than the extrinsics, in the State's
+  // order: nodes (pose, then velocity and biases), gravity, clock offsets.
+  // Never Problem::GetParameterBlocks, which lists them by memory address:
+  // the columns' order, and so the factorisation's ordering and rounding,
+  // would change from run to run with where the allocator put the blocks.
+  std::vector<double*> NuisanceBlocks(State* s) const {
+    std::vector<double*> out;
+    for (size_t k = 0; k < s->pose.size(); ++k) {
+      for (double* b : {s->pose[k].data(), s->vb[k].data()}) {
+        if (problem_->HasParameterBlock(b)) out.push_back(b);
+      }
+    }
+    for (double* b : {s->g.data(), &s->dt_I_C, &s->dt_I_L}) {
+      if (problem_->HasParameterBlock(b)) out.push_back(b);
+    }
+    return out;
+  }
+
+  // The Jacobian of `residual_blocks` (all when empty) in the columns of
+  // `order` (manifold tangents), robust losses applied, as Eigen's sparse.
+  bool SparseJacobian(const std::vector<double*>& order, const std::vector<ceres::ResidualBlockId>& residual_blocks,
+                      Eigen::SparseMatrix<double>* J) const {
+    ceres::Problem::EvaluateOptions eo;
+    eo.parameter_blocks = order;
+    eo.residual_blocks = residual_blocks;
+    eo.num_threads = Threads();
+    ceres::CRSMatrix crs;
+    if (!problem_->Evaluate(eo, nullptr, nullptr, nullptr, &crs)) return false;
+    std::vector<Eigen::Triplet<double>> trips;
+    trips.reserve(crs.values.size());
+    for (int r = 0; r < crs.num_rows; ++r) {
+      for (int k = crs.rows[r]; k < crs.rows[r + 1]; ++k) trips.emplace_back(r, crs.cols[k], crs.values[k]);
+    }
+    J->resize(crs.num_rows, crs.num_cols);
+    J->setFromTriplets(trips.begin(), trips.end());
+    return true;
+  }
+
+  // The covariance of the extrinsic and clock-offset blocks, in the
   // manifold's tangent: [dT_I_C; dT_I_L; d dt_I_C; d dt_I_L] (14x14), the
-  // rows of a mode's unused sensor zero. A constant block has zero covariance.
-  bool Covariance(State* s, Mat14* out) {
+  // rows of a mode's unused sensor zero; a constant block has zero
+  // covariance. It is the inverse of the Schur complement of the whole
+  // problem's Gauss-Newton Hessian J^T J (every residual, priors included,
+  // robust losses applied: what ceres::Covariance inverts) onto these
+  // blocks. Eigen's simplicial LDLT of the trajectory block and a dense LDLT
+  // of the 14x14 complement, both checked. It replaces ceres::Covariance
+  // with SuiteSparseQR, whose result changed in the last digits from run to
+  // run on the same inputs (not reproducible), and agrees with it to 1e-6
+  // relative on the short suite; Eigen's sparse QR was reproducible but 15x
+  // slower. *why says what failed.
+  bool Covariance(State* s, Mat14* out, std::string* why) const {
+    const bool cam = UsesCamera(mode_), lidar = UsesLidar(mode_);
+    struct Slot {
+      double* block;
+      int offset, size;
+    };
+    std::vector<Slot> slots;
+    if (cam) slots.push_back({s->T_I_C.data(), 0, 6});
+    if (lidar) slots.push_back({s->T_I_L.data(), 6, 6});
+    if (cam && !problem_->IsParameterBlockConstant(&s->dt_I_C)) slots.push_back({&s->dt_I_C, 12, 1});
+    if (lidar && !problem_->IsParameterBlockConstant(&s->dt_I_L)) slots.push_back({&s->dt_I_L, 13, 1});
+    std::vector<double*> order;
+    for (double* b : NuisanceBlocks(s)) {
+      const bool slot = std::any_of(slots.begin(), slots.end(), [&](const Slot& sl) { return sl.block == b; });
+      if (!slot && !problem_->IsParameterBlockConstant(b)) order.push_back(b);
+    }
+    int ne = 0;
+    for (const Slot& sl : slots) {
+      order.push_back(sl.block);
+      ne += sl.size;
+    }
+    Eigen::SparseMatrix<double> J;
+    if (!SparseJacobian(order, {}, &J)) {
+      *why = "the Jacobian could not be evaluated";
+      return false;
+    }
+    const Eigen::SparseMatrix<double> H = J.transpose() * J;
+    const int nn = static_cast<int>(H.cols()) - ne;
+    const Eigen::SparseMatrix<double> Hnn = H.topLeftCorner(nn, nn);
+    const Eigen::MatrixXd Hne = Eigen::MatrixXd(H.topRightCorner(nn, ne));
+    const Eigen::MatrixXd Hee = Eigen::MatrixXd(H.bottomRightCorner(ne, ne));
+    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(Hnn);
+    if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 0)) {
+      *why = "the trajectory's information is not positive definite (an unobservable node, velocity, bias or "
+             "gravity direction)";
+      return false;
+    }
+    Eigen::MatrixXd S = Hee - Hne.transpose() * ldlt.solve(Hne);
+    S = 0.5 * (S + S.transpose());
+    const Eigen::LDLT<Eigen::MatrixXd> s_ldlt(S);
+    if (s_ldlt.info() != Eigen::Success || !(s_ldlt.vectorD().minCoeff() > 0)) {
+      *why = "the extrinsics' marginal information is not positive definite (an unobservable extrinsic or offset "
+             "direction)";
+      return false;
+    }
+    Eigen::MatrixXd M = s_ldlt.solve(Eigen::MatrixXd::Identity(ne, ne));
+    M = 0.5 * (M + M.transpose());
+    out->setZero();
+    for (size_t i = 0, ri = 0; i < slots.size(); ri += slots[i].size, ++i) {
+      for (size_t j = 0, rj = 0; j < slots.size(); rj += slots[j].size, ++j) {
+        out->block(slots[i].offset, slots[j].offset, slots[i].size, slots[j].size) =
+            M.block(ri, rj, slots[i].size, slots[j].size);
+      }
+    }
+    if (!out->allFinite()) {
+      *why = "the covariance is not finite";
+      return false;
+    }
+    return true;
+  }
+
+  // ceres::Covariance with SuiteSparseQR, for BatchOptions::check_covariance.
+  bool CeresCovariance(State* s, Mat14* out) {
     ceres::Covariance::Options co;
     co.num_threads = Threads();
     co.algorithm_type = ceres::SPARSE_QR;
     ceres::Covariance cov(co);
     const bool cam = UsesCamera(mode_), lidar = UsesLidar(mode_);
-    // The blocks in the 14-vector's order, with their offsets and sizes.
     struct Slot {
       const double* block;
       int offset, size;
@@ -433,33 +541,22 @@ class BatchProblem {
   // out): Schur complement of the Gauss-Newton Hessian onto the extrinsic
   // blocks. Its weak eigen-directions are reported.
   std::vector<std::string> WeakDirections(State* s) {
-    std::vector<double*> blocks;
-    problem_->GetParameterBlocks(&blocks);
     std::vector<double*> ext;
     const bool cam = UsesCamera(mode_), lidar = UsesLidar(mode_);
     if (cam) ext.push_back(s->T_I_C.data());
     if (lidar) ext.push_back(s->T_I_L.data());
-    std::vector<double*> order;
-    for (double* b : blocks) {
-      if (std::find(ext.begin(), ext.end(), b) == ext.end()) order.push_back(b);
+    std::vector<double*> order = NuisanceBlocks(s);
+    if (cam != lidar) {
+      // The other sensor's extrinsic, unused in an individual mode, if present.
+      double* other = cam ? s->T_I_L.data() : s->T_I_C.data();
+      if (problem_->HasParameterBlock(other)) order.push_back(other);
     }
     for (double* b : ext) order.push_back(b);
-    ceres::Problem::EvaluateOptions eo;
-    eo.parameter_blocks = order;
-    eo.residual_blocks = data_blocks_;
-    eo.num_threads = Threads();
-    ceres::CRSMatrix crs;
-    if (!problem_->Evaluate(eo, nullptr, nullptr, nullptr, &crs)) return {"the Jacobian could not be evaluated"};
-    std::vector<Eigen::Triplet<double>> trips;
-    trips.reserve(crs.values.size());
-    for (int r = 0; r < crs.num_rows; ++r) {
-      for (int k = crs.rows[r]; k < crs.rows[r + 1]; ++k) trips.emplace_back(r, crs.cols[k], crs.values[k]);
-    }
-    Eigen::SparseMatrix<double> J(crs.num_rows, crs.num_cols);
-    J.setFromTriplets(trips.begin(), trips.end());
+    Eigen::SparseMatrix<double> J;
+    if (!SparseJacobian(order, data_blocks_, &J)) return {"the Jacobian could not be evaluated"};
     const Eigen::SparseMatrix<double> H = (J.transpose() * J).pruned();
     const int ne = 6 * static_cast<int>(ext.size());
-    const int nn = crs.num_cols - ne;
+    const int nn = static_cast<int>(J.cols()) - ne;
     Eigen::SparseMatrix<double> Hnn = H.topLeftCorner(nn, nn);
     double max_diag = 0;
     for (int i = 0; i < nn; ++i) max_diag = std::max(max_diag, Hnn.coeff(i, i));
@@ -765,12 +862,32 @@ StatusOr<BatchSolution> RefineBatch(const CalibrationData& d, CalibrationMode mo
   out.residual_blocks = bp.residual_blocks();
   out.parameters = bp.parameters();
   const auto c0 = std::chrono::steady_clock::now();
-  out.covariance_ok = bp.Covariance(&s, &out.covariance_with_offsets);
+  std::string covariance_failure;
+  out.covariance_ok = bp.Covariance(&s, &out.covariance_with_offsets, &covariance_failure);
+  if (o.check_covariance && out.covariance_ok) {
+    Mat14 ceres_cov;
+    if (bp.CeresCovariance(&s, &ceres_cov)) {
+      const Eigen::Matrix<double, 14, 1> sd = out.covariance_with_offsets.diagonal().cwiseSqrt();
+      double worst = 0;
+      for (int i = 0; i < 14; ++i) {
+        for (int j = 0; j < 14; ++j) {
+          if (sd(i) > 0 && sd(j) > 0) {
+            worst = std::max(worst, std::abs(out.covariance_with_offsets(i, j) - ceres_cov(i, j)) / (sd(i) * sd(j)));
+          }
+        }
+      }
+      out.covariance_check = worst;
+      LOG(INFO) << "batch (" << CalibrationModeName(mode) << "): covariance against ceres::Covariance: largest "
+                << "difference " << worst << " sigma_i sigma_j";
+    } else {
+      LOG(WARNING) << "batch (" << CalibrationModeName(mode) << "): ceres::Covariance failed (--check-covariance)";
+    }
+  }
   out.covariance = out.covariance_with_offsets.topLeftCorner<12, 12>();
   out.weak_directions = bp.WeakDirections(&s);
   out.covariance_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - c0).count();
   if (!out.covariance_ok) {
-    std::string msg = "the covariance is rank-deficient (ceres::Covariance failed): unobservable directions";
+    std::string msg = "no covariance: " + covariance_failure;
     for (const auto& w : out.weak_directions) msg += "; " + w;
     LOG(WARNING) << msg;
   }

@@ -112,6 +112,10 @@ void WriteSolution(std::ostream& y, const std::string& indent, const ReportedSol
     };
     y << indent << "# ceres::Covariance, tangent of the right perturbation, [rotation (rad); translation (m)]\n";
     y << indent << "covariance_ok: " << (b.covariance_ok ? "true" : "false") << "\n";
+    if (b.covariance_check >= 0) {
+      y << indent << "# --check-covariance: largest |this - ceres::Covariance (SuiteSparseQR)| / (sigma_i sigma_j)\n";
+      y << indent << "covariance_check_vs_ceres: " << b.covariance_check << "\n";
+    }
     if (s.has_I_L) matrix6("covariance_I_L", b.covariance.block<6, 6>(6, 6));
     if (s.has_I_C) matrix6("covariance_I_C", b.covariance.block<6, 6>(0, 0));
     if (s.has_I_L && s.has_I_C) matrix6("covariance_I_L_I_C", b.covariance.block<6, 6>(6, 0));

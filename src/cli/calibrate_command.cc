@@ -35,6 +35,9 @@ DEFINE_double(init_window, 20.0, "Seconds of motion used for the hand-eye rotati
 DEFINE_double(pixel_sigma, 0.0, "Corner noise (px, 1-sigma); 0: from the detections (1.5 x the median PnP RMS, "
                                 "at least 0.05 px).");
 DEFINE_bool(no_batch, false, "Skip the Ceres batch refinement (filtered solution only).");
+DEFINE_bool(check_covariance, false,
+            "Diagnostic: also compute ceres::Covariance (SuiteSparseQR) and write the largest difference from the "
+            "batch's covariance, in sigma_i sigma_j, to results.yaml (covariance_check_vs_ceres).");
 DEFINE_string(linear_solver, "", "Batch linear solver: sparse_normal_cholesky or sparse_schur (default: the rig's "
                                  "solver.linear_solver).");
 DEFINE_bool(fixed_time_offsets, false,
@@ -359,6 +362,7 @@ int RunCalibrate() {
     bo.loss_scale_px = in.rig.solver.loss_scale_px;
     bo.max_iterations = in.rig.solver.max_iterations;
     bo.threads = FLAGS_threads > 0 ? FLAGS_threads : in.rig.solver.threads;
+    bo.check_covariance = FLAGS_check_covariance;
     bo.max_outer_iterations = FLAGS_outer_iterations;
     if (in.rig.prior_T_I_C) {
       bo.prior_T_I_C = in.rig.prior_T_I_C->T_I_X;

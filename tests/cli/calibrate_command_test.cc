@@ -1,7 +1,9 @@
 // End-to-end: simulate the short suite, calibrate it from no guess through
 // the real detector, LiDAR odometry, board planes and the EKF, compare with
 // the truth; and the degenerate recordings a user can hand the tool.
+#include <cctype>
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
 #include <regex>
 #include <sstream>
@@ -296,6 +298,77 @@ double ExpectOffsets(const YAML::Node& sol, const char* what, double dt_C, doubl
   EXPECT_GT(s_C, 0.0);
   EXPECT_GT(s_L, 0.0);
   return e_C;
+}
+
+std::string ReadFile(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+TEST(CalibrateCommand, ResultsAreByteIdenticalAcrossRunsAndThreadCounts) {
+  // results.yaml holds no timings (they go to timings.yaml), and nothing in
+  // the pipeline depends on thread scheduling or on memory addresses: the
+  // same inputs give the same bytes on 1, 2 and 4 threads.
+  const std::string dir = testing::TempDir("calibrate_determinism");
+  const std::string args = Simulate(dir + "/sim", kShort);
+  std::string first;
+  for (const char* threads : {"1", "4", "2", "2"}) {
+    const std::string out = dir + "/out_" + threads;
+    CliRun c = RunCli("calibrate " + args + " --threads " + threads + " --out " + out + " --force");
+    ASSERT_EQ(c.exit_code, 0) << c.output;
+    const std::string yaml = ReadFile(out + "/results.yaml");
+    ASSERT_FALSE(yaml.empty());
+    EXPECT_EQ(yaml.find("wall_s"), std::string::npos) << "timings belong in timings.yaml";
+    if (first.empty()) {
+      first = yaml;
+    } else {
+      EXPECT_TRUE(yaml == first) << "results.yaml with --threads " << threads << " differs from --threads 1";
+    }
+    EXPECT_NE(ReadFile(out + "/timings.yaml").find("wall_s: "), std::string::npos);
+  }
+  // The batch's covariance (Schur complement of the whole problem's
+  // information) against ceres::Covariance with SuiteSparseQR.
+  CliRun c = RunCli("calibrate " + args + " --check-covariance --out " + dir + "/check");
+  ASSERT_EQ(c.exit_code, 0) << c.output;
+  const YAML::Node y = YAML::LoadFile(dir + "/check/results.yaml");
+  ASSERT_TRUE(y["smoothed"]["covariance_check_vs_ceres"]) << c.output;
+  const double diff = y["smoothed"]["covariance_check_vs_ceres"].as<double>();
+  std::printf("covariance against ceres::Covariance: largest difference %.3g sigma_i sigma_j\n", diff);
+  EXPECT_GE(diff, 0.0);
+  EXPECT_LT(diff, 1e-6);
+}
+
+TEST(CalibrateCommand, NanAndInfInTheImuAndThePointsNeverReachTheResults) {
+  // Every 50th IMU message gets a NaN or an Inf, every 97th point of every
+  // sweep a NaN or an Inf x (tests/data/inject_nan.py, Debian's rosbag):
+  // the readers drop and report them, and the calibration stays finite and
+  // close to the truth.
+  const std::string dir = testing::TempDir("calibrate_nan");
+  const std::string args = Simulate(dir + "/sim", kShort);
+  const std::string cmd = std::string(LVICALIB_DEBIAN_PYTHON) + " " + LVICALIB_TEST_DATA_DIR +
+                          "/inject_nan.py " + dir + "/sim/data.bag " + dir + "/nan.bag 50 97";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  std::string poisoned = args;
+  poisoned.replace(poisoned.find(dir + "/sim/data.bag"), (dir + "/sim/data.bag").size(), dir + "/nan.bag");
+  CliRun c = RunCli("calibrate " + poisoned + " --out " + dir + "/out --ground-truth " + dir + "/sim/gt.yaml");
+  ASSERT_TRUE(c.exit_code == 0 || c.exit_code == 3) << c.output;
+  EXPECT_NE(c.output.find("has NaN/Inf values; message dropped"), std::string::npos) << c.output;
+  for (const char* file : {"/out/results.yaml", "/out/filter_history.csv"}) {
+    std::string text = ReadFile(dir + file);
+    ASSERT_FALSE(text.empty()) << file;
+    for (auto& ch : text) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+    EXPECT_EQ(text.find("nan"), std::string::npos) << file;
+    EXPECT_EQ(text.find("inf"), std::string::npos) << file;
+  }
+  const YAML::Node y = YAML::LoadFile(dir + "/out/results.yaml");
+  const YAML::Node e = y["smoothed"]["error_vs_truth"];
+  ASSERT_TRUE(e) << c.output;
+  EXPECT_LT(e["I_C"][0].as<double>(), 0.05);
+  EXPECT_LT(e["I_C"][1].as<double>(), 3e-3);
+  EXPECT_LT(e["I_L"][0].as<double>(), 0.05);
+  EXPECT_LT(e["I_L"][1].as<double>(), 4e-3);
 }
 
 TEST(CalibrateCommand, ClockOffsetsFoundWithoutAGuess) {

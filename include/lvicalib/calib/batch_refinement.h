@@ -28,6 +28,10 @@ struct BatchOptions {
   double loss_scale_sigma = 3.0;  ///< for scan poses and planes, in their sigmas
   int max_iterations = 50;
   int threads = 0;  ///< 0: all cores
+  /// Diagnostic (--check-covariance): also compute ceres::Covariance
+  /// (SuiteSparseQR) and report the largest difference from the Schur
+  /// covariance, normalised by sigma_i sigma_j. Costs the QR.
+  bool check_covariance = false;
   int max_outer_iterations = 3;
   /// Noise re-estimated from the data (variance components): after each
   /// outer iteration, each LiDAR family's variance is scaled by the mean
@@ -89,11 +93,14 @@ struct ResidualRms {
 struct BatchSolution {
   CalibrationMode mode = CalibrationMode::kJoint;
   Pose T_I_C, T_I_L;
-  Mat12 covariance = Mat12::Zero();  ///< [dT_I_C; dT_I_L] from ceres::Covariance
+  Mat12 covariance = Mat12::Zero();  ///< [dT_I_C; dT_I_L]: the Schur covariance (BatchProblem::Covariance)
   double dt_I_C_s = 0, dt_I_L_s = 0;  ///< t_I = t_S + dt_I_S
   /// [dT_I_C; dT_I_L; d dt_I_C; d dt_I_L] (14x14; `covariance` is its top-left 12x12).
   Mat14 covariance_with_offsets = Mat14::Zero();
   bool covariance_ok = false;
+  /// BatchOptions::check_covariance: the largest difference from
+  /// ceres::Covariance in units of sigma_i sigma_j; negative when not run.
+  double covariance_check = -1;
   std::vector<std::string> weak_directions;  ///< from the data's marginal information
   Vec3 g_W = Vec3::Zero();
   std::vector<TrajectoryNode> nodes;  ///< the smoothed trajectory
