@@ -237,6 +237,7 @@ class BatchProblem {
     po.loss_function_ownership = ceres::TAKE_OWNERSHIP;
     problem_ = std::make_unique<ceres::Problem>(po);
     data_blocks_.clear();
+    prior_blocks_.clear();
     corner_blocks_.clear();
     pose_blocks_.clear();
     plane_blocks_.clear();
@@ -338,16 +339,19 @@ class BatchProblem {
       }
     }
     if (cam && o_.prior_T_I_C) {
-      P.AddResidualBlock(new ExtrinsicPriorFactor(*o_.prior_T_I_C, o_.prior_sigma_I_C), nullptr, s->T_I_C.data());
+      prior_blocks_.push_back(
+          P.AddResidualBlock(new ExtrinsicPriorFactor(*o_.prior_T_I_C, o_.prior_sigma_I_C), nullptr, s->T_I_C.data()));
     }
     if (lidar && o_.prior_T_I_L) {
-      P.AddResidualBlock(new ExtrinsicPriorFactor(*o_.prior_T_I_L, o_.prior_sigma_I_L), nullptr, s->T_I_L.data());
+      prior_blocks_.push_back(
+          P.AddResidualBlock(new ExtrinsicPriorFactor(*o_.prior_T_I_L, o_.prior_sigma_I_L), nullptr, s->T_I_L.data()));
     }
     if (cam && d_.prior_dt_I_C && d_.sigma_dt_I_C0 > 0) {
       // The camchain's timeshift_cam_imu, with the initial width.
-      P.AddResidualBlock(new ceres::NormalPrior(ceres::Matrix::Constant(1, 1, 1.0 / d_.sigma_dt_I_C0),
-                                                ceres::Vector::Constant(1, *d_.prior_dt_I_C)),
-                         nullptr, &s->dt_I_C);
+      prior_blocks_.push_back(
+          P.AddResidualBlock(new ceres::NormalPrior(ceres::Matrix::Constant(1, 1, 1.0 / d_.sigma_dt_I_C0),
+                                                    ceres::Vector::Constant(1, *d_.prior_dt_I_C)),
+                             nullptr, &s->dt_I_C));
     }
     // Gauge: the board fixes W with the camera; without it, the first node.
     if (!cam) P.SetParameterBlockConstant(s->pose[0].data());
@@ -425,19 +429,30 @@ class BatchProblem {
     return true;
   }
 
-  // The covariance of the extrinsic and clock-offset blocks, in the
-  // manifold's tangent: [dT_I_C; dT_I_L; d dt_I_C; d dt_I_L] (14x14), the
-  // rows of a mode's unused sensor zero; a constant block has zero
-  // covariance. It is the inverse of the Schur complement of the whole
-  // problem's Gauss-Newton Hessian J^T J (every residual, priors included,
-  // robust losses applied: what ceres::Covariance inverts) onto these
-  // blocks. Eigen's simplicial LDLT of the trajectory block and a dense LDLT
-  // of the 14x14 complement, both checked. It replaces ceres::Covariance
-  // with SuiteSparseQR, whose result changed in the last digits from run to
-  // run on the same inputs (not reproducible), and agrees with it to 1e-6
-  // relative on the short suite; Eigen's sparse QR was reproducible but 15x
-  // slower. *why says what failed.
-  bool Covariance(State* s, Mat14* out, std::string* why) const {
+  // The extrinsic and clock-offset blocks of the covariance, and the
+  // extrinsics' weak directions, from one Jacobian of the data.
+  //
+  // The data's information J^T J (robust losses applied) is reduced by its
+  // Schur complement onto the slots [dT_I_C; dT_I_L; d dt_I_C; d dt_I_L]
+  // (those of the mode; a constant block has none): S = H_ss - H_sn H_nn^-1
+  // H_ns, with Eigen's simplicial LDLT of the trajectory block (nodes,
+  // gravity), both factorisations checked. The priors touch only the slots,
+  // so the whole problem's marginal information is S + H_prior, and the
+  // covariance its inverse: what ceres::Covariance computes, which this
+  // replaces because it orders the blocks by memory address and its result
+  // changed in the last digits from run to run (--check-covariance compares
+  // the two: 3.9e-8 sigma_i sigma_j on the short suite, 1.1e-9 on the
+  // default suite). The weak directions come from the data alone: S reduced
+  // onto the extrinsics (the offsets marginalised), in units of the
+  // thresholds.
+  struct Marginals {
+    bool covariance_ok = false;
+    std::string failure;  ///< why covariance_ok is false
+    Mat14 covariance = Mat14::Zero();
+    std::vector<std::string> weak_directions;
+  };
+  Marginals ComputeMarginals(State* s) const {
+    Marginals m;
     const bool cam = UsesCamera(mode_), lidar = UsesLidar(mode_);
     struct Slot {
       double* block;
@@ -446,56 +461,100 @@ class BatchProblem {
     std::vector<Slot> slots;
     if (cam) slots.push_back({s->T_I_C.data(), 0, 6});
     if (lidar) slots.push_back({s->T_I_L.data(), 6, 6});
+    const int n_ext = 6 * static_cast<int>(slots.size());
     if (cam && !problem_->IsParameterBlockConstant(&s->dt_I_C)) slots.push_back({&s->dt_I_C, 12, 1});
     if (lidar && !problem_->IsParameterBlockConstant(&s->dt_I_L)) slots.push_back({&s->dt_I_L, 13, 1});
+    auto is_slot = [&](const double* b) {
+      return std::any_of(slots.begin(), slots.end(), [&](const Slot& sl) { return sl.block == b; });
+    };
     std::vector<double*> order;
     for (double* b : NuisanceBlocks(s)) {
-      const bool slot = std::any_of(slots.begin(), slots.end(), [&](const Slot& sl) { return sl.block == b; });
-      if (!slot && !problem_->IsParameterBlockConstant(b)) order.push_back(b);
+      if (!is_slot(b) && !problem_->IsParameterBlockConstant(b)) order.push_back(b);
     }
-    int ne = 0;
+    if (cam != lidar) {
+      // The other sensor's extrinsic, unused in an individual mode, if present.
+      double* other = cam ? s->T_I_L.data() : s->T_I_C.data();
+      if (problem_->HasParameterBlock(other) && !problem_->IsParameterBlockConstant(other)) order.push_back(other);
+    }
+    std::vector<double*> slot_blocks;
+    int ns = 0;
     for (const Slot& sl : slots) {
       order.push_back(sl.block);
-      ne += sl.size;
+      slot_blocks.push_back(sl.block);
+      ns += sl.size;
     }
     Eigen::SparseMatrix<double> J;
-    if (!SparseJacobian(order, {}, &J)) {
-      *why = "the Jacobian could not be evaluated";
-      return false;
+    if (!SparseJacobian(order, data_blocks_, &J)) {
+      m.failure = "the Jacobian could not be evaluated";
+      m.weak_directions = {m.failure};
+      return m;
     }
     const Eigen::SparseMatrix<double> H = J.transpose() * J;
-    const int nn = static_cast<int>(H.cols()) - ne;
-    const Eigen::SparseMatrix<double> Hnn = H.topLeftCorner(nn, nn);
-    const Eigen::MatrixXd Hne = Eigen::MatrixXd(H.topRightCorner(nn, ne));
-    const Eigen::MatrixXd Hee = Eigen::MatrixXd(H.bottomRightCorner(ne, ne));
+    const int nn = static_cast<int>(H.cols()) - ns;
+    Eigen::SparseMatrix<double> Hnn = H.topLeftCorner(nn, nn);
+    const Eigen::MatrixXd Hns = Eigen::MatrixXd(H.topRightCorner(nn, ns));
+    const Eigen::MatrixXd Hss = Eigen::MatrixXd(H.bottomRightCorner(ns, ns));
     Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(Hnn);
-    if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 0)) {
-      *why = "the trajectory's information is not positive definite (an unobservable node, velocity, bias or "
-             "gravity direction)";
-      return false;
+    bool nuisance_ok = ldlt.info() == Eigen::Success && ldlt.vectorD().minCoeff() > 0;
+    if (!nuisance_ok) {
+      // An unobservable nuisance direction: no covariance. For the weak
+      // directions only, H_nn gets 1e-12 of its largest diagonal, so that it
+      // shows as an unbounded extrinsic direction.
+      m.failure = "the trajectory's information (nodes, velocities, biases, gravity) is not positive definite";
+      double max_diag = 0;
+      for (int i = 0; i < nn; ++i) max_diag = std::max(max_diag, Hnn.coeff(i, i));
+      for (int i = 0; i < nn; ++i) Hnn.coeffRef(i, i) += 1e-12 * max_diag + 1e-12;
+      ldlt.compute(Hnn);
+      if (ldlt.info() != Eigen::Success) {
+        m.weak_directions = {m.failure};
+        return m;
+      }
     }
-    Eigen::MatrixXd S = Hee - Hne.transpose() * ldlt.solve(Hne);
+    Eigen::MatrixXd S = Hss - Hns.transpose() * ldlt.solve(Hns);
     S = 0.5 * (S + S.transpose());
+
+    // The weak directions: the data's information on the extrinsics alone.
+    {
+      Eigen::MatrixXd See = S.topLeftCorner(n_ext, n_ext);
+      const int nd = ns - n_ext;
+      if (nd > 0) {
+        Eigen::MatrixXd Sdd = S.bottomRightCorner(nd, nd);
+        Sdd.diagonal().array() += 1e-12 * Sdd.diagonal().maxCoeff() + 1e-30;
+        See -= S.topRightCorner(n_ext, nd) * Sdd.ldlt().solve(S.bottomLeftCorner(nd, n_ext));
+      }
+      m.weak_directions = WeakDirectionsOf(See, cam);
+    }
+
+    // The covariance: the whole problem's marginal information, with the priors.
+    if (!nuisance_ok) return m;
+    if (!prior_blocks_.empty()) {
+      Eigen::SparseMatrix<double> Jp;
+      if (!SparseJacobian(slot_blocks, prior_blocks_, &Jp)) {
+        m.failure = "the priors' Jacobian could not be evaluated";
+        return m;
+      }
+      S += Eigen::MatrixXd(Jp.transpose() * Jp);
+    }
     const Eigen::LDLT<Eigen::MatrixXd> s_ldlt(S);
     if (s_ldlt.info() != Eigen::Success || !(s_ldlt.vectorD().minCoeff() > 0)) {
-      *why = "the extrinsics' marginal information is not positive definite (an unobservable extrinsic or offset "
-             "direction)";
-      return false;
+      m.failure = "the extrinsics' marginal information is not positive definite (an unobservable extrinsic or "
+                  "offset direction)";
+      return m;
     }
-    Eigen::MatrixXd M = s_ldlt.solve(Eigen::MatrixXd::Identity(ne, ne));
+    Eigen::MatrixXd M = s_ldlt.solve(Eigen::MatrixXd::Identity(ns, ns));
     M = 0.5 * (M + M.transpose());
-    out->setZero();
     for (size_t i = 0, ri = 0; i < slots.size(); ri += slots[i].size, ++i) {
       for (size_t j = 0, rj = 0; j < slots.size(); rj += slots[j].size, ++j) {
-        out->block(slots[i].offset, slots[j].offset, slots[i].size, slots[j].size) =
+        m.covariance.block(slots[i].offset, slots[j].offset, slots[i].size, slots[j].size) =
             M.block(ri, rj, slots[i].size, slots[j].size);
       }
     }
-    if (!out->allFinite()) {
-      *why = "the covariance is not finite";
-      return false;
+    if (!m.covariance.allFinite()) {
+      m.failure = "the covariance is not finite";
+      return m;
     }
-    return true;
+    m.covariance_ok = true;
+    return m;
   }
 
   // ceres::Covariance with SuiteSparseQR, for BatchOptions::check_covariance.
@@ -537,35 +596,10 @@ class BatchProblem {
     return out->allFinite();
   }
 
-  // The extrinsics' marginal information from the data alone (priors left
-  // out): Schur complement of the Gauss-Newton Hessian onto the extrinsic
-  // blocks. Its weak eigen-directions are reported.
-  std::vector<std::string> WeakDirections(State* s) {
-    std::vector<double*> ext;
-    const bool cam = UsesCamera(mode_), lidar = UsesLidar(mode_);
-    if (cam) ext.push_back(s->T_I_C.data());
-    if (lidar) ext.push_back(s->T_I_L.data());
-    std::vector<double*> order = NuisanceBlocks(s);
-    if (cam != lidar) {
-      // The other sensor's extrinsic, unused in an individual mode, if present.
-      double* other = cam ? s->T_I_L.data() : s->T_I_C.data();
-      if (problem_->HasParameterBlock(other)) order.push_back(other);
-    }
-    for (double* b : ext) order.push_back(b);
-    Eigen::SparseMatrix<double> J;
-    if (!SparseJacobian(order, data_blocks_, &J)) return {"the Jacobian could not be evaluated"};
-    const Eigen::SparseMatrix<double> H = (J.transpose() * J).pruned();
-    const int ne = 6 * static_cast<int>(ext.size());
-    const int nn = static_cast<int>(J.cols()) - ne;
-    Eigen::SparseMatrix<double> Hnn = H.topLeftCorner(nn, nn);
-    double max_diag = 0;
-    for (int i = 0; i < nn; ++i) max_diag = std::max(max_diag, Hnn.coeff(i, i));
-    for (int i = 0; i < nn; ++i) Hnn.coeffRef(i, i) += 1e-12 * max_diag + 1e-12;
-    const Eigen::MatrixXd Hne = Eigen::MatrixXd(H.topRightCorner(nn, ne));
-    const Eigen::MatrixXd Hee = Eigen::MatrixXd(H.bottomRightCorner(ne, ne));
-    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(Hnn);
-    if (ldlt.info() != Eigen::Success) return {"the Hessian of the trajectory could not be factorised"};
-    const Eigen::MatrixXd S = Hee - Hne.transpose() * ldlt.solve(Hne);
+  // The directions of the extrinsics whose 1-sigma from the data's
+  // information S (radians, metres) exceeds the thresholds.
+  std::vector<std::string> WeakDirectionsOf(const Eigen::MatrixXd& S, bool cam) const {
+    const int ne = static_cast<int>(S.rows());
     // In units of the thresholds: a direction is weak when its sigma there exceeds 1.
     Eigen::VectorXd D(ne);
     for (int i = 0; i < ne; ++i) D(i) = (i % 6) < 3 ? o_.weak_rotation_deg * kDeg : o_.weak_translation_m;
@@ -703,6 +737,7 @@ class BatchProblem {
   std::vector<std::unique_ptr<ImuPreintegration>> pre_;
   std::unique_ptr<ceres::Problem> problem_;
   std::vector<ceres::ResidualBlockId> data_blocks_;
+  std::vector<ceres::ResidualBlockId> prior_blocks_;  ///< extrinsic and clock-offset priors (slots only)
   std::vector<ceres::ResidualBlockId> corner_blocks_, pose_blocks_, plane_blocks_, imu_blocks_;
  public:
   int corners_left_out_ = 0;
@@ -862,8 +897,11 @@ StatusOr<BatchSolution> RefineBatch(const CalibrationData& d, CalibrationMode mo
   out.residual_blocks = bp.residual_blocks();
   out.parameters = bp.parameters();
   const auto c0 = std::chrono::steady_clock::now();
-  std::string covariance_failure;
-  out.covariance_ok = bp.Covariance(&s, &out.covariance_with_offsets, &covariance_failure);
+  const auto marginals = bp.ComputeMarginals(&s);
+  out.covariance_ok = marginals.covariance_ok;
+  out.covariance_with_offsets = marginals.covariance;
+  out.weak_directions = marginals.weak_directions;
+  const std::string& covariance_failure = marginals.failure;
   if (o.check_covariance && out.covariance_ok) {
     Mat14 ceres_cov;
     if (bp.CeresCovariance(&s, &ceres_cov)) {
@@ -884,7 +922,6 @@ StatusOr<BatchSolution> RefineBatch(const CalibrationData& d, CalibrationMode mo
     }
   }
   out.covariance = out.covariance_with_offsets.topLeftCorner<12, 12>();
-  out.weak_directions = bp.WeakDirections(&s);
   out.covariance_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - c0).count();
   if (!out.covariance_ok) {
     std::string msg = "no covariance: " + covariance_failure;

@@ -147,7 +147,12 @@ StatusOr<RigConfig> LoadRigConfig(const std::string& path) {
       *out = Resolve(path, *out);
     }
   }
-  LVICALIB_RETURN_IF_ERROR(LoadLidar(*root->Child("lidar"), &rig));
+  // A camera-IMU rig has no lidar: section (the LiDAR modes then need --lidar-topic).
+  if (root->Has("lidar")) {
+    auto lidar = root->Child("lidar");
+    if (!lidar.ok()) return lidar.status();
+    LVICALIB_RETURN_IF_ERROR(LoadLidar(*lidar, &rig));
+  }
   if (root->Has("gravity_m_s2")) {
     LVICALIB_RETURN_IF_ERROR(root->GetKey("gravity_m_s2", &rig.gravity_m_s2));
     if (rig.gravity_m_s2 < 9.7 || rig.gravity_m_s2 > 9.9) {

@@ -39,6 +39,13 @@ StatusOr<CheckerboardTarget> LoadTargetConfig(const std::string& path) {
         ->Error("a checkerboard needs at least 2x2 inner corners, but has " +
                 std::to_string(t.cols) + "x" + std::to_string(t.rows));
   }
+  // No checkerboard in use has more than a few dozen corners a side; 1000
+  // keeps cols * rows (and everything sized by it) far from overflow.
+  if (t.cols > 1000 || t.rows > 1000) {
+    return root->Child(t.cols > 1000 ? "targetCols" : "targetRows")
+        ->Error("a checkerboard of " + std::to_string(t.cols) + "x" + std::to_string(t.rows) +
+                " inner corners: at most 1000 a side are accepted");
+  }
   for (const char* key : {"colSpacingMeters", "rowSpacingMeters"}) {
     double v = 0;
     LVICALIB_RETURN_IF_ERROR(root->GetKey(key, &v));

@@ -93,6 +93,7 @@ class CsvFile {
  public:
   Status Open(const std::string& path, const std::vector<std::string>& header) {
     path_ = path;
+    LVICALIB_RETURN_IF_ERROR(internal::CheckRegularFile(path));
     in_.open(path);
     if (!in_) {
       return Status::Error(path + ": cannot open");
@@ -417,10 +418,12 @@ Status FolderSource::Read(const StreamRequest& request,
       msg.compressed = true;
       msg.encoding = f.format;
       if (request.image_payloads) {
-        std::ifstream in(f.path, std::ios::binary);
-        if (!in) {
+        const Status regular = internal::CheckRegularFile(f.path);
+        std::ifstream in;
+        if (regular.ok()) in.open(f.path, std::ios::binary);
+        if (!regular.ok() || !in) {
           --gate.stats(cam_next->index).delivered;
-          gate.Fail(cam_next->index, f.path + ": cannot open image");
+          gate.Fail(cam_next->index, regular.ok() ? f.path + ": cannot open image" : regular.message());
           continue;
         }
         msg.data.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());

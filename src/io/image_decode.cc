@@ -44,9 +44,14 @@ std::string Where(const ImageMessage& msg) {
   return "image on '" + msg.topic + "' at stamp " + std::to_string(msg.stamp_ns) + " ns";
 }
 
-void ToImage(const cv::Mat& m, Image* out) {
-  CHECK(m.depth() == CV_8U || m.depth() == CV_16U) << "unexpected depth " << m.depth();
-  CHECK(m.channels() == 1 || m.channels() == 3) << "unexpected channels " << m.channels();
+// The decoded Mat as an Image: 8 or 16 bits, 1 or 3 channels (a decoder
+// that gives anything else, e.g. a float PFM or a 2-channel PAM behind a
+// "png" format string, is an error naming it).
+Status ToImage(const cv::Mat& m, const ImageMessage& msg, Image* out) {
+  if ((m.depth() != CV_8U && m.depth() != CV_16U) || (m.channels() != 1 && m.channels() != 3)) {
+    return Status::Error(Where(msg) + ": decoded to " + std::to_string(m.channels()) + " channel(s) of OpenCV depth " +
+                         std::to_string(m.depth()) + "; only 8- or 16-bit gray or colour images are supported");
+  }
   out->width = m.cols;
   out->height = m.rows;
   out->channels = m.channels();
@@ -56,6 +61,7 @@ void ToImage(const cv::Mat& m, Image* out) {
   for (int r = 0; r < m.rows; ++r) {
     std::memcpy(out->data.data() + r * row_bytes, m.ptr(r), row_bytes);
   }
+  return Status::Ok();
 }
 
 /// Brings a decoded 1/3/4-channel Mat to the requested colour form.
@@ -137,8 +143,7 @@ Status DecodeRaw(const ImageMessage& msg, ImageColor color, Image* out) {
     return Status::Error(Where(msg) + ": OpenCV could not convert '" + msg.encoding +
                          "': " + e.what());
   }
-  ToImage(result, out);
-  return Status::Ok();
+  return ToImage(result, msg, out);
 }
 
 Status DecodeCompressed(const ImageMessage& msg, ImageColor color, Image* out) {
@@ -164,19 +169,28 @@ Status DecodeCompressed(const ImageMessage& msg, ImageColor color, Image* out) {
     return Status::Error(Where(msg) + ": the " + msg.encoding + " payload of " +
                          std::to_string(msg.data.size()) + " bytes could not be decoded");
   }
-  cv::Mat result;
-  if (decoded.channels() == 1) {
-    result = decoded;
-  } else if (color == ImageColor::kGray) {
-    cv::cvtColor(decoded, result,
-                 decoded.channels() == 4 ? cv::COLOR_BGRA2GRAY : cv::COLOR_BGR2GRAY);
-  } else if (decoded.channels() == 4) {
-    cv::cvtColor(decoded, result, cv::COLOR_BGRA2BGR);
-  } else {
-    result = decoded;
+  if ((decoded.depth() != CV_8U && decoded.depth() != CV_16U) ||
+      (decoded.channels() != 1 && decoded.channels() != 3 && decoded.channels() != 4)) {
+    return Status::Error(Where(msg) + ": the " + msg.encoding + " payload decoded to " +
+                         std::to_string(decoded.channels()) + " channel(s) of OpenCV depth " +
+                         std::to_string(decoded.depth()) +
+                         "; only 8- or 16-bit gray, colour or colour+alpha images are supported");
   }
-  ToImage(result, out);
-  return Status::Ok();
+  cv::Mat result;
+  try {
+    if (decoded.channels() == 1) {
+      result = decoded;
+    } else if (color == ImageColor::kGray) {
+      cv::cvtColor(decoded, result, decoded.channels() == 4 ? cv::COLOR_BGRA2GRAY : cv::COLOR_BGR2GRAY);
+    } else if (decoded.channels() == 4) {
+      cv::cvtColor(decoded, result, cv::COLOR_BGRA2BGR);
+    } else {
+      result = decoded;
+    }
+  } catch (const cv::Exception& e) {
+    return Status::Error(Where(msg) + ": " + e.what());
+  }
+  return ToImage(result, msg, out);
 }
 
 cv::Mat AsMat(const Image& image) {

@@ -4,6 +4,8 @@
 // line and every size is checked against the file before it is used.
 #include "lvicalib/io/pcd_reader.h"
 
+#include "stream_common.h"
+
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
@@ -74,6 +76,7 @@ bool ToInt(const std::string& s, long long* v) {
 }  // namespace
 
 StatusOr<RawCloud> ReadPcd(const std::string& path) {
+  LVICALIB_RETURN_IF_ERROR(internal::CheckRegularFile(path));
   std::ifstream in(path, std::ios::binary);
   if (!in) {
     return Status::Error(path + ": no such PCD file");
@@ -148,6 +151,14 @@ StatusOr<RawCloud> ReadPcd(const std::string& path) {
                         std::to_string(sizes.size()) + " SIZE, " + std::to_string(types.size()) +
                         " TYPE and " + std::to_string(counts.size()) + " COUNT values");
   }
+  // Bounds before any product: a header may claim anything.
+  constexpr long long kMaxDimension = 1LL << 31;
+  if (width > kMaxDimension || height > kMaxDimension || points > kMaxDimension) {
+    return error(0, "WIDTH, HEIGHT or POINTS above 2^31");
+  }
+  for (size_t i = 0; i < counts.size(); ++i) {
+    if (counts[i] > 65536) return error(0, "COUNT " + std::to_string(counts[i]) + " of a field is above 65536");
+  }
   if (width < 0) width = points;
   if (points < 0) points = width * height;
   if (width * height != points) {
@@ -167,11 +178,22 @@ StatusOr<RawCloud> ReadPcd(const std::string& path) {
                           std::to_string(sizes[i]));
     }
     layout.fields.push_back(PointFieldDesc{names[i], offset, type, static_cast<uint32_t>(counts[i])});
-    offset += static_cast<uint32_t>(sizes[i] * counts[i]);
+    const uint64_t step = static_cast<uint64_t>(offset) + static_cast<uint64_t>(sizes[i]) * counts[i];
+    if (step > (1u << 20)) return error(0, "a point of the header's fields takes more than 1 MiB");
+    offset = static_cast<uint32_t>(step);
   }
   layout.point_step = offset;
   layout.row_step = layout.point_step * layout.width;
-  const size_t total = static_cast<size_t>(points) * layout.point_step;
+  const uint64_t total = static_cast<uint64_t>(points) * layout.point_step;
+  // The data must fit the file before anything is allocated: binary holds
+  // `total` bytes, ascii at least 2 bytes a point, and LZF expands at most
+  // about 100 times (a 3-byte back-reference copies up to 264 bytes).
+  const uint64_t available = bytes.size() - pos;
+  if ((data_kind == "binary" && total > available) || (data_kind == "ascii" && static_cast<uint64_t>(points) > available) ||
+      (data_kind == "binary_compressed" && total > 100 * available + 1024)) {
+    return error(0, data_kind + " data of " + std::to_string(available) + " bytes cannot hold " +
+                        std::to_string(points) + " points of " + std::to_string(layout.point_step) + " bytes");
+  }
   cloud.data.assign(total, 0);
 
   if (data_kind == "binary") {
@@ -179,7 +201,7 @@ StatusOr<RawCloud> ReadPcd(const std::string& path) {
       return error(0, "binary data holds " + std::to_string(bytes.size() - pos) + " bytes, " +
                           std::to_string(points) + " points need " + std::to_string(total));
     }
-    std::memcpy(cloud.data.data(), bytes.data() + pos, total);
+    if (total > 0) std::memcpy(cloud.data.data(), bytes.data() + pos, total);
   } else if (data_kind == "binary_compressed") {
     uint32_t compressed = 0, uncompressed = 0;
     if (bytes.size() - pos < 8) return error(0, "binary_compressed data is truncated");

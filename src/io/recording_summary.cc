@@ -145,7 +145,7 @@ struct CloudAccumulator {
         lo = std::min(lo, p.dt_ns);
         hi = std::max(hi, p.dt_ns);
       }
-      spans.push_back(NsToSeconds(hi - lo));
+      spans.push_back(NsToSeconds(static_cast<int64_t>(hi) - lo));
       min_dt = std::min<int64_t>(min_dt, lo);
       max_dt = std::max<int64_t>(max_dt, hi);
     }

@@ -19,6 +19,14 @@ TopicReadStats* StreamReport::Find(const std::string& topic) {
 
 namespace internal {
 
+Status CheckRegularFile(const std::string& path) {
+  struct stat st;
+  if (::stat(path.c_str(), &st) != 0) return Status::Error(path + ": no such file");
+  if (S_ISDIR(st.st_mode)) return Status::Error(path + ": is a folder, not a file");
+  if (!S_ISREG(st.st_mode)) return Status::Error(path + ": is not a regular file (a FIFO, socket or device)");
+  return Status::Ok();
+}
+
 size_t TopicGate::Add(const std::string& topic, const std::string& type, int64_t messages) {
   TopicReadStats s;
   s.topic = topic;

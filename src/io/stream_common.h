@@ -6,8 +6,14 @@
 #include <unordered_map>
 
 #include "lvicalib/io/sensor_source.h"
+#include "lvicalib/status.h"
 
 namespace lvicalib::internal {
+
+/// OK when `path` is a regular file; otherwise an error that says what it is
+/// (missing, a folder, a FIFO, socket or device), so that nothing blocks on
+/// opening a FIFO and a folder is not read as a file.
+Status CheckRegularFile(const std::string& path);
 
 /// Enforces strictly increasing stamps per topic and keeps the counts of a
 /// StreamReport; the first offences are logged.

@@ -247,6 +247,25 @@ TEST(RigConfig, TyposAndImpossibleValuesAreErrors) {
 namespace lvicalib {
 namespace {
 
+TEST(RigConfig, ARigWithoutALidarSectionLoads) {
+  // A camera-IMU rig (the outside probe: this was a CHECK failure).
+  const std::string dir = testing::TempDir("rig_nolidar");
+  std::ofstream(dir + "/rig.yaml") << "gravity_m_s2: 9.81\n";
+  auto rig = LoadRigConfig(dir + "/rig.yaml");
+  ASSERT_TRUE(rig.ok()) << rig.status().message();
+  EXPECT_TRUE(rig->lidar_topic.empty());
+}
+
+TEST(TargetConfig, AnAbsurdlyLargeBoardIsRefused) {
+  const std::string dir = testing::TempDir("target_big");
+  std::ofstream(dir + "/t.yaml") << "target_type: checkerboard\ntargetCols: 2000000000\ntargetRows: 3\n"
+                                    "rowSpacingMeters: 0.05\ncolSpacingMeters: 0.05\n";
+  auto t = LoadTargetConfig(dir + "/t.yaml");
+  ASSERT_FALSE(t.ok());
+  EXPECT_NE(t.status().message().find("targetCols"), std::string::npos) << t.status().message();
+  EXPECT_NE(t.status().message().find("at most 1000 a side"), std::string::npos) << t.status().message();
+}
+
 TEST(RigConfig, TheShippedExampleLoads) {
   auto rig = LoadRigConfig(std::string(LVICALIB_SOURCE_DIR) + "/configs/rig.example.yaml");
   ASSERT_TRUE(rig.ok()) << rig.status().message();

@@ -4,6 +4,10 @@
 #include <cstdlib>
 #include <fstream>
 
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
 #include <gtest/gtest.h>
 #include <opencv2/core.hpp>
 
@@ -327,6 +331,41 @@ TEST(CameraFrontend, BadFramesAreCountedAndTheSequenceIsCached) {
       EXPECT_LT(((*a)[i].corners_px[5] - (*b)[i].corners_px[5]).norm(), 1e-5);
       EXPECT_NEAR((*a)[i].d_C, (*b)[i].d_C, 1e-9);
     }
+  }
+  // A corrupted cache (the outside probe's cases: a verdict of 1000, a corner
+  // count of 1e11) is dropped and the images are detected again.
+  std::string cache_file;
+  for (const auto& e : std::filesystem::directory_iterator(dir + "/cache")) {
+    if (e.path().filename().string().rfind("camera_", 0) == 0) cache_file = e.path().string();
+  }
+  ASSERT_FALSE(cache_file.empty());
+  std::string text;
+  {
+    std::ifstream in(cache_file);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    text = ss.str();
+  }
+  const size_t line2 = text.find('\n') + 1;
+  for (const std::string& bad : {std::string(" 1000 "), std::string(" 100000000000")}) {
+    std::string corrupt = text;
+    const size_t first_space = corrupt.find(' ', line2);
+    if (bad == " 1000 ") {
+      const size_t second_space = corrupt.find(' ', first_space + 1);
+      corrupt.replace(first_space, second_space - first_space + 1, bad);  // the verdict
+    } else {
+      // The corner count: the 12th field of the first frame.
+      size_t at = line2;
+      for (int k = 0; k < 11; ++k) at = corrupt.find(' ', at) + 1;
+      const size_t end = corrupt.find(' ', at);
+      corrupt.replace(at - 1, end - at + 1, bad);
+    }
+    std::ofstream(cache_file, std::ios::trunc) << corrupt;
+    CameraFrontendSummary again;
+    auto d = fe->ProcessRecording(**src, "/camera/image_raw", &again);
+    ASSERT_TRUE(d.ok()) << d.status().message();
+    EXPECT_FALSE(again.from_cache) << "corrupted with '" << bad << "'";
+    EXPECT_EQ(again.Count(FrameVerdict::kAccepted), good - 4);
   }
   // The corrupt compressed frames: decode failures, not fatal.
   CameraFrontendSummary third;

@@ -156,6 +156,32 @@ TEST(ImageDecode, PngAndJpegRoundTrip) {
   }
 }
 
+TEST(ImageDecode, PayloadsThatDecodeToUnsupportedFormsAreErrors) {
+  // The outside probe: a "png" CompressedImage whose bytes are a float PFM
+  // or a 2-channel PAM. OpenCV decodes both by their content; they must be a
+  // clear error, not a CHECK failure.
+  const std::string pfm = std::string("Pf\n2 2\n-1.0\n") + std::string(16, '\0');
+  const std::string pam = "P7\nWIDTH 2\nHEIGHT 2\nDEPTH 2\nMAXVAL 255\nTUPLTYPE GRAYSCALE_ALPHA\nENDHDR\n" +
+                          std::string(8, '\x40');
+  for (const std::string& payload : {pfm, pam}) {
+    ImageMessage m;
+    m.topic = "/cam0/image_raw/compressed";
+    m.stamp_ns = 42;
+    m.compressed = true;
+    m.encoding = "png";
+    m.data.assign(payload.begin(), payload.end());
+    for (ImageColor color : {ImageColor::kGray, ImageColor::kNative}) {
+      Image out;
+      const Status st = DecodeImage(m, color, &out);
+      ASSERT_FALSE(st.ok());
+      EXPECT_NE(st.message().find("'/cam0/image_raw/compressed' at stamp 42 ns"), std::string::npos) << st.message();
+      EXPECT_TRUE(st.message().find("only 8- or 16-bit") != std::string::npos ||
+                  st.message().find("could not be decoded") != std::string::npos)
+          << st.message();
+    }
+  }
+}
+
 TEST(ImageDecode, BadImagesAreClearErrors) {
   Image img;
   {

@@ -1,7 +1,10 @@
 // Real clouds from tests/data/real, written into a ROS1 bag by the test
 // and read back through the bag reader: the per-point times must come out
 // right for two real field layouts.
+#include <sys/stat.h>
+
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <set>
 
@@ -152,6 +155,63 @@ TEST(RealClouds, MissingRealFileFailsLoudly) {
   auto raw = ReadPcd(kReal + "nebula_vlp16_scan/does_not_exist.pcd");
   ASSERT_FALSE(raw.ok());
   EXPECT_NE(raw.status().message().find("no such PCD file"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace lvicalib
+
+namespace lvicalib {
+namespace {
+
+// The outside probe's PCD cases: each is an error naming the file, never a
+// crash, a hang or a huge allocation.
+TEST(PcdReader, MalformedHeadersAndNonFilesAreErrors) {
+  const std::string dir = testing::TempDir("pcd_bad");
+  auto write = [&](const std::string& name, const std::string& text) {
+    std::ofstream(dir + "/" + name, std::ios::binary) << text;
+    return dir + "/" + name;
+  };
+  const std::string head = "VERSION .7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\n";
+  struct Case {
+    std::string name, text, expected;
+  };
+  const std::vector<Case> cases = {
+      {"count_overflow.pcd", "VERSION .7\nFIELDS x\nSIZE 4\nTYPE F\nCOUNT 1073741824\nWIDTH 1\nHEIGHT 1\n"
+                             "POINTS 1\nDATA ascii\n1\n",
+       "COUNT 1073741824 of a field is above 65536"},
+      {"points_4e9.pcd", head + "COUNT 1 1 1\nWIDTH 4000000000\nHEIGHT 1\nPOINTS 4000000000\nDATA binary\n",
+       "above 2^31"},
+      {"points_too_many.pcd", head + "COUNT 1 1 1\nWIDTH 100000000\nHEIGHT 1\nPOINTS 100000000\nDATA binary\nabc",
+       "cannot hold 100000000 points"},
+      {"compressed_bomb.pcd",
+       head + "COUNT 1 1 1\nWIDTH 300000000\nHEIGHT 1\nPOINTS 300000000\nDATA binary_compressed\n" +
+           std::string("\x10\x00\x00\x00\x00\x2f\xaf\xd6", 8) + std::string(16, '\0'),
+       "cannot hold 300000000 points"},
+      {"ascii_short.pcd", head + "COUNT 1 1 1\nWIDTH 3\nHEIGHT 1\nPOINTS 3\nDATA ascii\n1 2 3\n",
+       "ascii data has 1 points, POINTS says 3"},
+      {"empty_binary.pcd", head + "COUNT 1 1 1\nWIDTH 0\nHEIGHT 1\nPOINTS 0\nDATA binary\n", ""},
+  };
+  for (const auto& c : cases) {
+    const std::string path = write(c.name, c.text);
+    auto raw = ReadPcd(path);
+    if (c.expected.empty()) {
+      EXPECT_TRUE(raw.ok()) << c.name << ": " << raw.status().message();
+      continue;
+    }
+    ASSERT_FALSE(raw.ok()) << c.name;
+    EXPECT_NE(raw.status().message().find(path), std::string::npos) << raw.status().message();
+    EXPECT_NE(raw.status().message().find(c.expected), std::string::npos) << c.name << ": " << raw.status().message();
+  }
+  // A folder and a FIFO named like a .pcd: refused at once (a FIFO would
+  // block the open forever).
+  std::filesystem::create_directories(dir + "/folder.pcd");
+  auto d = ReadPcd(dir + "/folder.pcd");
+  ASSERT_FALSE(d.ok());
+  EXPECT_NE(d.status().message().find("is a folder, not a file"), std::string::npos) << d.status().message();
+  ASSERT_EQ(mkfifo((dir + "/fifo.pcd").c_str(), 0644), 0);
+  auto f = ReadPcd(dir + "/fifo.pcd");
+  ASSERT_FALSE(f.ok());
+  EXPECT_NE(f.status().message().find("not a regular file"), std::string::npos) << f.status().message();
 }
 
 }  // namespace

@@ -83,33 +83,60 @@ bool WriteCache(const std::string& path, const std::vector<CameraFrame>& frames)
   return (*out)->Commit().ok();
 }
 
-bool ReadCache(const std::string& path, std::vector<CameraFrame>* frames) {
+// The cache is input too: any inconsistency (a verdict out of range, a
+// corner count that is not the board's, more frames than the recording has,
+// a non-finite value, a truncated line) drops it, with the reason in *why,
+// and the images are detected again.
+bool ReadCache(const std::string& path, int board_corners, int64_t max_frames, std::vector<CameraFrame>* frames,
+               std::string* why) {
   std::ifstream in(path);
-  if (!in) return false;
+  if (!in) return false;  // no cache yet: not an inconsistency
   std::string magic;
   int version = 0;
-  size_t n = 0;
+  long long n = 0;
   if (!(in >> magic >> version >> n) || magic != "lvicalib-camera-cache" || version != kCacheVersion) {
+    *why = "not a cache of this version";
+    return false;
+  }
+  if (n < 0 || (max_frames > 0 && n > max_frames)) {
+    *why = "it lists " + std::to_string(n) + " frames, the recording has " + std::to_string(max_frames);
     return false;
   }
   frames->clear();
-  for (size_t i = 0; i < n; ++i) {
+  for (long long i = 0; i < n; ++i) {
     CameraFrame fr;
     long long stamp;
     int verdict;
     double q[4], t[3];
-    size_t nc;
+    long long nc;
     if (!(in >> stamp >> verdict >> fr.board.rms_px >> fr.board.iterations >> q[0] >> q[1] >> q[2] >>
           q[3] >> t[0] >> t[1] >> t[2] >> nc)) {
+      *why = "frame " + std::to_string(i) + " is truncated or not numeric";
+      return false;
+    }
+    if (verdict < 0 || verdict > static_cast<int>(FrameVerdict::kReprojection)) {
+      *why = "frame " + std::to_string(i) + " has verdict " + std::to_string(verdict) + ", out of range";
+      return false;
+    }
+    if (nc != 0 && nc != board_corners) {
+      *why = "frame " + std::to_string(i) + " has " + std::to_string(nc) + " corners, the board " +
+             std::to_string(board_corners);
       return false;
     }
     fr.stamp_ns = stamp;
     fr.verdict = static_cast<FrameVerdict>(verdict);
-    fr.board.T_C_B = Pose(QuatFromXyzw(q[0], q[1], q[2], q[3]), Vec3(t[0], t[1], t[2]));
-    fr.corners_px.resize(nc);
+    fr.corners_px.resize(static_cast<size_t>(nc));
     for (auto& c : fr.corners_px) in >> c.x() >> c.y();
     for (int k = 0; k < 36; ++k) in >> fr.board.covariance.data()[k];
-    if (!in) return false;
+    const Eigen::Vector4d qv(q[0], q[1], q[2], q[3]);
+    bool finite = in && qv.allFinite() && qv.norm() > 0.5 && Vec3(t[0], t[1], t[2]).allFinite() &&
+                  std::isfinite(fr.board.rms_px) && fr.board.covariance.allFinite();
+    for (const auto& c : fr.corners_px) finite = finite && c.allFinite();
+    if (!finite) {
+      *why = "frame " + std::to_string(i) + " is truncated or has a non-finite value";
+      return false;
+    }
+    fr.board.T_C_B = Pose(QuatFromXyzw(q[0], q[1], q[2], q[3]), Vec3(t[0], t[1], t[2]));
     if (fr.verdict == FrameVerdict::kAccepted || fr.verdict == FrameVerdict::kReprojection) {
       BoardPlaneInCamera(fr.board.T_C_B, &fr.n_C, &fr.d_C);
     }
@@ -255,7 +282,12 @@ StatusOr<std::vector<CameraFrame>> CameraFrontend::ProcessRecording(
     mkdir(options_.cache_dir.c_str(), 0755);
     cache_path = options_.cache_dir + "/camera_" + CacheKey(source, topic) + ".txt";
     std::vector<CameraFrame> cached;
-    if (ReadCache(cache_path, &cached)) {
+    int64_t messages = 0;
+    for (const auto& t : source.Topics()) {
+      if (t.name == topic) messages = t.message_count;
+    }
+    std::string why;
+    if (ReadCache(cache_path, target_.NumCorners(), messages, &cached, &why)) {
       summary->from_cache = true;
       summary->frames = static_cast<int64_t>(cached.size());
       for (const auto& f : cached) ++summary->counts[static_cast<int>(f.verdict)];
@@ -263,6 +295,9 @@ StatusOr<std::vector<CameraFrame>> CameraFrontend::ProcessRecording(
           std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       LOG(INFO) << "camera front-end: " << cached.size() << " frames from the cache " << cache_path;
       return cached;
+    }
+    if (!why.empty()) {
+      LOG(WARNING) << cache_path << ": the detection cache is dropped (" << why << "); detecting again";
     }
   }
 
@@ -290,7 +325,17 @@ StatusOr<std::vector<CameraFrame>> CameraFrontend::ProcessRecording(
       Job job;
       while (queue.Pop(&job)) {
         const auto t0 = std::chrono::steady_clock::now();
-        CameraFrame f = ProcessFrame(job.msg);
+        // An exception from OpenCV (or anything under it) is this frame's
+        // failure, never the process's.
+        CameraFrame f;
+        try {
+          f = ProcessFrame(job.msg);
+        } catch (const std::exception& e) {
+          f = CameraFrame{};
+          f.stamp_ns = job.msg.stamp_ns;
+          f.verdict = FrameVerdict::kDecodeFailed;
+          f.error = std::string("processing failed: ") + e.what();
+        }
         const double ms =
             std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
         std::lock_guard<std::mutex> lock(mu);
