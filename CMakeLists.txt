@@ -164,6 +164,7 @@ add_library(lvicalib_calib
   src/calib/lidar_odometry.cc
   src/calib/extrinsic_init.cc
   src/calib/time_offset_init.cc
+  src/calib/imu_gaps.cc
   src/calib/quality_checks.cc
   src/calib/extrinsic_filter_run.cc
   src/calib/calibration_report.cc

@@ -15,6 +15,7 @@
 #include "lvicalib/calib/calibration_report.h"
 #include "lvicalib/calib/extrinsic_filter_run.h"
 #include "lvicalib/calib/extrinsic_init.h"
+#include "lvicalib/calib/imu_gaps.h"
 #include "lvicalib/calib/quality_checks.h"
 #include "lvicalib/calib/time_offset_init.h"
 #include "lvicalib/config/ground_truth.h"
@@ -171,6 +172,14 @@ int RunCalibrate() {
     if (imu.size() < 100) {
       return Fail(Status::Error(FLAGS_bag + " '" + in.imu_cfg.rostopic + "': only " + std::to_string(imu.size()) +
                                 " IMU samples"));
+    }
+  }
+  const ImuGapReport gaps = KeepLongestContinuousStretch(&imu);
+  if (gaps.gaps > 0) {
+    LOG(WARNING) << FLAGS_bag << " '" << in.imu_cfg.rostopic << "': " << gaps.Describe();
+    if (imu.size() < 100) {
+      return Fail(Status::Error(FLAGS_bag + " '" + in.imu_cfg.rostopic + "': " + gaps.Describe() +
+                                ": only " + std::to_string(imu.size()) + " samples are left"));
     }
   }
   const std::string imu_where = FLAGS_bag + " '" + in.imu_cfg.rostopic + "'";

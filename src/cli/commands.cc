@@ -4,7 +4,9 @@
 
 #include <algorithm>
 #include <cstring>
+#include <cstdlib>
 #include <iostream>
+#include <sstream>
 
 #include <gflags/gflags.h>
 
@@ -107,6 +109,54 @@ bool CheckFlagOwnership(const Command& c) {
   return ok;
 }
 
+// The numeric flags' valid ranges. A value outside (NaN included) is refused
+// with the flag's name, its value and the range, before any work.
+struct FlagRange {
+  const char* name;
+  double lo, hi;
+  bool lo_open;  ///< lo itself excluded
+  const char* unit;
+  double min_nonzero = 0;  ///< if > 0: 0, or at least this
+};
+const FlagRange kFlagRanges[] = {
+    {"threads", 0, 1024, false, "threads (0: all cores)"},
+    {"camera_rate", 0, 1000, false, "Hz (0: every frame)", 0.01},
+    {"max_rate", 0, 1000, false, "Hz (0: every frame)", 0.01},
+    {"every_nth", 1, 1e6, false, "frames"},
+    {"max_reproj_px", 0, 100, true, "px"},
+    {"pixel_sigma", 0, 100, false, "px (0: from the detections)"},
+    {"overlays", 0, 1000, false, "images"},
+    {"init_window", 0, 3600, true, "s"},
+    {"outer_iterations", 0, 100, false, "iterations (0: one solve, no re-matching)"},
+    {"time_offset_sigma", 0, 10, true, "s"},
+    {"max_time_offset", 0, 10, true, "s"},
+    {"max_gated_share", 0, 1, false, "(a share)"},
+    {"max_whitened_rms", 0, 1e6, true, "(in units of the assumed noise)"},
+    {"max_filter_smoother_sigmas", 0, 1e6, true, "sigmas"},
+};
+
+bool CheckFlagRanges(const Command& c) {
+  bool ok = true;
+  for (const FlagRange& r : kFlagRanges) {
+    if (std::find(c.flags.begin(), c.flags.end(), r.name) == c.flags.end()) continue;
+    gflags::CommandLineFlagInfo info;
+    if (!gflags::GetCommandLineFlagInfo(r.name, &info)) continue;
+    char* end = nullptr;
+    const double v = std::strtod(info.current_value.c_str(), &end);
+    const bool parsed = end != info.current_value.c_str() && *end == '\0';
+    if (parsed && (r.lo_open ? v > r.lo : v >= r.lo) && v <= r.hi && (v == 0 || v >= r.min_nonzero)) continue;
+    std::string name = r.name;
+    std::replace(name.begin(), name.end(), '_', '-');
+    std::ostringstream range;
+    if (r.min_nonzero > 0) range << r.lo << " or ";
+    range << (r.lo_open ? "(" : "[") << (r.min_nonzero > 0 ? r.min_nonzero : r.lo) << ", " << r.hi << "]";
+    std::cerr << "lvicalib " << c.name << ": --" << name << " should be within " << range.str() << " " << r.unit
+              << ", but is '" << info.current_value << "'\n";
+    ok = false;
+  }
+  return ok;
+}
+
 }  // namespace
 
 int Main(int argc, char** argv) {
@@ -147,7 +197,7 @@ int Main(int argc, char** argv) {
               << "' (flags take the form --name=value or --name value)\n";
     return 1;
   }
-  if (!CheckFlagOwnership(*command)) return 1;
+  if (!CheckFlagOwnership(*command) || !CheckFlagRanges(*command)) return 1;
   google::InitGoogleLogging("lvicalib");
   google::InstallFailureSignalHandler();
   // After glog's handler, which also takes SIGTERM: an interrupt removes the

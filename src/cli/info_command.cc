@@ -27,6 +27,9 @@ StatusOr<TimeFieldSpec> ParseTimeFieldFlag(const std::string& text) {
   }
   TimeFieldSpec spec;
   spec.name = text.substr(0, a);
+  if (spec.name.empty()) {
+    return Status::Error("--lidar-time-field: the field name (before the first ':') is empty in '" + text + "'");
+  }
   auto unit = ParseTimeUnit(text.substr(a + 1, b - a - 1));
   if (!unit.ok()) return unit.status().WithContext("--lidar_time_field");
   auto base = ParseTimeReference(text.substr(b + 1));

@@ -26,8 +26,16 @@ std::string Describe(const YAML::Node& n) {
 
 StatusOr<YamlField> YamlField::LoadFile(const std::string& path) {
   struct stat st;
-  if (stat(path.c_str(), &st) != 0 || !S_ISREG(st.st_mode)) {
-    return Status::Error(path + ": no such file");
+  if (stat(path.c_str(), &st) != 0) return Status::Error(path + ": no such file");
+  if (S_ISDIR(st.st_mode)) return Status::Error(path + ": is a folder, not a YAML file");
+  if (!S_ISREG(st.st_mode)) return Status::Error(path + ": is not a regular file (a FIFO, socket or device)");
+  // Kalibr's camchain, imu and target files and the rig YAML are a few KB;
+  // 4 MiB is a thousand times that, and keeps a runaway file (the outside
+  // probe: 50 MB, 19 s and 3.7 GB in yaml-cpp) from being parsed at all.
+  constexpr off_t kMaxConfigBytes = 4 << 20;
+  if (st.st_size > kMaxConfigBytes) {
+    return Status::Error(path + ": " + std::to_string(st.st_size) + " bytes: far larger than any configuration "
+                         "file (at most " + std::to_string(kMaxConfigBytes) + " bytes are read)");
   }
   try {
     YAML::Node root = YAML::LoadFile(path);

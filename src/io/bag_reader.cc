@@ -38,6 +38,19 @@ CloudLayout LayoutOf(const sensor_msgs::PointCloud2& msg) {
   return layout;
 }
 
+// A message of one topic deserialised; a message that cannot be (a "Buffer
+// Overrun" from a short or corrupt payload) is that message's failure, with
+// the reason in *why, not the whole read's.
+template <typename T>
+boost::shared_ptr<T> Instantiate(const rosbag::MessageInstance& m, std::string* why) {
+  try {
+    return m.instantiate<T>();
+  } catch (const std::exception& e) {
+    *why = std::string(" (") + e.what() + ")";
+    return nullptr;
+  }
+}
+
 class BagSource final : public SensorSource {
  public:
   BagSource(std::string path, std::unique_ptr<rosbag::Bag> bag, std::vector<TopicInfo> topics)
@@ -116,11 +129,13 @@ Status BagSource::Read(const StreamRequest& request,
         continue;
       }
       const auto [kind, index] = it->second;
+      std::string why;  // the decoder's reason when a message cannot be read
       switch (kind) {
         case Kind::kImu: {
-          auto msg = m.instantiate<sensor_msgs::Imu>();
+          auto msg = Instantiate<sensor_msgs::Imu>(m, &why);
           if (msg == nullptr) {
-            gate.Fail(index, "message could not be read as sensor_msgs/Imu");
+            gate.Fail(index, "message at bag time " + std::to_string(m.getTime().toNSec()) +
+                             " ns could not be read as sensor_msgs/Imu" + why);
             break;
           }
           ImuSample s;
@@ -140,9 +155,10 @@ Status BagSource::Read(const StreamRequest& request,
           break;
         }
         case Kind::kCloud: {
-          auto msg = m.instantiate<sensor_msgs::PointCloud2>();
+          auto msg = Instantiate<sensor_msgs::PointCloud2>(m, &why);
           if (msg == nullptr) {
-            gate.Fail(index, "message could not be read as sensor_msgs/PointCloud2");
+            gate.Fail(index, "message at bag time " + std::to_string(m.getTime().toNSec()) +
+                             " ns could not be read as sensor_msgs/PointCloud2" + why);
             break;
           }
           const int64_t stamp = StampNs(msg->header.stamp);
@@ -192,9 +208,10 @@ Status BagSource::Read(const StreamRequest& request,
           ImageMessage out;
           out.topic = m.getTopic();
           if (kind == Kind::kImage) {
-            auto msg = m.instantiate<sensor_msgs::Image>();
+            auto msg = Instantiate<sensor_msgs::Image>(m, &why);
             if (msg == nullptr) {
-              gate.Fail(index, "message could not be read as sensor_msgs/Image");
+              gate.Fail(index, "message at bag time " + std::to_string(m.getTime().toNSec()) +
+                             " ns could not be read as sensor_msgs/Image" + why);
               break;
             }
             out.stamp_ns = StampNs(msg->header.stamp);
@@ -208,9 +225,10 @@ Status BagSource::Read(const StreamRequest& request,
               out.data = std::move(msg->data);
             }
           } else {
-            auto msg = m.instantiate<sensor_msgs::CompressedImage>();
+            auto msg = Instantiate<sensor_msgs::CompressedImage>(m, &why);
             if (msg == nullptr) {
-              gate.Fail(index, "message could not be read as sensor_msgs/CompressedImage");
+              gate.Fail(index, "message at bag time " + std::to_string(m.getTime().toNSec()) +
+                             " ns could not be read as sensor_msgs/CompressedImage" + why);
               break;
             }
             out.stamp_ns = StampNs(msg->header.stamp);

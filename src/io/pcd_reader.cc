@@ -76,7 +76,7 @@ bool ToInt(const std::string& s, long long* v) {
 }  // namespace
 
 StatusOr<RawCloud> ReadPcd(const std::string& path) {
-  LVICALIB_RETURN_IF_ERROR(internal::CheckRegularFile(path));
+  LVICALIB_RETURN_IF_ERROR(internal::CheckRegularFile(path, "PCD file"));
   std::ifstream in(path, std::ios::binary);
   if (!in) {
     return Status::Error(path + ": no such PCD file");

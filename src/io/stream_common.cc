@@ -19,10 +19,10 @@ TopicReadStats* StreamReport::Find(const std::string& topic) {
 
 namespace internal {
 
-Status CheckRegularFile(const std::string& path) {
+Status CheckRegularFile(const std::string& path, const std::string& what) {
   struct stat st;
-  if (::stat(path.c_str(), &st) != 0) return Status::Error(path + ": no such file");
-  if (S_ISDIR(st.st_mode)) return Status::Error(path + ": is a folder, not a file");
+  if (::stat(path.c_str(), &st) != 0) return Status::Error(path + ": no such " + what);
+  if (S_ISDIR(st.st_mode)) return Status::Error(path + ": is a folder, not a " + what);
   if (!S_ISREG(st.st_mode)) return Status::Error(path + ": is not a regular file (a FIFO, socket or device)");
   return Status::Ok();
 }

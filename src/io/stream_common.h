@@ -13,7 +13,7 @@ namespace lvicalib::internal {
 /// OK when `path` is a regular file; otherwise an error that says what it is
 /// (missing, a folder, a FIFO, socket or device), so that nothing blocks on
 /// opening a FIFO and a folder is not read as a file.
-Status CheckRegularFile(const std::string& path);
+Status CheckRegularFile(const std::string& path, const std::string& what = "file");
 
 /// Enforces strictly increasing stamps per topic and keeps the counts of a
 /// StreamReport; the first offences are logged.

@@ -340,6 +340,31 @@ TEST(CalibrateCommand, ResultsAreByteIdenticalAcrossRunsAndThreadCounts) {
   EXPECT_LT(diff, 1e-6);
 }
 
+// The calibrate arguments of Simulate()'s recording with its bag replaced by
+// one that `script` (tests/data) writes from it; "" when the script failed.
+std::string WithEditedBag(const std::string& dir, const std::string& args, const std::string& script,
+                          const std::string& script_args) {
+  const std::string original = dir + "/sim/data.bag", edited = dir + "/edited.bag";
+  const std::string cmd = std::string(LVICALIB_DEBIAN_PYTHON) + " " + LVICALIB_TEST_DATA_DIR + "/" + script + " " +
+                          original + " " + edited + " " + script_args;
+  if (std::system(cmd.c_str()) != 0) return "";
+  std::string out = args;
+  out.replace(out.find(original), original.size(), edited);
+  return out;
+}
+
+// Every smoothed error against the truth below the bounds (deg, m).
+void ExpectSmoothedErrorsBelow(const std::string& results, double deg, double m_I_C, double m_I_L) {
+  const YAML::Node e = YAML::LoadFile(results)["smoothed"]["error_vs_truth"];
+  ASSERT_TRUE(e) << results;
+  std::printf("smoothed errors: T_I_C %.4f deg %.2f mm, T_I_L %.4f deg %.2f mm\n", e["I_C"][0].as<double>(),
+              1e3 * e["I_C"][1].as<double>(), e["I_L"][0].as<double>(), 1e3 * e["I_L"][1].as<double>());
+  EXPECT_LT(e["I_C"][0].as<double>(), deg);
+  EXPECT_LT(e["I_C"][1].as<double>(), m_I_C);
+  EXPECT_LT(e["I_L"][0].as<double>(), deg);
+  EXPECT_LT(e["I_L"][1].as<double>(), m_I_L);
+}
+
 TEST(CalibrateCommand, NanAndInfInTheImuAndThePointsNeverReachTheResults) {
   // Every 50th IMU message gets a NaN or an Inf, every 97th point of every
   // sweep a NaN or an Inf x (tests/data/inject_nan.py, Debian's rosbag):
@@ -347,11 +372,8 @@ TEST(CalibrateCommand, NanAndInfInTheImuAndThePointsNeverReachTheResults) {
   // close to the truth.
   const std::string dir = testing::TempDir("calibrate_nan");
   const std::string args = Simulate(dir + "/sim", kShort);
-  const std::string cmd = std::string(LVICALIB_DEBIAN_PYTHON) + " " + LVICALIB_TEST_DATA_DIR +
-                          "/inject_nan.py " + dir + "/sim/data.bag " + dir + "/nan.bag 50 97";
-  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
-  std::string poisoned = args;
-  poisoned.replace(poisoned.find(dir + "/sim/data.bag"), (dir + "/sim/data.bag").size(), dir + "/nan.bag");
+  const std::string poisoned = WithEditedBag(dir, args, "inject_nan.py", "50 97");
+  ASSERT_FALSE(poisoned.empty());
   CliRun c = RunCli("calibrate " + poisoned + " --out " + dir + "/out --ground-truth " + dir + "/sim/gt.yaml");
   ASSERT_TRUE(c.exit_code == 0 || c.exit_code == 3) << c.output;
   EXPECT_NE(c.output.find("has NaN/Inf values; message dropped"), std::string::npos) << c.output;
@@ -362,13 +384,25 @@ TEST(CalibrateCommand, NanAndInfInTheImuAndThePointsNeverReachTheResults) {
     EXPECT_EQ(text.find("nan"), std::string::npos) << file;
     EXPECT_EQ(text.find("inf"), std::string::npos) << file;
   }
-  const YAML::Node y = YAML::LoadFile(dir + "/out/results.yaml");
-  const YAML::Node e = y["smoothed"]["error_vs_truth"];
-  ASSERT_TRUE(e) << c.output;
-  EXPECT_LT(e["I_C"][0].as<double>(), 0.05);
-  EXPECT_LT(e["I_C"][1].as<double>(), 3e-3);
-  EXPECT_LT(e["I_L"][0].as<double>(), 0.05);
-  EXPECT_LT(e["I_L"][1].as<double>(), 4e-3);
+  ExpectSmoothedErrorsBelow(dir + "/out/results.yaml", 0.05, 3e-3, 4e-3);
+}
+
+TEST(CalibrateCommand, ImuGapsAreNamedAndTheLongestContinuousStretchIsUsed) {
+  // The outside probe: a 0.5 s IMU gap during motion put the smoothed T_I_C
+  // 4.7e8 m off with exit 0, and an IMU stamp of 0 was reported as
+  // std::bad_alloc. Here both at once (tests/data/imu_gap.py): the stamp-0
+  // sample is cut off by the gap after it, the 0.5 s gap at 8 s leaves the
+  // first 8 s (with the still start) as the longest stretch.
+  const std::string dir = testing::TempDir("calibrate_imu_gap");
+  const std::string args = Simulate(dir + "/sim", kShort);
+  const std::string gapped = WithEditedBag(dir, args, "imu_gap.py", "8.0 0.5");
+  ASSERT_FALSE(gapped.empty());
+  CliRun c = RunCli("calibrate " + gapped + " --out " + dir + "/out --ground-truth " + dir + "/sim/gt.yaml");
+  EXPECT_NE(c.output.find("2 gap(s) longer than the limit in the IMU stream"), std::string::npos) << c.output;
+  EXPECT_NE(c.output.find("calibrating on the longest continuous stretch"), std::string::npos) << c.output;
+  EXPECT_EQ(c.output.find("bad_alloc"), std::string::npos) << c.output;
+  ASSERT_TRUE(c.exit_code == 0 || c.exit_code == 3) << c.output;
+  ExpectSmoothedErrorsBelow(dir + "/out/results.yaml", 0.1, 5e-3, 5e-3);
 }
 
 TEST(CalibrateCommand, ClockOffsetsFoundWithoutAGuess) {

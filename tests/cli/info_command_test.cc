@@ -1,5 +1,6 @@
 // End-to-end: the real lvicalib binary on bags written by the tests.
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 
 #include <gtest/gtest.h>
@@ -116,6 +117,37 @@ TEST(InfoCommand, BadInputExitsNonZeroWithTheFileNamed) {
   CliRun extra = RunCli("info --bag x.bag stray");
   EXPECT_EQ(extra.exit_code, 1);
   EXPECT_NE(extra.output.find("unexpected argument 'stray'"), std::string::npos);
+}
+
+TEST(Flags, OutOfRangeValuesAreRefusedWithTheirRange) {
+  // The outside probe's flag values, each refused before any work with the
+  // flag's name, its value and the valid range.
+  const std::string dir = testing::TempDir("flags");
+  const std::string calib = "calibrate --bag x.bag --imu imu.yaml --out " + dir + "/o ";
+  const std::string detect = "detect --bag x.bag --cam c.yaml --target t.yaml --out " + dir + "/o ";
+  struct Case {
+    std::string args, expected;
+  };
+  const std::vector<Case> cases = {
+      {calib + "--camera-rate nan", "--camera-rate should be within 0 or [0.01, 1000] Hz (0: every frame), but is 'nan'"},
+      {calib + "--camera-rate -5", "--camera-rate should be within 0 or [0.01, 1000]"},
+      {calib + "--pixel-sigma nan", "--pixel-sigma should be within [0, 100] px"},
+      {calib + "--outer-iterations -1", "--outer-iterations should be within [0, 100]"},
+      {calib + "--threads 100000", "--threads should be within [0, 1024]"},
+      {calib + "--threads -1", "--threads should be within [0, 1024]"},
+      {detect + "--max-rate 1e-300", "--max-rate should be within 0 or [0.01, 1000]"},
+      {detect + "--max-rate nan", "--max-rate should be within"},
+      {detect + "--max-reproj-px nan", "--max-reproj-px should be within (0, 100] px"},
+      {detect + "--overlays -5", "--overlays should be within [0, 1000]"},
+      {detect + "--overlays 2147483647", "--overlays should be within [0, 1000]"},
+      {"info --bag x.bag --lidar-time-field :ns:relative", "the field name (before the first ':') is empty"},
+  };
+  for (const auto& c : cases) {
+    CliRun r = RunCli(c.args);
+    EXPECT_EQ(r.exit_code, 1) << c.args << "\n" << r.output;
+    EXPECT_NE(r.output.find(c.expected), std::string::npos) << c.args << "\n" << r.output;
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir + "/o")) << "a refused flag must come before any output";
 }
 
 }  // namespace

@@ -1,3 +1,4 @@
+#include <chrono>
 #include <fstream>
 
 #include <gtest/gtest.h>
@@ -246,6 +247,44 @@ TEST(RigConfig, TyposAndImpossibleValuesAreErrors) {
 
 namespace lvicalib {
 namespace {
+
+TEST(YamlFiles, OversizedDeeplyNestedAndAliasBombFilesAreRefusedQuickly) {
+  // The outside probe's YAML cases: a 50 MB file took 19 s and 3.7 GB; a
+  // 10,000-level nesting and a billion-laughs alias bomb must not crash or
+  // expand. Each is an error naming the file.
+  const std::string dir = testing::TempDir("yaml_bombs");
+  {
+    std::ofstream big(dir + "/big.yaml");
+    big << "rostopic: /imu\ncomment: \"" << std::string(5 << 20, 'x') << "\"\n";
+  }
+  {
+    std::ofstream nested(dir + "/nested.yaml");
+    nested << "rostopic: /imu\nnest: " << std::string(10000, '[') << std::string(10000, ']') << "\n";
+  }
+  {
+    std::ofstream bomb(dir + "/bomb.yaml");
+    bomb << "rostopic: /imu\na0: &a0 [x, x, x, x, x, x, x, x, x, x]\n";
+    for (int i = 1; i < 12; ++i) {
+      bomb << "a" << i << ": &a" << i << " [";
+      for (int k = 0; k < 10; ++k) bomb << (k ? ", " : "") << "*a" << i - 1;
+      bomb << "]\n";
+    }
+  }
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"big.yaml", "far larger than any configuration file"},
+      {"nested.yaml", "YAML syntax error at line 2"},
+      {"bomb.yaml", "bomb.yaml"},
+  };
+  for (const auto& [name, expected] : cases) {
+    const auto t0 = std::chrono::steady_clock::now();
+    auto imu = LoadImuConfig(dir + "/" + name);
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    ASSERT_FALSE(imu.ok()) << name;
+    EXPECT_NE(imu.status().message().find(dir + "/" + name), std::string::npos) << imu.status().message();
+    EXPECT_NE(imu.status().message().find(expected), std::string::npos) << imu.status().message();
+    EXPECT_LT(s, 5.0) << name;
+  }
+}
 
 TEST(RigConfig, ARigWithoutALidarSectionLoads) {
   // A camera-IMU rig (the outside probe: this was a CHECK failure).

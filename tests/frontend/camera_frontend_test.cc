@@ -380,6 +380,22 @@ TEST(CameraFrontend, BadFramesAreCountedAndTheSequenceIsCached) {
   CameraFrontendSummary sub;
   ASSERT_TRUE(fe2->ProcessRecording(**src, "/camera/image_raw", &sub).ok());
   EXPECT_EQ(sub.Count(FrameVerdict::kSubsampled), 10);
+  // Frames of another size than the camchain's resolution are not used, and
+  // each says why (the outside probe: they were used with the wrong
+  // intrinsics).
+  CameraConfig wrong = CameraOf(*s);
+  wrong.intrinsics.width *= 2;
+  wrong.intrinsics.height *= 2;
+  auto fe3 = CameraFrontend::Create(wrong, TargetOf(*s), half);
+  ASSERT_TRUE(fe3.ok());
+  CameraFrontendSummary mismatch;
+  auto e = fe3->ProcessRecording(**src, "/camera/image_raw", &mismatch);
+  ASSERT_TRUE(e.ok());
+  EXPECT_EQ(mismatch.Count(FrameVerdict::kAccepted), 0);
+  EXPECT_EQ(mismatch.Count(FrameVerdict::kDecodeFailed), 10);
+  bool said = false;
+  for (const auto& f : *e) said = said || f.error.find("the camchain's resolution") != std::string::npos;
+  EXPECT_TRUE(said);
 }
 
 }  // namespace

@@ -125,6 +125,32 @@ TEST(BagReader, CompressedImagesAndTheCompressedSiblingTopic) {
   EXPECT_EQ(img.data, testing::TestImage(3).data);
 }
 
+TEST(BagReader, AnUndecodableMessageIsDroppedAndNamedNotFatal) {
+  // The outside probe: one Imu message cut to 10 bytes aborted the whole
+  // read with "Buffer Overrun", naming no topic and no stamp.
+  const std::string dir = TempDir("corrupt");
+  const std::string path = dir + "/corrupt.bag";
+  const std::string cmd = std::string(LVICALIB_DEBIAN_PYTHON) + " " + LVICALIB_SOURCE_DIR +
+                          "/tests/data/write_corrupt_bag.py " + path;
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  auto src = OpenBag(path);
+  ASSERT_TRUE(src.ok()) << src.status().message();
+  StreamRequest req;
+  req.imu_topic = "/imu0";
+  Collected got;
+  StreamReport report;
+  const Status st = ReadAll(**src, req, &got, &report);
+  ASSERT_TRUE(st.ok()) << st.message();
+  EXPECT_EQ(got.imu.size(), 20u);
+  ASSERT_EQ(report.topics.size(), 1u);
+  EXPECT_EQ(report.topics[0].decode_failures, 1);
+  ASSERT_EQ(report.topics[0].first_errors.size(), 1u);
+  const std::string& e = report.topics[0].first_errors[0];
+  EXPECT_NE(e.find("at bag time 1500000000047500000 ns could not be read as sensor_msgs/Imu"), std::string::npos)
+      << e;
+  EXPECT_NE(e.find("Buffer Overrun"), std::string::npos) << e;
+}
+
 TEST(BagReader, ReadsABagWrittenByPythonRosbag) {
   ASSERT_STRNE(LVICALIB_DEBIAN_PYTHON, "") << "Debian's /usr/bin/python3 is required";
   const std::string dir = TempDir("py");

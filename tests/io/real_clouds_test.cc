@@ -207,7 +207,7 @@ TEST(PcdReader, MalformedHeadersAndNonFilesAreErrors) {
   std::filesystem::create_directories(dir + "/folder.pcd");
   auto d = ReadPcd(dir + "/folder.pcd");
   ASSERT_FALSE(d.ok());
-  EXPECT_NE(d.status().message().find("is a folder, not a file"), std::string::npos) << d.status().message();
+  EXPECT_NE(d.status().message().find("is a folder, not a PCD file"), std::string::npos) << d.status().message();
   ASSERT_EQ(mkfifo((dir + "/fifo.pcd").c_str(), 0644), 0);
   auto f = ReadPcd(dir + "/fifo.pcd");
   ASSERT_FALSE(f.ok());

@@ -219,6 +219,16 @@ CameraFrame CameraFrontend::ProcessFrame(const ImageMessage& msg) const {
     out.error = st.message();
     return out;
   }
+  // Frames of another size than the camchain's resolution cannot be used
+  // with its intrinsics (the outside probe: 400x300 frames against an
+  // 800x600 camchain gave T_I_C 166 degrees off with exit 0).
+  const PinholeIntrinsics& K = config_.intrinsics;
+  if (K.width > 0 && K.height > 0 && (gray.width != K.width || gray.height != K.height)) {
+    out.verdict = FrameVerdict::kDecodeFailed;
+    out.error = "the image is " + std::to_string(gray.width) + "x" + std::to_string(gray.height) +
+                ", the camchain's resolution " + std::to_string(K.width) + "x" + std::to_string(K.height);
+    return out;
+  }
   const BoardDetection det = detector_.Detect(gray);
   switch (det.outcome) {
     case DetectionOutcome::kNoBoard:
@@ -380,7 +390,13 @@ StatusOr<std::vector<CameraFrame>> CameraFrontend::ProcessRecording(
     summary->frames = s->messages;
     summary->counts[static_cast<int>(FrameVerdict::kDecodeFailed)] += s->decode_failures;
   }
-  for (const auto& f : frames) ++summary->counts[static_cast<int>(f.verdict)];
+  int shown = 0;
+  for (const auto& f : frames) {
+    ++summary->counts[static_cast<int>(f.verdict)];
+    if (f.verdict == FrameVerdict::kDecodeFailed && !f.error.empty() && shown++ < 3) {
+      LOG(WARNING) << "'" << topic << "' frame at " << f.stamp_ns << " ns not used: " << f.error;
+    }
+  }
   if (!times_ms.empty()) {
     std::nth_element(times_ms.begin(), times_ms.begin() + times_ms.size() / 2, times_ms.end());
     summary->median_frame_ms = times_ms[times_ms.size() / 2];
