@@ -23,7 +23,8 @@
 namespace lvicalib {
 
 /// Installs the SIGINT and SIGTERM handler that removes every registered
-/// temporary file, then ends the process with the same signal. Idempotent.
+/// temporary file, then ends the process with the same signal; ignores
+/// SIGXFSZ, so that a file-size limit is a write error. Idempotent.
 void InstallInterruptCleanup();
 
 /// A temporary name beside `final_path` ("<final_path>.partial-<pid>"),

@@ -75,6 +75,9 @@ void InstallInterruptCleanup() {
   sigemptyset(&sa.sa_mask);
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
+  // A file-size limit (ulimit -f) makes the write fail with EFBIG, reported
+  // like a full disk, instead of killing the process.
+  signal(SIGXFSZ, SIG_IGN);
 }
 
 Status WriteError(const std::string& path, int error_number) {

@@ -1,5 +1,8 @@
 #include "lvicalib/io/bag_writer.h"
 
+#include <cerrno>
+#include <memory>
+
 #include <rosbag/bag.h>
 #include <rosbag/exceptions.h>
 #include <sensor_msgs/CompressedImage.h>
@@ -7,6 +10,7 @@
 #include <sensor_msgs/Imu.h>
 #include <sensor_msgs/PointCloud2.h>
 
+#include "lvicalib/output_files.h"
 #include "lvicalib/time.h"
 
 namespace lvicalib {
@@ -23,8 +27,20 @@ ros::Time RosTime(int64_t t_ns) {
 
 struct BagWriter::Impl {
   std::string path;
-  rosbag::Bag bag;
+  // On the heap so that a bag whose file can no longer be written is
+  // abandoned, not destroyed: rosbag::Bag's destructor closes the file and
+  // throws when the disk is full, which would end the process from a
+  // destructor. The caller removes the abandoned file (TemporaryPath).
+  std::unique_ptr<rosbag::Bag> owned = std::make_unique<rosbag::Bag>();
+  rosbag::Bag& bag = *owned;
   bool open = false;
+
+  Status Abandon(const std::string& what, const std::exception& e, int error_number) {
+    open = false;
+    (void)owned.release();
+    const Status cause = WriteError(path, error_number);
+    return Status::Error(cause.message() + " (" + what + ": " + e.what() + ")");
+  }
 
   template <typename Msg>
   Status Write(const std::string& topic, int64_t t_ns, const Msg& msg) {
@@ -35,10 +51,11 @@ struct BagWriter::Impl {
       return Status::Error(path + ": topic '" + topic + "': stamp " + std::to_string(t_ns) +
                            " ns is not positive (ROS1 time is unsigned)");
     }
+    errno = 0;
     try {
       bag.write(topic, RosTime(t_ns), msg);
     } catch (const std::exception& e) {
-      return Status::Error(path + ": writing '" + topic + "': " + e.what());
+      return Abandon("writing '" + topic + "'", e, errno);
     }
     return Status::Ok();
   }
@@ -142,12 +159,13 @@ Status BagWriter::Close() {
   if (!impl_->open) {
     return Status::Ok();
   }
-  impl_->open = false;
+  errno = 0;
   try {
     impl_->bag.close();
   } catch (const std::exception& e) {
-    return Status::Error(impl_->path + ": closing the bag: " + e.what());
+    return impl_->Abandon("closing the bag", e, errno);
   }
+  impl_->open = false;
   return Status::Ok();
 }
 

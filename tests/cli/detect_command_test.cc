@@ -99,6 +99,27 @@ TEST(SimulateCommand, RefusesToOverwriteAUsersFilesAndLeavesNothingWhenInterrupt
       << s.output;
   EXPECT_EQ(Lines(dir + "/user/data.bag"), std::vector<std::string>{"the user's recording"});
 
+  // A write that fails (here a file-size limit, which fails like a full
+  // disk: tmpfs needs privileges): a clear error naming the file, exit 1,
+  // and nothing left behind. The bag writer used to end the process from a
+  // destructor (rosbag::BagIOException) and leave its partial files.
+  const std::string sh = "sh -c 'ulimit -f 2000 && exec " + std::string(LVICALIB_BINARY) + " simulate --scenario " +
+                         scenario + " --out " + dir + "/capped --duration 2 --quiet' 2>&1";
+  FILE* pipe = popen(sh.c_str(), "r");
+  ASSERT_NE(pipe, nullptr);
+  std::string capped_out;
+  char buf[4096];
+  while (size_t n = fread(buf, 1, sizeof(buf), pipe)) capped_out.append(buf, n);
+  const int capped_status = pclose(pipe);
+  EXPECT_TRUE(WIFEXITED(capped_status) && WEXITSTATUS(capped_status) == 1) << capped_out;
+  EXPECT_NE(capped_out.find("/capped/data.bag.partial-"), std::string::npos) << capped_out;
+  EXPECT_NE(capped_out.find("cannot write: File too large"), std::string::npos) << capped_out;
+  std::vector<std::string> capped_left;
+  for (const auto& e : std::filesystem::directory_iterator(dir + "/capped")) {
+    capped_left.push_back(e.path().filename().string());
+  }
+  EXPECT_TRUE(capped_left.empty()) << capped_left.front();
+
   // SIGINT and SIGTERM while the bag is being written: no file stays, partial
   // or final, and the signal ends the process.
   for (int sig : {SIGINT, SIGTERM}) {
