@@ -28,8 +28,8 @@ BIN=os.path.join(sys.argv[2] if len(sys.argv)>2 else os.path.join(SRC,'build'),'
 TMP=os.environ.get('TMPDIR','/tmp')+'/lvicalib_consistency'
 for seed in seeds:
     d=f'{TMP}/s{seed}'
-    subprocess.run(f'{BIN} simulate --scenario {SRC}/configs/sim/short_test.yaml --out {d} --seed {seed} --quiet',shell=True,check=True,capture_output=True)
-    subprocess.run(f'{BIN} calibrate --bag {d}/data.bag --cam {d}/camchain.yaml --imu {d}/imu.yaml --target {d}/target.yaml --rig {d}/rig.yaml --out {d}/out --cache-dir none --quiet',shell=True,check=True,capture_output=True)
+    subprocess.run(f'{BIN} simulate --scenario {SRC}/configs/sim/short_test.yaml --out {d} --force --seed {seed} --quiet',shell=True,check=True,capture_output=True)
+    subprocess.run(f'{BIN} calibrate --bag {d}/data.bag --cam {d}/camchain.yaml --imu {d}/imu.yaml --target {d}/target.yaml --rig {d}/rig.yaml --out {d}/out --force --cache-dir none --quiet',shell=True,check=True,capture_output=True)
     y=yaml.safe_load(open(f'{d}/out/results.yaml')); gt=yaml.safe_load(open(f'{d}/gt.yaml'))
     for key in res:
         s=y[key]; P=s['covariance_I_C_I_L']
