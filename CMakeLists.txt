@@ -25,6 +25,15 @@ add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 # fatal, so a finding fails its test.
 option(LVICALIB_SANITIZE "Build with -fsanitize=address,undefined" OFF)
 if(LVICALIB_SANITIZE)
+  # Under ASan Eigen switches to its own aligned allocator (it defines
+  # EIGEN_MALLOC_ALREADY_ALIGNED 0 when __SANITIZE_ADDRESS__ is set), while
+  # Debian's PCL, built without ASan, allocates Eigen members with plain
+  # malloc; a PCL object freed in our code then reads the byte before the
+  # block (ASan: heap-buffer-overflow in handmade_aligned_free, from
+  # pcl::VoxelGridCovariance<>::Leaf in lidar_frontend_test). glibc's malloc
+  # is 16-byte aligned on x86-64, all that SSE2 Eigen needs (no -march=native,
+  # STYLE.md section 5), so both sides use it.
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
 endif()
