@@ -429,6 +429,33 @@ class BatchProblem {
     return true;
   }
 
+  // The covariance's blocks in the 14-vector's order [dT_I_C; dT_I_L;
+  // d dt_I_C; d dt_I_L], with their offsets and sizes: those of the mode, a
+  // constant offset left out.
+  struct Slot {
+    double* block;
+    int offset, size;
+  };
+  std::vector<Slot> Slots(State* s) const {
+    const bool cam = UsesCamera(mode_), lidar = UsesLidar(mode_);
+    std::vector<Slot> slots;
+    if (cam) slots.push_back({s->T_I_C.data(), 0, 6});
+    if (lidar) slots.push_back({s->T_I_L.data(), 6, 6});
+    if (cam && !problem_->IsParameterBlockConstant(&s->dt_I_C)) slots.push_back({&s->dt_I_C, 12, 1});
+    if (lidar && !problem_->IsParameterBlockConstant(&s->dt_I_L)) slots.push_back({&s->dt_I_L, 13, 1});
+    return slots;
+  }
+  // The slots' covariance M (in slot order) placed into the 14x14.
+  static void ScatterSlots(const std::vector<Slot>& slots, const Eigen::MatrixXd& M, Mat14* out) {
+    out->setZero();
+    for (size_t i = 0, ri = 0; i < slots.size(); ri += slots[i].size, ++i) {
+      for (size_t j = 0, rj = 0; j < slots.size(); rj += slots[j].size, ++j) {
+        out->block(slots[i].offset, slots[j].offset, slots[i].size, slots[j].size) =
+            M.block(ri, rj, slots[i].size, slots[j].size);
+      }
+    }
+  }
+
   // The extrinsic and clock-offset blocks of the covariance, and the
   // extrinsics' weak directions, from one Jacobian of the data.
   //
@@ -454,16 +481,8 @@ class BatchProblem {
   Marginals ComputeMarginals(State* s) const {
     Marginals m;
     const bool cam = UsesCamera(mode_), lidar = UsesLidar(mode_);
-    struct Slot {
-      double* block;
-      int offset, size;
-    };
-    std::vector<Slot> slots;
-    if (cam) slots.push_back({s->T_I_C.data(), 0, 6});
-    if (lidar) slots.push_back({s->T_I_L.data(), 6, 6});
-    const int n_ext = 6 * static_cast<int>(slots.size());
-    if (cam && !problem_->IsParameterBlockConstant(&s->dt_I_C)) slots.push_back({&s->dt_I_C, 12, 1});
-    if (lidar && !problem_->IsParameterBlockConstant(&s->dt_I_L)) slots.push_back({&s->dt_I_L, 13, 1});
+    const std::vector<Slot> slots = Slots(s);
+    const int n_ext = 6 * ((cam ? 1 : 0) + (lidar ? 1 : 0));
     auto is_slot = [&](const double* b) {
       return std::any_of(slots.begin(), slots.end(), [&](const Slot& sl) { return sl.block == b; });
     };
@@ -519,6 +538,8 @@ class BatchProblem {
       const int nd = ns - n_ext;
       if (nd > 0) {
         Eigen::MatrixXd Sdd = S.bottomRightCorner(nd, nd);
+        // The same relative 1e-12 as H_nn's fallback, so that an offset the
+        // data do not fix marginalises to nothing instead of to a NaN.
         Sdd.diagonal().array() += 1e-12 * Sdd.diagonal().maxCoeff() + 1e-30;
         See -= S.topRightCorner(n_ext, nd) * Sdd.ldlt().solve(S.bottomLeftCorner(nd, n_ext));
       }
@@ -543,12 +564,7 @@ class BatchProblem {
     }
     Eigen::MatrixXd M = s_ldlt.solve(Eigen::MatrixXd::Identity(ns, ns));
     M = 0.5 * (M + M.transpose());
-    for (size_t i = 0, ri = 0; i < slots.size(); ri += slots[i].size, ++i) {
-      for (size_t j = 0, rj = 0; j < slots.size(); rj += slots[j].size, ++j) {
-        m.covariance.block(slots[i].offset, slots[j].offset, slots[i].size, slots[j].size) =
-            M.block(ri, rj, slots[i].size, slots[j].size);
-      }
-    }
+    ScatterSlots(slots, M, &m.covariance);
     if (!m.covariance.allFinite()) {
       m.failure = "the covariance is not finite";
       return m;
@@ -563,16 +579,7 @@ class BatchProblem {
     co.num_threads = Threads();
     co.algorithm_type = ceres::SPARSE_QR;
     ceres::Covariance cov(co);
-    const bool cam = UsesCamera(mode_), lidar = UsesLidar(mode_);
-    struct Slot {
-      const double* block;
-      int offset, size;
-    };
-    std::vector<Slot> slots;
-    if (cam) slots.push_back({s->T_I_C.data(), 0, 6});
-    if (lidar) slots.push_back({s->T_I_L.data(), 6, 6});
-    if (cam && !problem_->IsParameterBlockConstant(&s->dt_I_C)) slots.push_back({&s->dt_I_C, 12, 1});
-    if (lidar && !problem_->IsParameterBlockConstant(&s->dt_I_L)) slots.push_back({&s->dt_I_L, 13, 1});
+    const std::vector<Slot> slots = Slots(s);
     std::vector<std::pair<const double*, const double*>> pairs;
     for (size_t i = 0; i < slots.size(); ++i)
       for (size_t j = i; j < slots.size(); ++j) pairs.push_back({slots[i].block, slots[j].block});
@@ -586,13 +593,9 @@ class BatchProblem {
     }
     std::vector<double> b(n * n);
     if (!cov.GetCovarianceMatrixInTangentSpace(list, b.data())) return false;
-    const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> M(b.data(), n, n);
-    for (size_t i = 0, ri = 0; i < slots.size(); ri += slots[i].size, ++i) {
-      for (size_t j = 0, rj = 0; j < slots.size(); rj += slots[j].size, ++j) {
-        out->block(slots[i].offset, slots[j].offset, slots[i].size, slots[j].size) =
-            M.block(ri, rj, slots[i].size, slots[j].size);
-      }
-    }
+    const Eigen::MatrixXd M =
+        Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(b.data(), n, n);
+    ScatterSlots(slots, M, out);
     return out->allFinite();
   }
 

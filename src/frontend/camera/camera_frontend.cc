@@ -287,17 +287,17 @@ StatusOr<std::vector<CameraFrame>> CameraFrontend::ProcessRecording(
   if (summary == nullptr) summary = &local;
   *summary = CameraFrontendSummary{};
 
+  int64_t total = 0;  // the topic's messages, from the recording's index
+  for (const auto& t : source.Topics()) {
+    if (t.name == topic) total = t.message_count;
+  }
   std::string cache_path;
   if (!options_.cache_dir.empty()) {
     mkdir(options_.cache_dir.c_str(), 0755);
     cache_path = options_.cache_dir + "/camera_" + CacheKey(source, topic) + ".txt";
     std::vector<CameraFrame> cached;
-    int64_t messages = 0;
-    for (const auto& t : source.Topics()) {
-      if (t.name == topic) messages = t.message_count;
-    }
     std::string why;
-    if (ReadCache(cache_path, target_.NumCorners(), messages, &cached, &why)) {
+    if (ReadCache(cache_path, target_.NumCorners(), total, &cached, &why)) {
       summary->from_cache = true;
       summary->frames = static_cast<int64_t>(cached.size());
       for (const auto& f : cached) ++summary->counts[static_cast<int>(f.verdict)];
@@ -311,10 +311,6 @@ StatusOr<std::vector<CameraFrame>> CameraFrontend::ProcessRecording(
     }
   }
 
-  int64_t total = 0;
-  for (const auto& t : source.Topics()) {
-    if (t.name == topic) total = t.message_count;
-  }
   Progress progress("detecting the board", total, options_.progress && Progress::DefaultEnabled());
 
   struct Job {
