@@ -38,6 +38,18 @@ if(LVICALIB_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+# tools/fuzz.sh: libFuzzer targets (fuzz/) with ASan and UBSan; clang only.
+option(LVICALIB_FUZZ "Build the libFuzzer targets of fuzz/ (clang)" OFF)
+if(LVICALIB_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "LVICALIB_FUZZ needs clang (CXX=clang++), not ${CMAKE_CXX_COMPILER_ID}")
+  endif()
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)  # as for LVICALIB_SANITIZE
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer -gline-tables-only)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Ceres 2.1 REQUIRED)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
@@ -116,6 +128,7 @@ add_library(lvicalib_io
   src/io/pointcloud_encoder.cc
   src/io/image_decode.cc
   src/io/bag_reader.cc
+  src/io/bag_record_check.cc
   src/io/bag_writer.cc
   src/io/folder_reader.cc
   src/io/pcd_reader.cc
@@ -194,6 +207,10 @@ target_link_libraries(lvicalib_cli
 
 add_executable(lvicalib src/cli/main.cc)
 target_link_libraries(lvicalib PRIVATE lvicalib_cli ${GFLAGS_LIBRARY})
+
+if(LVICALIB_FUZZ)
+  add_subdirectory(fuzz)
+endif()
 
 # -------------------------------------------------------------------- tests
 include(CTest)

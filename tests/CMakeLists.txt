@@ -59,3 +59,22 @@ add_test(NAME random_rig_study
                  bash ${CMAKE_SOURCE_DIR}/tools/study.sh 3 ${CMAKE_CURRENT_BINARY_DIR}/random_rig_study
                  --jobs 1 --duration 20)
 set_tests_properties(random_rig_study PROPERTIES LABELS "slow" TIMEOUT 900)
+
+# The malformed-input corpus (tests/data/malformed/, MANIFEST.tsv): every
+# case through info, detect and calibrate with the real binary; each must be
+# refused with a message naming its file, topic, key or line, within 30 s,
+# by exit code (never a signal), writing nothing.
+add_test(NAME malformed_corpus_test
+         COMMAND ${LVICALIB_DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/malformed_corpus_test.py
+                 $<TARGET_FILE:lvicalib>)
+set_tests_properties(malformed_corpus_test PROPERTIES TIMEOUT 600)
+
+# The subset CI runs under ASan and UBSan (tools/test.sh --sanitize -L
+# sanitize): every test but the end-to-end simulate/detect/calibrate runs,
+# which take 3-10x longer instrumented and reach the same parsers and
+# estimators that the subset and the malformed corpus cover.
+set_tests_properties(lie_test pointcloud_test image_decode_test bag_io_test folder_reader_test
+                     real_clouds_test config_test cli_test camera_model_test board_pose_test
+                     camera_frontend_test lidar_frontend_test residuals_test ekf_test calib_test
+                     factors_test malformed_corpus_test
+                     PROPERTIES LABELS sanitize)

@@ -60,14 +60,18 @@ class OutputFile {
   FILE* stream() { return file_; }
   /// Writes raw bytes; the error names the file and the cause.
   Status Write(const void* data, size_t bytes);
-  /// Flushes, syncs and closes the stream, checks every step for errors, then
-  /// renames the file into place.
+  /// Flushes, syncs and closes the stream, checking every step for errors;
+  /// the file keeps its temporary name (removed if never committed). Frees
+  /// the descriptor of a file that is committed later with others.
+  Status Close();
+  /// Close() if not yet closed, then renames the file into place.
   Status Commit();
 
  private:
   explicit OutputFile(const std::string& path) : temp_(path) {}
   TemporaryPath temp_;
   FILE* file_ = nullptr;
+  bool closed_ = false;
 };
 
 /// Writes `contents` to `path` through an OutputFile.

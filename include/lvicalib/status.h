@@ -25,8 +25,11 @@ class [[nodiscard]] Status {
     return message_ ? *message_ : kEmpty;
   }
   /// Prefixes context, e.g. the file name: "imu.yaml: " + message.
+  /// "context: message", unless the message already starts with the
+  /// context (a path named twice in a row says nothing more).
   Status WithContext(const std::string& context) const {
-    return ok() ? *this : Status(context + ": " + *message_);
+    if (ok() || message_->rfind(context, 0) == 0) return *this;
+    return Status(context + ": " + *message_);
   }
 
  private:

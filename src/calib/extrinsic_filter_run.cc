@@ -1,6 +1,7 @@
 #include "lvicalib/calib/extrinsic_filter_run.h"
 
 #include <algorithm>
+#include <cstdio>
 #include <chrono>
 #include <cmath>
 #include <deque>
@@ -161,13 +162,25 @@ class FilterDriver {
     const int64_t stamp = scan.stamp_ns;
     scan.stamp_ns += DtL();  // on the IMU clock from here on
     const int64_t t_k = scan.stamp_ns;
-    if (t_k <= last_.t_ns || scan.points.empty()) return;  // before the filter's start
+    if (first_sweep_ns_ == INT64_MIN) first_sweep_ns_ = t_k;
+    last_sweep_ns_ = t_k;
+    if (scan.points.empty()) {
+      ++empty_sweeps_;
+      return;
+    }
+    if (t_k <= last_.t_ns) {  // before the filter's start
+      ++sweeps_before_start_;
+      return;
+    }
     int32_t dt_min = 0, dt_max = 0;
     for (const auto& p : scan.points) {
       dt_min = std::min(dt_min, p.dt_ns);
       dt_max = std::max(dt_max, p.dt_ns);
     }
-    if (t_k + dt_max >= end_ns()) return;  // past the IMU stream
+    if (t_k + dt_max >= end_ns()) {  // past the IMU stream
+      ++sweeps_past_end_;
+      return;
+    }
     AdvanceTo(t_k);
     auto traj = SweepTrajectory(t_k + dt_min, t_k + dt_max);
     if (!traj.ok() || !DeskewScan(*traj, ekf_.T_I_L(), &scan).ok()) {
@@ -220,6 +233,9 @@ class FilterDriver {
   std::vector<PlanePairObservation> plane_pairs;
   std::map<std::string, int64_t> refused_;
   int64_t deskew_failed_ = 0;
+  // Sweeps not used, by cause, and the span of all sweeps (IMU clock).
+  int64_t empty_sweeps_ = 0, sweeps_before_start_ = 0, sweeps_past_end_ = 0;
+  int64_t first_sweep_ns_ = INT64_MIN, last_sweep_ns_ = INT64_MIN;
   InnovationScale scan_noise{6, 0};  ///< FilterRunOptions::scan_noise_block, set by the constructor
 
  private:
@@ -397,6 +413,18 @@ StatusOr<FilterSolution> RunExtrinsicFilter(const CalibrationData& d, Calibratio
       std::string why;
       for (const auto& [reason, n] : driver.refused_) why += "; refused (" + reason + "...) " + std::to_string(n);
       if (driver.deskew_failed_ > 0) why += "; outside the IMU stream " + std::to_string(driver.deskew_failed_);
+      if (driver.empty_sweeps_ > 0) why += "; without a valid point " + std::to_string(driver.empty_sweeps_);
+      if (out.scans == 0 && driver.sweeps_before_start_ + driver.sweeps_past_end_ > 0) {
+        // No sweep inside the IMU stream at all: a clock problem, not a matching one.
+        char span[300];
+        std::snprintf(span, sizeof(span),
+                      ": none of the %lld sweeps lies within the IMU stream (sweeps %.3f to %.3f s, IMU %.3f "
+                      "to %.3f s on the IMU clock); the LiDAR and IMU stamps are not on one clock",
+                      static_cast<long long>(driver.sweeps_before_start_ + driver.sweeps_past_end_),
+                      NsToSeconds(driver.first_sweep_ns_), NsToSeconds(driver.last_sweep_ns_),
+                      NsToSeconds(d.imu->front().t_ns), NsToSeconds(d.imu->back().t_ns));
+        return Status::Error(d.source->path() + " '" + d.lidar_topic + "'" + span);
+      }
       return Status::Error(d.source->path() + " '" + d.lidar_topic + "': the filter's scan matching matched only " +
                            std::to_string(out.scans_matched) + " of " + std::to_string(out.scans) + " sweeps" + why +
                            " (point noise " + std::to_string(1e3 * d.lidar_point_noise_m) +

@@ -136,6 +136,7 @@ Status InitialExtrinsic(const StatusOr<HandEyeResult>& he, const std::optional<E
 
 int RunCalibrate() {
   const auto wall0 = std::chrono::steady_clock::now();
+  if (Status st = UseRigFilePaths(); !st.ok()) return Fail(st);
   if (FLAGS_bag.empty() || FLAGS_imu.empty() || FLAGS_out.empty()) {
     return Fail(Status::Error("lvicalib calibrate: --bag, --imu and --out are required (and --cam, --target, "
                               "--lidar-topic for the modes that use them)"));
@@ -225,6 +226,22 @@ int RunCalibrate() {
       if (f.verdict == FrameVerdict::kAccepted) data.frames.push_back(&f);
     }
     std::printf("camera '%s': %s\n", in.camera->topic.c_str(), summary.Describe().c_str());
+    if (!frames.empty()) {
+      // Frames that cannot meet the IMU stream even at the largest offset
+      // searched: a clock problem, named as one (not "no board" or "the rig
+      // barely rotates").
+      const int64_t reach = SecondsToNs(FLAGS_max_time_offset);
+      const int64_t f0 = frames.front().stamp_ns, f1 = frames.back().stamp_ns;
+      if (f1 + reach < imu.front().t_ns || f0 - reach > imu.back().t_ns) {
+        char span[300];
+        std::snprintf(span, sizeof(span),
+                      ": its frames (%.3f to %.3f s) and the IMU stream (%.3f to %.3f s) do not overlap, "
+                      "even shifted by --max-time-offset %.3f s: the camera and IMU stamps are not on one clock",
+                      NsToSeconds(f0), NsToSeconds(f1), NsToSeconds(imu.front().t_ns),
+                      NsToSeconds(imu.back().t_ns), FLAGS_max_time_offset);
+        return Fail(Status::Error(FLAGS_bag + " '" + in.camera->topic + "'" + span));
+      }
+    }
     if (data.frames.size() < 20) {
       return Fail(Status::Error(FLAGS_bag + " '" + in.camera->topic + "': only " +
                                 std::to_string(data.frames.size()) + " of " + std::to_string(frames.size()) +

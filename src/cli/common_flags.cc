@@ -1,7 +1,10 @@
 #include "common_flags.h"
 
+#include <sys/stat.h>
+
 #include <cstdlib>
 
+#include "lvicalib/config/rig_config.h"
 #include "lvicalib/logging.h"
 #include "lvicalib/output_files.h"
 
@@ -22,6 +25,37 @@ namespace lvicalib::cli {
 int Fail(const Status& status) {
   LOG(ERROR) << status.message();
   return 1;
+}
+
+Status UseRigFilePaths() {
+  if (FLAGS_rig.empty()) return Status::Ok();
+  auto rig = LoadRigConfig(FLAGS_rig);
+  if (!rig.ok()) return rig.status();
+  struct Named {
+    const char* key;
+    const char* flag_name;
+    std::string* flag;
+    const std::string* path;
+  };
+  for (const Named& n : {Named{"camchain", "--cam", &FLAGS_cam, &rig->camchain_path},
+                         Named{"imu", "--imu", &FLAGS_imu, &rig->imu_path},
+                         Named{"target", "--target", &FLAGS_target, &rig->target_path}}) {
+    if (n.path->empty()) continue;
+    if (!n.flag->empty()) {
+      if (*n.flag != *n.path) {
+        LOG(WARNING) << FLAGS_rig << ": its " << n.key << " " << *n.path << " is not used: " << n.flag_name
+                     << " " << *n.flag << " is";
+      }
+      continue;
+    }
+    struct stat st;
+    if (stat(n.path->c_str(), &st) != 0 || !S_ISREG(st.st_mode)) {
+      return Status::Error(FLAGS_rig + ": key '" + n.key + "' names " + *n.path + ", which " +
+                           (stat(n.path->c_str(), &st) != 0 ? "does not exist" : "is not a regular file"));
+    }
+    *n.flag = *n.path;
+  }
+  return Status::Ok();
 }
 
 StatusOr<CameraInputs> OpenCameraInputs() {

@@ -39,6 +39,11 @@ struct CameraInputs {
 };
 StatusOr<CameraInputs> OpenCameraInputs();
 
+/// The rig YAML's camchain, imu and target files fill --cam, --imu and
+/// --target where those flags are not given (a flag wins over the rig).
+/// Fails when --rig cannot be loaded.
+Status UseRigFilePaths();
+
 /// The detection cache folder from --cache-dir: ~/.cache/lvicalib (or
 /// $XDG_CACHE_HOME/lvicalib) by default, created; empty for 'none'.
 std::string DetectionCacheDir();

@@ -33,7 +33,19 @@ DEFINE_int32(overlays, 4, "Number of overlay images to write.");
 namespace lvicalib::cli {
 namespace {
 
-Status WriteCameraOutputs(const std::vector<CameraFrame>& frames) {
+// Every output of a run is written to its temporary name and renamed into
+// place only when the whole run has succeeded: a refusal halfway (a LiDAR
+// topic that cannot be read after the camera's files were written) leaves
+// --out as it was.
+using PendingOutputs = std::vector<std::unique_ptr<OutputFile>>;
+
+Status CommitAll(PendingOutputs* pending) {
+  for (auto& f : *pending) LVICALIB_RETURN_IF_ERROR(f->Commit());
+  pending->clear();
+  return Status::Ok();
+}
+
+Status WriteCameraOutputs(const std::vector<CameraFrame>& frames, PendingOutputs* pending) {
   const std::string corners_path = FLAGS_out + "/corners.csv", poses_path = FLAGS_out + "/board_poses.csv";
   auto corners_file = OutputFile::Create(corners_path);
   if (!corners_file.ok()) return corners_file.status();
@@ -54,12 +66,13 @@ Status WriteCameraOutputs(const std::vector<CameraFrame>& frames) {
                  static_cast<long long>(f.stamp_ns), f.board.rms_px, T.t.x(), T.t.y(), T.t.z(), T.q.x(),
                  T.q.y(), T.q.z(), T.q.w());
   }
-  LVICALIB_RETURN_IF_ERROR((*corners_file)->Commit());
-  return (*poses_file)->Commit();
+  pending->push_back(std::move(corners_file).value());
+  pending->push_back(std::move(poses_file).value());
+  return Status::Ok();
 }
 
 Status WriteOverlays(SensorSource& source, const std::string& topic, const std::vector<CameraFrame>& frames,
-                     const CheckerboardTarget& target) {
+                     const CheckerboardTarget& target, PendingOutputs* pending) {
   std::map<int64_t, const CameraFrame*> wanted;
   std::vector<const CameraFrame*> accepted, rejected;
   for (const auto& f : frames) {
@@ -80,14 +93,26 @@ Status WriteOverlays(SensorSource& source, const std::string& topic, const std::
   h.on_image = [&](ImageMessage&& m) {
     auto it = wanted.find(m.stamp_ns);
     if (it == wanted.end() || !status.ok()) return;
-    status = WriteCornerOverlay(m, *it->second, target,
-                                FLAGS_out + "/overlay_" + std::to_string(m.stamp_ns) + ".png");
+    const std::string path = FLAGS_out + "/overlay_" + std::to_string(m.stamp_ns) + ".png";
+    auto png = RenderCornerOverlayPng(m, *it->second, target, path);
+    if (!png.ok()) {
+      status = png.status();
+      return;
+    }
+    auto file = OutputFile::Create(path);
+    if (!file.ok()) {
+      status = file.status();
+      return;
+    }
+    status = (*file)->Write(png->data(), png->size());
+    if (status.ok()) status = (*file)->Close();  // up to --overlays files wait for the commit
+    pending->push_back(std::move(file).value());
   };
   LVICALIB_RETURN_IF_ERROR(source.Read(req, h, nullptr));
   return status;
 }
 
-Status RunLidar(SensorSource& source, const std::vector<CameraFrame>& frames) {
+Status RunLidar(SensorSource& source, const std::vector<CameraFrame>& frames, PendingOutputs* pending) {
   RigConfig rig;
   if (!FLAGS_rig.empty()) {
     auto r = LoadRigConfig(FLAGS_rig);
@@ -168,7 +193,11 @@ Status RunLidar(SensorSource& source, const std::vector<CameraFrame>& frames) {
   auto odo = RunLidarOdometry(source, FLAGS_lidar_topic, rig.lidar_time, gyro ? &*gyro : nullptr,
                               gyro ? &T_I_L : nullptr, lo, on_deskewed);
   if (!odo.ok()) return odo.status();
-  if (plane_file) LVICALIB_RETURN_IF_ERROR(plane_file->Commit());
+  if (odo->matches.empty()) {
+    return Status::Error(FLAGS_bag + " '" + FLAGS_lidar_topic + "': no sweep could be matched (" +
+                         odo->Describe() + ")");
+  }
+  if (plane_file) pending->push_back(std::move(plane_file));
   auto odo_file = OutputFile::Create(FLAGS_out + "/lidar_odometry.csv");
   if (!odo_file.ok()) return odo_file.status();
   FILE* out = (*odo_file)->stream();
@@ -179,7 +208,7 @@ Status RunLidar(SensorSource& source, const std::vector<CameraFrame>& frames) {
     std::fprintf(out, "%lld,%.9f,%.9f,%.9f,%.12f,%.12f,%.12f,%.12f,%.3g\n", static_cast<long long>(m.stamp_ns),
                  T.t.x(), T.t.y(), T.t.z(), T.q.x(), T.q.y(), T.q.z(), T.q.w(), m.fitness_m2);
   }
-  LVICALIB_RETURN_IF_ERROR((*odo_file)->Commit());
+  pending->push_back(std::move(odo_file).value());
   std::printf("LiDAR '%s': %s; per-point time %s\n", FLAGS_lidar_topic.c_str(), odo->Describe().c_str(),
               odo->time_used.Describe().c_str());
   if (planes) {
@@ -193,6 +222,7 @@ Status RunLidar(SensorSource& source, const std::vector<CameraFrame>& frames) {
 }  // namespace
 
 int RunDetect() {
+  if (Status st = UseRigFilePaths(); !st.ok()) return Fail(st);
   if (FLAGS_bag.empty() || FLAGS_cam.empty() || FLAGS_target.empty() || FLAGS_out.empty()) {
     return Fail(Status::Error("lvicalib detect: --bag, --cam, --target and --out are required"));
   }
@@ -206,6 +236,14 @@ int RunDetect() {
   if (!in.ok()) return Fail(in.status());
   SensorSource& source = *in->source;
   const std::string& topic = in->topic;
+  if (!FLAGS_imu.empty()) {
+    // Checked now, not after the camera's pass: a wrong --imu is refused at once.
+    auto imu_cfg = LoadImuConfig(FLAGS_imu);
+    if (!imu_cfg.ok()) return Fail(imu_cfg.status());
+    if (Status st = CheckTopic(source.Topics(), source.path(), imu_cfg->rostopic, {kImuType}); !st.ok()) {
+      return Fail(st);
+    }
+  }
   const CheckerboardTarget& target = in->target;
   CameraFrontendOptions o;
   o.every_nth = FLAGS_every_nth;
@@ -222,18 +260,21 @@ int RunDetect() {
   CameraFrontendSummary summary;
   auto frames = fe->ProcessRecording(source, topic, &summary);
   if (!frames.ok()) return Fail(frames.status());
-  Status st = WriteCameraOutputs(*frames);
+  PendingOutputs pending;
+  Status st = WriteCameraOutputs(*frames, &pending);
   if (!st.ok()) return Fail(st);
   std::printf("camera '%s': %s\n", topic.c_str(), summary.Describe().c_str());
-  st = WriteOverlays(source, topic, *frames, target);
+  st = WriteOverlays(source, topic, *frames, target, &pending);
   if (!st.ok()) return Fail(st);
   if (summary.Count(FrameVerdict::kAccepted) == 0) {
     LOG(WARNING) << "no frame with an accepted board: the camera cannot be calibrated from this recording";
   }
   if (!FLAGS_lidar_topic.empty()) {
-    st = RunLidar(source, *frames);
+    st = RunLidar(source, *frames, &pending);
     if (!st.ok()) return Fail(st);
   }
+  st = CommitAll(&pending);
+  if (!st.ok()) return Fail(st);
   std::printf("Wrote %s/corners.csv, board_poses.csv%s and overlay images\n", FLAGS_out.c_str(),
               FLAGS_lidar_topic.empty() ? "" : ", lidar_odometry.csv");
   return 0;

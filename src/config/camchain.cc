@@ -40,6 +40,12 @@ Status LoadCamera(const internal::YamlField& cam, CameraConfig* out) {
   std::string dist = "none";
   if (cam.Has("distortion_model")) {
     LVICALIB_RETURN_IF_ERROR(cam.GetKey("distortion_model", &dist));
+  } else if (cam.Has("distortion_coeffs")) {
+    // Coefficients without their model cannot be applied: which model they
+    // belong to (radtan or equidistant) changes every projected corner.
+    return cam.Child("distortion_coeffs")
+        ->Error("distortion coefficients are given without 'distortion_model' "
+                "(radtan or equidistant); add the model they belong to");
   }
   if (dist == "radtan") {
     K.distortion = DistortionModel::kRadTan;
@@ -49,6 +55,16 @@ Status LoadCamera(const internal::YamlField& cam, CameraConfig* out) {
     LVICALIB_RETURN_IF_ERROR(cam.GetKey("distortion_coeffs", &v, 4, "[k1, k2, k3, k4]"));
   } else if (dist == "none") {
     K.distortion = DistortionModel::kNone;
+    if (cam.Has("distortion_coeffs")) {
+      LVICALIB_RETURN_IF_ERROR(cam.GetKey("distortion_coeffs", &v, -1, "[...]"));
+      for (double c : v) {
+        if (c != 0.0) {
+          return cam.Child("distortion_coeffs")
+              ->Error("non-zero distortion coefficients with distortion_model 'none' would "
+                      "be ignored; name their model (radtan or equidistant)");
+        }
+      }
+    }
     v.assign(4, 0.0);
   } else {
     return cam.Child("distortion_model")

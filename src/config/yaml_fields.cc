@@ -22,6 +22,43 @@ std::string Describe(const YAML::Node& n) {
   }
 }
 
+// Fails on the first map that lists a key twice (yaml-cpp keeps both and
+// answers lookups with the first, so the second would be silently ignored).
+// The walk is iterative and visits at most kMaxNodes nodes: aliases are
+// walked where they are used, so a billion-laughs file stops here instead
+// of expanding.
+Status CheckNoDuplicateKeys(const std::string& path, const YAML::Node& root) {
+  // Kalibr's and the rig's files have well under a thousand nodes.
+  constexpr size_t kMaxNodes = 100000;
+  std::vector<YAML::Node> stack = {root};
+  size_t visited = 0;
+  while (!stack.empty()) {
+    const YAML::Node node = stack.back();
+    stack.pop_back();
+    if (++visited > kMaxNodes) {
+      return Status::Error(path + ": more than " + std::to_string(kMaxNodes) +
+                           " YAML values once aliases are expanded: far more than any "
+                           "configuration file has (an alias bomb?)");
+    }
+    if (node.IsMap()) {
+      std::vector<std::string> keys;
+      for (const auto& kv : node) {
+        const std::string key = kv.first.IsScalar() ? kv.first.Scalar() : std::string();
+        if (!key.empty() && std::find(keys.begin(), keys.end(), key) != keys.end()) {
+          return Status::Error(path + ": key '" + key + "' (line " +
+                               std::to_string(kv.first.Mark().line + 1) +
+                               ") appears twice in the same map; only one value can hold");
+        }
+        keys.push_back(key);
+        stack.push_back(kv.second);
+      }
+    } else if (node.IsSequence()) {
+      for (const auto& item : node) stack.push_back(item);
+    }
+  }
+  return Status::Ok();
+}
+
 }  // namespace
 
 StatusOr<YamlField> YamlField::LoadFile(const std::string& path) {
@@ -42,6 +79,7 @@ StatusOr<YamlField> YamlField::LoadFile(const std::string& path) {
     if (!root.IsMap()) {
       return Status::Error(path + ": should be a YAML map of keys, but is " + Describe(root));
     }
+    LVICALIB_RETURN_IF_ERROR(CheckNoDuplicateKeys(path, root));
     return YamlField(path, "", root);
   } catch (const YAML::ParserException& e) {
     return Status::Error(path + ": YAML syntax error at line " + std::to_string(e.mark.line + 1) +

@@ -128,7 +128,8 @@ Status OutputFile::Write(const void* data, size_t bytes) {
   return Status::Ok();
 }
 
-Status OutputFile::Commit() {
+Status OutputFile::Close() {
+  if (closed_) return Status::Ok();
   if (file_ == nullptr) return Status::Error(temp_.final_path() + ": already closed");
   errno = 0;
   bool ok = std::fflush(file_) == 0 && !std::ferror(file_);
@@ -144,6 +145,12 @@ Status OutputFile::Commit() {
     e = errno;
   }
   if (!ok) return WriteError(temp_.final_path(), e);
+  closed_ = true;
+  return Status::Ok();
+}
+
+Status OutputFile::Commit() {
+  LVICALIB_RETURN_IF_ERROR(Close());
   return temp_.Commit();
 }
 

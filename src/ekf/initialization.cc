@@ -1,6 +1,7 @@
 #include "lvicalib/ekf/initialization.h"
 
 #include <cmath>
+#include <cstdio>
 #include <string>
 
 #include <Eigen/SVD>
@@ -61,6 +62,17 @@ StatusOr<StillStart> EstimateStillStart(const std::vector<ImuSample>& s, double 
   a /= end;
   w /= end;
   out.b_g = w;
+  if (!(std::abs(a.norm() - gravity) <= o.max_gravity_relative_error * gravity)) {
+    char buf[400];
+    std::snprintf(buf, sizeof(buf),
+                  "the accelerometer reads %.3g m/s^2 at rest over the first %.2f s (mean (%.3g, %.3g, %.3g)), "
+                  "but gravity is %.4g m/s^2 (more than %.0f %% off)%s",
+                  a.norm(), out.duration_s, a.x(), a.y(), a.z(), gravity,
+                  100 * o.max_gravity_relative_error,
+                  a.norm() < 1e-6 ? ": the accelerometer is all zero"
+                  : std::abs(a.norm() - 1.0) < 0.3 ? ": its unit looks like g, not m/s^2" : "");
+    return Status::Error(buf);
+  }
   // At rest the specific force is -g: g_I = -a (rescaled to the local magnitude).
   out.g_I = -a.normalized() * gravity;
   // R_W_I with z_W up: R_W_I^T (0,0,-g) = g_I, i.e. R_W_I (-g_I / g) = e_z.

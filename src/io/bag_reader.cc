@@ -1,12 +1,14 @@
 // ROS1 bag input through Debian's librosbag-storage (no ROS runtime).
 #include <sys/stat.h>
 
+#include <cstring>
 #include <map>
 #include <optional>
 
 #include <rosbag/bag.h>
 #include <rosbag/exceptions.h>
 #include <rosbag/view.h>
+#include <boost/make_shared.hpp>
 #include <sensor_msgs/CompressedImage.h>
 #include <sensor_msgs/Image.h>
 #include <sensor_msgs/Imu.h>
@@ -15,6 +17,7 @@
 #include "lvicalib/io/sensor_source.h"
 #include "lvicalib/time.h"
 #include "lvicalib/logging.h"
+#include "bag_record_check.h"
 #include "stream_common.h"
 
 namespace lvicalib {
@@ -38,13 +41,97 @@ CloudLayout LayoutOf(const sensor_msgs::PointCloud2& msg) {
   return layout;
 }
 
-// A message of one topic deserialised; a message that cannot be (a "Buffer
-// Overrun" from a short or corrupt payload) is that message's failure, with
-// the reason in *why, not the whole read's.
+// The serialized layout of the four message types read, walked with every
+// length prefix checked against the bytes that remain. ROS's own
+// deserializer sizes a string or array from its prefix before it checks
+// the stream (the outside probe: a PointCloud2 data length of 0xF0000000
+// allocated and zeroed 3.75 GB before "Buffer Overrun"); this walk refuses
+// such a message first.
+class SerializedWalk {
+ public:
+  SerializedWalk(const uint8_t* data, size_t size) : p_(data), n_(size) {}
+  bool Skip(size_t bytes) {
+    if (!ok_ || bytes > n_ - at_) return Fail("needs " + std::to_string(bytes) + " more bytes");
+    at_ += bytes;
+    return true;
+  }
+  bool U32(uint32_t* v) {
+    if (!ok_ || 4 > n_ - at_) return Fail("ends inside a 4-byte field");
+    std::memcpy(v, p_ + at_, 4);  // ROS1 serialization is little-endian, as this host
+    at_ += 4;
+    return true;
+  }
+  // A string or uint8[]: a 32-bit length, then that many bytes.
+  bool Bytes(const char* what) {
+    uint32_t len = 0;
+    if (!U32(&len)) return false;
+    if (len > n_ - at_) {
+      return Fail(std::string(what) + " length " + std::to_string(len) + " exceeds the " +
+                  std::to_string(n_ - at_) + " bytes left in the message");
+    }
+    at_ += len;
+    return true;
+  }
+  bool Header() { return Skip(12) && Bytes("header.frame_id"); }
+  bool ok() const { return ok_; }
+  const std::string& error() const { return error_; }
+
+ private:
+  bool Fail(const std::string& why) {
+    if (ok_) error_ = why + " (at byte " + std::to_string(at_) + " of " + std::to_string(n_) + ")";
+    ok_ = false;
+    return false;
+  }
+  const uint8_t* p_;
+  size_t n_;
+  size_t at_ = 0;
+  bool ok_ = true;
+  std::string error_;
+};
+
+bool WalkMessage(SerializedWalk& w, const sensor_msgs::Imu*) {
+  // orientation (4), three 3x3 covariances and two vectors, float64.
+  return w.Header() && w.Skip(8 * (4 + 9 + 3 + 9 + 3 + 9));
+}
+bool WalkMessage(SerializedWalk& w, const sensor_msgs::PointCloud2*) {
+  uint32_t fields = 0;
+  if (!(w.Header() && w.Skip(8) && w.U32(&fields))) return false;
+  for (uint32_t i = 0; i < fields && w.ok(); ++i) {
+    w.Bytes("fields[].name") && w.Skip(4 + 1 + 4);
+  }
+  return w.ok() && w.Skip(1 + 4 + 4) && w.Bytes("data") && w.Skip(1);
+}
+bool WalkMessage(SerializedWalk& w, const sensor_msgs::Image*) {
+  return w.Header() && w.Skip(8) && w.Bytes("encoding") && w.Skip(1 + 4) && w.Bytes("data");
+}
+bool WalkMessage(SerializedWalk& w, const sensor_msgs::CompressedImage*) {
+  return w.Header() && w.Bytes("format") && w.Bytes("data");
+}
+
+// A message of one topic deserialised; a message that cannot be (a short or
+// corrupt payload, a length prefix past its end) is that message's failure,
+// with the reason in *why, not the whole read's. `buffer` is reused from
+// message to message.
 template <typename T>
-boost::shared_ptr<T> Instantiate(const rosbag::MessageInstance& m, std::string* why) {
+boost::shared_ptr<T> Instantiate(const rosbag::MessageInstance& m, std::vector<uint8_t>* buffer,
+                                 std::string* why) {
+  if (!m.isType<T>()) {
+    *why = " (the message is a " + m.getDataType() + ")";
+    return nullptr;
+  }
   try {
-    return m.instantiate<T>();
+    buffer->resize(m.size());
+    ros::serialization::OStream out(buffer->data(), static_cast<uint32_t>(buffer->size()));
+    m.write(out);
+    SerializedWalk walk(buffer->data(), buffer->size());
+    if (!WalkMessage(walk, static_cast<const T*>(nullptr))) {
+      *why = " (" + walk.error() + ")";
+      return nullptr;
+    }
+    auto msg = boost::make_shared<T>();
+    ros::serialization::IStream in(buffer->data(), static_cast<uint32_t>(buffer->size()));
+    ros::serialization::deserialize(in, *msg);
+    return msg;
   } catch (const std::exception& e) {
     *why = std::string(" (") + e.what() + ")";
     return nullptr;
@@ -117,6 +204,7 @@ Status BagSource::Read(const StreamRequest& request,
   }
 
   std::optional<PointCloudDecoder> decoder;
+  std::vector<uint8_t> buffer;  // one message's serialized bytes, reused
   try {
     ros::Time end = ros::TIME_MAX;
     if (request.end_ns < INT64_MAX - 2000000000LL) {
@@ -132,7 +220,7 @@ Status BagSource::Read(const StreamRequest& request,
       std::string why;  // the decoder's reason when a message cannot be read
       switch (kind) {
         case Kind::kImu: {
-          auto msg = Instantiate<sensor_msgs::Imu>(m, &why);
+          auto msg = Instantiate<sensor_msgs::Imu>(m, &buffer, &why);
           if (msg == nullptr) {
             gate.Fail(index, "message at bag time " + std::to_string(m.getTime().toNSec()) +
                              " ns could not be read as sensor_msgs/Imu" + why);
@@ -155,7 +243,7 @@ Status BagSource::Read(const StreamRequest& request,
           break;
         }
         case Kind::kCloud: {
-          auto msg = Instantiate<sensor_msgs::PointCloud2>(m, &why);
+          auto msg = Instantiate<sensor_msgs::PointCloud2>(m, &buffer, &why);
           if (msg == nullptr) {
             gate.Fail(index, "message at bag time " + std::to_string(m.getTime().toNSec()) +
                              " ns could not be read as sensor_msgs/PointCloud2" + why);
@@ -208,7 +296,7 @@ Status BagSource::Read(const StreamRequest& request,
           ImageMessage out;
           out.topic = m.getTopic();
           if (kind == Kind::kImage) {
-            auto msg = Instantiate<sensor_msgs::Image>(m, &why);
+            auto msg = Instantiate<sensor_msgs::Image>(m, &buffer, &why);
             if (msg == nullptr) {
               gate.Fail(index, "message at bag time " + std::to_string(m.getTime().toNSec()) +
                              " ns could not be read as sensor_msgs/Image" + why);
@@ -225,7 +313,7 @@ Status BagSource::Read(const StreamRequest& request,
               out.data = std::move(msg->data);
             }
           } else {
-            auto msg = Instantiate<sensor_msgs::CompressedImage>(m, &why);
+            auto msg = Instantiate<sensor_msgs::CompressedImage>(m, &buffer, &why);
             if (msg == nullptr) {
               gate.Fail(index, "message at bag time " + std::to_string(m.getTime().toNSec()) +
                              " ns could not be read as sensor_msgs/CompressedImage" + why);
@@ -252,7 +340,7 @@ Status BagSource::Read(const StreamRequest& request,
   } catch (const std::exception& e) {
     return Status::Error(path_ + ": error while reading the bag: " + e.what());
   }
-  return Status::Ok();
+  return gate.CheckEveryTopicDelivered(path_);
 }
 
 }  // namespace
@@ -265,6 +353,7 @@ StatusOr<std::unique_ptr<SensorSource>> OpenBag(const std::string& path) {
   if (!S_ISREG(st.st_mode)) {
     return Status::Error(path + ": not a regular file (a ROS1 .bag is expected)");
   }
+  LVICALIB_RETURN_IF_ERROR(internal::CheckBagRecords(path));
   auto bag = std::make_unique<rosbag::Bag>();
   std::vector<TopicInfo> topics;
   try {

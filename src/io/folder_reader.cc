@@ -431,7 +431,7 @@ Status FolderSource::Read(const StreamRequest& request,
       if (handlers.on_image) handlers.on_image(std::move(msg));
     }
   }
-  return Status::Ok();
+  return gate.CheckEveryTopicDelivered(path_);
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
 #include "lvicalib/io/image_decode.h"
 
 #include <algorithm>
+#include <cstdint>
 #include <cstring>
 
 #include <opencv2/core.hpp>
@@ -146,7 +147,8 @@ Status DecodeRaw(const ImageMessage& msg, ImageColor color, Image* out) {
   return ToImage(result, msg, out);
 }
 
-Status DecodeCompressed(const ImageMessage& msg, ImageColor color, Image* out) {
+Status DecodeCompressed(const ImageMessage& msg, ImageColor color, Image* out,
+                        int expected_width, int expected_height) {
   std::string fmt = msg.encoding;
   std::transform(fmt.begin(), fmt.end(), fmt.begin(), ::tolower);
   if (fmt.find("png") == std::string::npos && fmt.find("jpeg") == std::string::npos &&
@@ -156,6 +158,24 @@ Status DecodeCompressed(const ImageMessage& msg, ImageColor color, Image* out) {
   }
   if (msg.data.empty()) {
     return Status::Error(Where(msg) + ": empty compressed payload");
+  }
+  int width = 0, height = 0;
+  if (!PeekCompressedImageSize(msg.data.data(), msg.data.size(), &width, &height)) {
+    return Status::Error(Where(msg) + ": the " + msg.encoding + " payload of " +
+                         std::to_string(msg.data.size()) +
+                         " bytes has no complete PNG or JPEG header");
+  }
+  if (expected_width > 0 && expected_height > 0 &&
+      (width != expected_width || height != expected_height)) {
+    return Status::Error(Where(msg) + ": the image is " + std::to_string(width) + "x" +
+                         std::to_string(height) + ", the camera's resolution " +
+                         std::to_string(expected_width) + "x" + std::to_string(expected_height) +
+                         " (not decoded)");
+  }
+  if (static_cast<int64_t>(width) * height > kMaxImagePixels) {
+    return Status::Error(Where(msg) + ": the image is " + std::to_string(width) + "x" +
+                         std::to_string(height) + ", more than " + std::to_string(kMaxImagePixels) +
+                         " pixels (not decoded)");
   }
   cv::Mat decoded;
   try {
@@ -231,8 +251,50 @@ const std::vector<std::string>& SupportedImageEncodings() {
   return kList;
 }
 
-Status DecodeImage(const ImageMessage& msg, ImageColor color, Image* out) {
-  return msg.compressed ? DecodeCompressed(msg, color, out) : DecodeRaw(msg, color, out);
+Status DecodeImage(const ImageMessage& msg, ImageColor color, Image* out, int expected_width,
+                   int expected_height) {
+  return msg.compressed ? DecodeCompressed(msg, color, out, expected_width, expected_height)
+                        : DecodeRaw(msg, color, out);
+}
+
+bool PeekCompressedImageSize(const uint8_t* p, size_t n, int* width, int* height) {
+  auto be32 = [&](size_t i) {
+    return (uint32_t{p[i]} << 24) | (uint32_t{p[i + 1]} << 16) | (uint32_t{p[i + 2]} << 8) | p[i + 3];
+  };
+  auto be16 = [&](size_t i) { return static_cast<uint32_t>((p[i] << 8) | p[i + 1]); };
+  auto clamp = [](uint32_t v) { return static_cast<int>(std::min<uint32_t>(v, INT32_MAX)); };
+  static const uint8_t kPng[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  if (n >= 24 && std::equal(kPng, kPng + 8, p)) {
+    if (!std::equal(p + 12, p + 16, "IHDR")) return false;
+    *width = clamp(be32(16));
+    *height = clamp(be32(20));
+    return *width > 0 && *height > 0;
+  }
+  if (n < 4 || p[0] != 0xFF || p[1] != 0xD8) return false;
+  size_t i = 2;
+  while (i + 4 <= n) {
+    if (p[i] != 0xFF) return false;
+    while (i + 1 < n && p[i + 1] == 0xFF) ++i;  // fill bytes
+    if (i + 4 > n) return false;
+    const uint8_t marker = p[i + 1];
+    if ((marker >= 0xD0 && marker <= 0xD7) || marker == 0x01) {
+      i += 2;  // markers without a length
+      continue;
+    }
+    if (marker == 0xD9 || marker == 0xDA) return false;  // end or scan before any frame header
+    const uint32_t length = be16(i + 2);
+    if (length < 2) return false;
+    const bool sof = marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 && marker != 0xC8 &&
+                     marker != 0xCC;
+    if (sof) {
+      if (length < 7 || i + 9 > n) return false;
+      *height = clamp(be16(i + 5));
+      *width = clamp(be16(i + 7));
+      return *width > 0 && *height > 0;
+    }
+    i += 2 + length;
+  }
+  return false;
 }
 
 StatusOr<std::vector<uint8_t>> EncodePng(const Image& image) {

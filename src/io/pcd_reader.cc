@@ -6,6 +6,7 @@
 
 #include "stream_common.h"
 
+#include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
@@ -71,6 +72,22 @@ bool ToInt(const std::string& s, long long* v) {
   char* end = nullptr;
   *v = std::strtoll(s.c_str(), &end, 10);
   return !s.empty() && *end == '\0';
+}
+
+// True for float fields, and for an integer field's value when it is finite
+// and inside the type's range (a cast from outside it is undefined).
+bool InIntegerRange(uint8_t datatype, double v) {
+  double lo = 0, hi = 0;
+  switch (datatype) {
+    case 1: lo = -128; hi = 127; break;
+    case 2: lo = 0; hi = 255; break;
+    case 3: lo = -32768; hi = 32767; break;
+    case 4: lo = 0; hi = 65535; break;
+    case 5: lo = -2147483648.0; hi = 2147483647.0; break;
+    case 6: lo = 0; hi = 4294967295.0; break;
+    default: return true;  // float32/float64
+  }
+  return std::isfinite(v) && v >= lo && v <= hi;
 }
 
 }  // namespace
@@ -250,6 +267,10 @@ StatusOr<RawCloud> ReadPcd(const std::string& path) {
             return error(line_no, "'" + w[k] + "' is not a number");
           }
           const double value = w[k] == "nan" ? std::nan("") : v;
+          if (!InIntegerRange(f.datatype, value)) {
+            return error(line_no, "'" + w[k] + "' does not fit field '" + f.name + "' (" +
+                                      PointFieldTypeName(f.datatype) + ")");
+          }
           uint8_t* at = dst + f.offset + c * PointFieldTypeSize(f.datatype);
           switch (f.datatype) {
             case 1: { int8_t x = static_cast<int8_t>(value); std::memcpy(at, &x, 1); break; }

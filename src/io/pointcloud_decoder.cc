@@ -251,6 +251,29 @@ StatusOr<PointCloudDecoder> PointCloudDecoder::Create(const CloudLayout& layout,
                            " runs past point_step " + std::to_string(layout.point_step));
     }
   }
+  // Two fields with one name, or two fields sharing bytes, leave it open
+  // which value a point has: a writer bug that must not be decoded silently.
+  for (size_t i = 0; i < layout.fields.size(); ++i) {
+    const PointFieldDesc& a = layout.fields[i];
+    const uint64_t a_end =
+        a.offset + static_cast<uint64_t>(PointFieldTypeSize(a.datatype)) * std::max(1u, a.count);
+    for (size_t j = i + 1; j < layout.fields.size(); ++j) {
+      const PointFieldDesc& b = layout.fields[j];
+      // PCL names its padding fields "_", several to a layout.
+      if (a.name == b.name && a.name != "_") {
+        return Status::Error("field '" + a.name + "' is listed twice (offsets " +
+                             std::to_string(a.offset) + " and " + std::to_string(b.offset) + ")");
+      }
+      const uint64_t b_end =
+          b.offset + static_cast<uint64_t>(PointFieldTypeSize(b.datatype)) * std::max(1u, b.count);
+      if (a.offset < b_end && b.offset < a_end) {
+        return Status::Error("fields '" + a.name + "' (bytes " + std::to_string(a.offset) + "-" +
+                             std::to_string(a_end - 1) + ") and '" + b.name + "' (bytes " +
+                             std::to_string(b.offset) + "-" + std::to_string(b_end - 1) +
+                             ") overlap");
+      }
+    }
+  }
   auto bind_xyz = [&](const char* name, Field* out) -> Status {
     const PointFieldDesc* f = FindField(layout.fields, {name});
     if (f == nullptr) {

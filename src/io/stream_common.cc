@@ -63,6 +63,18 @@ void TopicGate::Fail(size_t index, const std::string& message) {
   }
 }
 
+Status TopicGate::CheckEveryTopicDelivered(const std::string& path) const {
+  for (const TopicReadStats& t : report_->topics) {
+    if (t.delivered > 0 || t.decode_failures + t.non_monotonic == 0) continue;
+    std::string why = path + ": topic '" + t.topic + "': none of its messages could be used (" +
+                      std::to_string(t.decode_failures) + " undecodable, " +
+                      std::to_string(t.non_monotonic) + " with a stamp not after the previous one)";
+    if (!t.first_errors.empty()) why += "; the first: " + t.first_errors.front();
+    return Status::Error(why);
+  }
+  return Status::Ok();
+}
+
 }  // namespace internal
 
 const TopicInfo* FindTopic(const std::vector<TopicInfo>& topics, const std::string& name) {

@@ -29,6 +29,11 @@ class TopicGate {
   /// Records a decode failure of one message of topic `index`.
   void Fail(size_t index, const std::string& message);
   TopicReadStats& stats(size_t index) { return report_->topics[index]; }
+  /// At the end of a read: an error naming `path`, the topic, its counts and
+  /// its first error when a topic had messages but every one was dropped as
+  /// undecodable or out of order (downstream would see an empty stream and
+  /// fail for a wrong reason, or not at all).
+  Status CheckEveryTopicDelivered(const std::string& path) const;
 
  private:
   StreamReport* report_;

@@ -110,7 +110,7 @@ TEST(InfoCommand, BadInputExitsNonZeroWithTheFileNamed) {
   std::ofstream(dir + "/junk.bag") << "junk";
   CliRun r = RunCli("info --bag " + dir + "/junk.bag");
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_NE(r.output.find("junk.bag: not a readable ROS1 bag"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("junk.bag: not a ROS1 bag"), std::string::npos) << r.output;
   CliRun none = RunCli("info");
   EXPECT_EQ(none.exit_code, 1);
   EXPECT_NE(none.output.find("--bag is required"), std::string::npos);

@@ -100,6 +100,12 @@ TEST(Camchain, BadValuesNameFileAndKey) {
       {"  - [0.0, 0.0, 0.0, 1.0]", "  - [0.0, 0.0, 1.0, 1.0]", "last row of a rigid transform"},
       {"  - [-0.9998017, 0.01795239", "  - [-0.5, 0.01795239", "not a rotation"},
       {"461.629, 460.152", "abc, 460.152", "element 0 should be a finite number, but is 'abc'"},
+      // The outside probe: coefficients without a model were dropped.
+      {"  distortion_model: radtan\n", "", "given without 'distortion_model'"},
+      {"  distortion_model: radtan", "  distortion_model: none", "with distortion_model 'none'"},
+      // Duplicate keys: yaml-cpp answers with the first, the second was ignored.
+      {"  rostopic: /cam0/image_raw\n", "  rostopic: /cam0/image_raw\n  rostopic: /cam0/other\n",
+       "key 'rostopic' (line 13) appears twice"},
   };
   for (const auto& c : cases) {
     std::string text = kCamchain;

@@ -104,5 +104,26 @@ TEST(Initialization, NoStillStartIsReported) {
   EXPECT_NE(still.status().message().find("no still start"), std::string::npos);
 }
 
+TEST(Initialization, AnAccelerometerThatReadsZeroOrGIsRefused) {
+  // The outside probe: an all-zero accelerometer calibrated with exit 0 and
+  // results 0.4-0.76 m off.
+  Data d = Simulate("paper_suite", 6.0);
+  std::vector<ImuSample> zero = d.imu, in_g = d.imu;
+  for (auto& s : zero) s.accel_I.setZero();
+  for (auto& s : in_g) s.accel_I /= d.s.gravity_m_s2;
+  auto z = EstimateStillStart(zero, d.s.gravity_m_s2);
+  ASSERT_FALSE(z.ok());
+  EXPECT_NE(z.status().message().find("the accelerometer is all zero"), std::string::npos)
+      << z.status().message();
+  auto g = EstimateStillStart(in_g, d.s.gravity_m_s2);
+  ASSERT_FALSE(g.ok());
+  EXPECT_NE(g.status().message().find("looks like g, not m/s^2"), std::string::npos)
+      << g.status().message();
+  // A consumer MEMS offset of 150 mg on every axis still initialises.
+  std::vector<ImuSample> offset = d.imu;
+  for (auto& s : offset) s.accel_I += Vec3::Constant(0.15 * 9.81);
+  EXPECT_TRUE(EstimateStillStart(offset, d.s.gravity_m_s2).ok());
+}
+
 }  // namespace
 }  // namespace lvicalib

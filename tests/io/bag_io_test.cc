@@ -1,4 +1,5 @@
 #include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <map>
 
@@ -148,7 +149,8 @@ TEST(BagReader, AnUndecodableMessageIsDroppedAndNamedNotFatal) {
   const std::string& e = report.topics[0].first_errors[0];
   EXPECT_NE(e.find("at bag time 1500000000047500000 ns could not be read as sensor_msgs/Imu"), std::string::npos)
       << e;
-  EXPECT_NE(e.find("Buffer Overrun"), std::string::npos) << e;
+  // The length walk names what is short, where.
+  EXPECT_NE(e.find("more bytes (at byte 0 of 10)"), std::string::npos) << e;
 }
 
 TEST(BagReader, ReadsABagWrittenByPythonRosbag) {
@@ -198,7 +200,7 @@ TEST(BagReader, NotABagTruncatedAndMissingFiles) {
     std::ofstream(dir + "/text.bag") << "hello, I am not a bag\n";
     auto src = OpenBag(dir + "/text.bag");
     ASSERT_FALSE(src.ok());
-    EXPECT_NE(src.status().message().find("text.bag: not a readable ROS1 bag"), std::string::npos)
+    EXPECT_NE(src.status().message().find("text.bag: not a ROS1 bag"), std::string::npos)
         << src.status().message();
   }
   {
@@ -226,7 +228,48 @@ TEST(BagReader, NotABagTruncatedAndMissingFiles) {
       EXPECT_TRUE(!st.ok() || got.imu.size() < 400u) << frac;
     } else {
       EXPECT_NE(src.status().message().find("cut.bag"), std::string::npos);
+      // The record walk sees every truncation before rosbag does.
+      EXPECT_NE(src.status().message().find("truncated?"), std::string::npos)
+          << src.status().message();
     }
+  }
+}
+
+TEST(BagReader, LengthsAndOffsetsPastTheFileAreRefusedBeforeRosbagAllocates) {
+  // The fuzzer: a record header length of 2.3 GB in a 20 KB bag made
+  // rosbag allocate it. Every length and offset is checked first.
+  const std::string dir = TempDir("lengths");
+  testing::WriteTestBag(dir + "/full.bag", TestBagSpec{});
+  std::ifstream in(dir + "/full.bag", std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  auto patched = [&](size_t at, uint64_t value, int width) {
+    std::string b = bytes;
+    std::memcpy(&b[at], &value, width);
+    const std::string path = dir + "/patched.bag";
+    std::ofstream(path, std::ios::binary) << b;
+    return path;
+  };
+  // The first record's header length (just after the 13-byte magic line).
+  auto a = OpenBag(patched(13, 0x8A000000u, 4));
+  ASSERT_FALSE(a.ok());
+  EXPECT_NE(a.status().message().find("header length 2315255808 runs past the end of the file"),
+            std::string::npos)
+      << a.status().message();
+  EXPECT_NE(a.status().message().find("record at byte 13 of"), std::string::npos) << a.status().message();
+  // The bag header's index position pointing inside a chunk.
+  const size_t index_pos = bytes.find("index_pos=") + 10;
+  auto b = OpenBag(patched(index_pos, 5000, 8));
+  ASSERT_FALSE(b.ok());
+  EXPECT_NE(b.status().message().find("index position 5000 is not at a connection or chunk-info record"),
+            std::string::npos)
+      << b.status().message();
+  // An uncompressed chunk's size that disagrees with its data.
+  const size_t size_field = bytes.find("size=", bytes.find("compression=none")) + 5;
+  if (bytes.find("compression=none") != std::string::npos) {
+    auto c = OpenBag(patched(size_field, 0xF0000000u, 4));
+    ASSERT_FALSE(c.ok());
+    EXPECT_NE(c.status().message().find("an uncompressed chunk says 4026531840 bytes"), std::string::npos)
+        << c.status().message();
   }
 }
 

@@ -175,11 +175,63 @@ TEST(ImageDecode, PayloadsThatDecodeToUnsupportedFormsAreErrors) {
       const Status st = DecodeImage(m, color, &out);
       ASSERT_FALSE(st.ok());
       EXPECT_NE(st.message().find("'/cam0/image_raw/compressed' at stamp 42 ns"), std::string::npos) << st.message();
-      EXPECT_TRUE(st.message().find("only 8- or 16-bit") != std::string::npos ||
-                  st.message().find("could not be decoded") != std::string::npos)
+      EXPECT_NE(st.message().find("has no complete PNG or JPEG header"), std::string::npos)
           << st.message();
     }
   }
+}
+
+TEST(ImageDecode, CompressedSizesAreReadFromTheHeaderAndBoundedBeforeDecoding) {
+  Image img;
+  img.width = 37;
+  img.height = 23;
+  img.channels = 1;
+  img.bytes_per_channel = 1;
+  img.data.assign(37 * 23, 128);
+  for (const bool png : {true, false}) {
+    auto bytes = png ? EncodePng(img) : EncodeJpeg(img, 90);
+    ASSERT_TRUE(bytes.ok());
+    int w = 0, h = 0;
+    ASSERT_TRUE(PeekCompressedImageSize(bytes->data(), bytes->size(), &w, &h)) << png;
+    EXPECT_EQ(w, 37);
+    EXPECT_EQ(h, 23);
+    EXPECT_FALSE(PeekCompressedImageSize(bytes->data(), png ? 20 : 3, &w, &h)) << "cut short";
+    ImageMessage m;
+    m.topic = "/cam0/image_raw/compressed";
+    m.stamp_ns = 7;
+    m.compressed = true;
+    m.encoding = png ? "png" : "jpeg";
+    m.data = *bytes;
+    Image out;
+    EXPECT_TRUE(DecodeImage(m, ImageColor::kGray, &out, 37, 23).ok());
+    const Status st = DecodeImage(m, ImageColor::kGray, &out, 800, 600);
+    ASSERT_FALSE(st.ok());
+    EXPECT_NE(st.message().find("the image is 37x23, the camera's resolution 800x600 (not decoded)"),
+              std::string::npos)
+        << st.message();
+  }
+  // The outside probe's 20000x20000 PNG (1.6 GB and 8 s): refused from its
+  // header, in no time, with or without an expected size.
+  auto bytes = EncodePng(img);
+  ASSERT_TRUE(bytes.ok());
+  std::vector<uint8_t> huge = *bytes;
+  for (int k = 0; k < 2; ++k) {
+    const uint32_t v = 20000;
+    huge[16 + 4 * k] = v >> 24;
+    huge[17 + 4 * k] = (v >> 16) & 0xff;
+    huge[18 + 4 * k] = (v >> 8) & 0xff;
+    huge[19 + 4 * k] = v & 0xff;
+  }
+  ImageMessage m;
+  m.topic = "/cam";
+  m.compressed = true;
+  m.encoding = "png";
+  m.data = huge;
+  Image out;
+  const Status st = DecodeImage(m, ImageColor::kGray, &out);
+  ASSERT_FALSE(st.ok());
+  EXPECT_NE(st.message().find("the image is 20000x20000, more than 268435456 pixels"), std::string::npos)
+      << st.message();
 }
 
 TEST(ImageDecode, BadImagesAreClearErrors) {
@@ -213,7 +265,7 @@ TEST(ImageDecode, BadImagesAreClearErrors) {
     m.data = {1, 2, 3, 4, 5};
     const Status st = DecodeImage(m, ImageColor::kGray, &img);
     ASSERT_FALSE(st.ok());
-    EXPECT_NE(st.message().find("could not be decoded"), std::string::npos) << st.message();
+    EXPECT_NE(st.message().find("has no complete PNG or JPEG header"), std::string::npos) << st.message();
     m.data.clear();
     EXPECT_FALSE(DecodeImage(m, ImageColor::kGray, &img).ok());
     m.encoding = "tiff";

@@ -203,6 +203,25 @@ TEST(PointCloudDecoder, BadLayoutsAreRefusedWithTheirReason) {
     EXPECT_NE(d.status().message().find("should be float32 or float64"), std::string::npos);
   }
   {
+    // The outside probe: a second 'x' and fields sharing bytes were decoded
+    // silently from whichever came first.
+    CloudLayout l = raw->layout;
+    l.fields.push_back(l.fields[0]);
+    l.fields.back().offset = 12;
+    l.point_step += 4;
+    auto d = PointCloudDecoder::Create(l, TimeFieldSpec{});
+    ASSERT_FALSE(d.ok());
+    EXPECT_NE(d.status().message().find("field 'x' is listed twice"), std::string::npos)
+        << d.status().message();
+    CloudLayout o = raw->layout;
+    o.fields[1].offset = 2;  // y inside x
+    auto e = PointCloudDecoder::Create(o, TimeFieldSpec{});
+    ASSERT_FALSE(e.ok());
+    EXPECT_NE(e.status().message().find("fields 'x' (bytes 0-3) and 'y' (bytes 2-5) overlap"),
+              std::string::npos)
+        << e.status().message();
+  }
+  {
     auto d = PointCloudDecoder::Create(raw->layout, TimeFieldSpec{});
     ASSERT_TRUE(d.ok());
     LidarScan out;

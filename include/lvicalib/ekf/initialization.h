@@ -31,6 +31,11 @@ struct StillStartOptions {
   double spread_sigmas = 3.0;
   /// Without densities: rad/s and m/s^2 (a tactical IMU at 400 Hz).
   double gyro_spread = 0.03, accel_spread = 0.15;
+  /// At rest |mean specific force| must be within this fraction of the rig's
+  /// gravity: 0.3 (2.9 m/s^2) admits a consumer MEMS zero-g offset of
+  /// +-150 mg on every axis (0.26 g in all), while an accelerometer that
+  /// reads zero, or reports g instead of m/s^2, is 90-100 % off.
+  double max_gravity_relative_error = 0.3;
 };
 
 /// Uses the samples before the first motion (a 0.25 s window whose gyro or

@@ -9,7 +9,8 @@
 
 namespace lvicalib {
 
-Status WriteCornerOverlay(const ImageMessage& msg, const CameraFrame& frame,
-                          const CheckerboardTarget& target, const std::string& png_path);
+/// The overlay as PNG bytes; errors name `name` (the file it is meant for).
+StatusOr<std::string> RenderCornerOverlayPng(const ImageMessage& msg, const CameraFrame& frame,
+                                             const CheckerboardTarget& target, const std::string& name);
 
 }  // namespace lvicalib

@@ -213,7 +213,10 @@ CameraFrame CameraFrontend::ProcessFrame(const ImageMessage& msg) const {
   CameraFrame out;
   out.stamp_ns = msg.stamp_ns;
   Image gray;
-  const Status st = DecodeImage(msg, ImageColor::kGray, &gray);
+  // Compressed payloads of another size are refused from their header,
+  // before decoding.
+  const Status st = DecodeImage(msg, ImageColor::kGray, &gray, config_.intrinsics.width,
+                                config_.intrinsics.height);
   if (!st.ok()) {
     out.verdict = FrameVerdict::kDecodeFailed;
     out.error = st.message();
@@ -392,6 +395,23 @@ StatusOr<std::vector<CameraFrame>> CameraFrontend::ProcessRecording(
     if (f.verdict == FrameVerdict::kDecodeFailed && !f.error.empty() && shown++ < 3) {
       LOG(WARNING) << "'" << topic << "' frame at " << f.stamp_ns << " ns not used: " << f.error;
     }
+  }
+  // Every frame undecodable or of the wrong size: the topic is unusable,
+  // and an empty detection list would fail later for a wrong reason.
+  int64_t processed = 0, failed = 0;
+  const std::string* first_error = nullptr;
+  for (const auto& f : frames) {
+    if (f.verdict == FrameVerdict::kSubsampled) continue;
+    ++processed;
+    if (f.verdict == FrameVerdict::kDecodeFailed) {
+      ++failed;
+      if (first_error == nullptr && !f.error.empty()) first_error = &f.error;
+    }
+  }
+  if (processed > 0 && failed == processed) {
+    return Status::Error(source.path() + ": camera topic '" + topic + "': none of its " +
+                         std::to_string(processed) + " frames could be used; the first: " +
+                         (first_error ? *first_error : std::string("(no reason recorded)")));
   }
   if (!times_ms.empty()) {
     std::nth_element(times_ms.begin(), times_ms.begin() + times_ms.size() / 2, times_ms.end());

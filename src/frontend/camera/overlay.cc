@@ -9,7 +9,7 @@
 
 namespace lvicalib {
 
-Status WriteCornerOverlay(const ImageMessage& msg, const CameraFrame& frame,
+StatusOr<std::string> RenderCornerOverlayPng(const ImageMessage& msg, const CameraFrame& frame,
                           const CheckerboardTarget& target, const std::string& path) {
   Image img;
   LVICALIB_RETURN_IF_ERROR(DecodeImage(msg, ImageColor::kGray, &img));
@@ -37,11 +37,10 @@ Status WriteCornerOverlay(const ImageMessage& msg, const CameraFrame& frame,
   try {
     std::vector<uchar> png;
     if (!cv::imencode(".png", bgr, png)) return Status::Error(path + ": cannot encode the overlay");
-    return WriteFileAtomically(path, std::string(png.begin(), png.end()));
+    return std::string(png.begin(), png.end());
   } catch (const cv::Exception& e) {
     return Status::Error(path + ": " + e.what());
   }
-  return Status::Ok();
 }
 
 }  // namespace lvicalib

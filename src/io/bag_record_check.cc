@@ -1,0 +1,192 @@
+#include "bag_record_check.h"
+
+#include <sys/stat.h>
+
+#include <cstring>
+#include <fstream>
+#include <map>
+#include <optional>
+#include <vector>
+
+namespace lvicalib::internal {
+namespace {
+
+// Op codes of the ROS bag 2.0 format (wiki.ros.org/Bags/Format/2.0).
+constexpr uint8_t kOpBagHeader = 0x03;
+constexpr uint8_t kOpIndexData = 0x04;
+constexpr uint8_t kOpChunk = 0x05;
+constexpr uint8_t kOpChunkInfo = 0x06;
+constexpr uint8_t kOpConnection = 0x07;
+
+uint32_t U32(const char* p) {
+  uint32_t v;
+  std::memcpy(&v, p, 4);  // little-endian, as this host
+  return v;
+}
+
+struct Record {
+  uint64_t offset = 0;  // of its header length field
+  uint8_t op = 0;
+  std::map<std::string, std::string> fields;
+  uint32_t data_len = 0;
+};
+
+}  // namespace
+
+Status CheckBagRecords(const std::string& path, const BagRecordLimits& limits) {
+  struct stat st;
+  if (stat(path.c_str(), &st) != 0) return Status::Error(path + ": no such file");
+  const uint64_t file_size = static_cast<uint64_t>(st.st_size);
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return Status::Error(path + ": cannot be opened for reading");
+  auto fail = [&](uint64_t at, const std::string& why) {
+    return Status::Error(path + ": not a readable ROS1 bag: " + why + " (record at byte " +
+                         std::to_string(at) + " of " + std::to_string(file_size) + ")");
+  };
+  char magic[13] = {};
+  in.read(magic, 13);
+  const std::string head(magic, static_cast<size_t>(in.gcount()));
+  if (head != "#ROSBAG V2.0\n") {
+    if (head.rfind("#ROSBAG V", 0) == 0) {
+      const std::string version = head.substr(9, head.find('\n') == std::string::npos
+                                                     ? std::string::npos
+                                                     : head.find('\n') - 9);
+      return Status::Error(path + ": ROS bag format version " + version +
+                           " is not supported (2.0, written by ROS 1 since Groovy, is)");
+    }
+    return Status::Error(path + ": not a ROS1 bag (it does not start with '#ROSBAG V2.0')");
+  }
+  std::map<uint64_t, uint8_t> op_at;  // record offset -> op
+  std::optional<uint64_t> index_pos;
+  std::vector<std::pair<uint64_t, uint64_t>> chunk_refs;  // (chunk info offset, chunk_pos)
+  uint64_t pos = 13;
+  std::string header;
+  while (pos < file_size) {
+    Record r;
+    r.offset = pos;
+    char len[4];
+    if (file_size - pos < 4) return fail(pos, "the file ends inside a record (truncated? `rosbag reindex` may recover what is complete)");
+    in.seekg(static_cast<std::streamoff>(pos));
+    in.read(len, 4);
+    const uint32_t header_len = U32(len);
+    pos += 4;
+    if (header_len > file_size - pos) {
+      return fail(r.offset, "header length " + std::to_string(header_len) +
+                                " runs past the end of the file (truncated? `rosbag reindex` may recover what is complete)");
+    }
+    if (header_len > limits.max_header_bytes) {
+      return fail(r.offset, "header length " + std::to_string(header_len) + " is far above any "
+                            "real record's (at most " + std::to_string(limits.max_header_bytes) + ")");
+    }
+    header.resize(header_len);
+    in.read(header.data(), header_len);
+    pos += header_len;
+    for (size_t i = 0; i < header.size();) {
+      if (header.size() - i < 4) return fail(r.offset, "a header field is cut short");
+      const uint32_t field_len = U32(header.data() + i);
+      i += 4;
+      if (field_len > header.size() - i) {
+        return fail(r.offset, "a header field of " + std::to_string(field_len) +
+                                  " bytes runs past its header of " + std::to_string(header_len));
+      }
+      const std::string field = header.substr(i, field_len);
+      i += field_len;
+      const size_t eq = field.find('=');
+      if (eq == std::string::npos) return fail(r.offset, "a header field has no '='");
+      r.fields[field.substr(0, eq)] = field.substr(eq + 1);
+    }
+    const auto op = r.fields.find("op");
+    if (op == r.fields.end() || op->second.size() != 1) {
+      return fail(r.offset, "the record has no one-byte 'op' field");
+    }
+    r.op = static_cast<uint8_t>(op->second[0]);
+    if (file_size - pos < 4) return fail(r.offset, "the file ends before the record's data length");
+    in.read(len, 4);
+    r.data_len = U32(len);
+    pos += 4;
+    if (r.data_len > file_size - pos) {
+      return fail(r.offset, "data length " + std::to_string(r.data_len) +
+                                " runs past the end of the file (truncated? `rosbag reindex` may recover what is complete)");
+    }
+    auto field_u32 = [&](const char* name, uint32_t* v) {
+      const auto f = r.fields.find(name);
+      if (f == r.fields.end() || f->second.size() != 4) return false;
+      *v = U32(f->second.data());
+      return true;
+    };
+    auto field_u64 = [&](const char* name, uint64_t* v) {
+      const auto f = r.fields.find(name);
+      if (f == r.fields.end() || f->second.size() != 8) return false;
+      std::memcpy(v, f->second.data(), 8);
+      return true;
+    };
+    switch (r.op) {
+      case kOpBagHeader: {
+        uint64_t v;
+        if (!field_u64("index_pos", &v)) return fail(r.offset, "the bag header has no 8-byte index_pos");
+        index_pos = v;
+        break;
+      }
+      case kOpChunk: {
+        uint32_t size = 0;
+        const auto compression = r.fields.find("compression");
+        if (compression == r.fields.end() || !field_u32("size", &size)) {
+          return fail(r.offset, "a chunk lacks its 'compression' or 4-byte 'size' field");
+        }
+        const std::string& c = compression->second;
+        if (c != "none" && c != "bz2" && c != "lz4") {
+          return fail(r.offset, "chunk compression '" + c + "' is not one of none, bz2, lz4");
+        }
+        if (c == "none" && size != r.data_len) {
+          return fail(r.offset, "an uncompressed chunk says " + std::to_string(size) +
+                                    " bytes but holds " + std::to_string(r.data_len));
+        }
+        if (size > limits.max_chunk_bytes) {
+          return fail(r.offset, "a chunk's uncompressed size " + std::to_string(size) +
+                                    " is far above any real chunk's (at most " +
+                                    std::to_string(limits.max_chunk_bytes) + ")");
+        }
+        break;
+      }
+      case kOpIndexData: {
+        uint32_t count = 0;
+        if (!field_u32("count", &count) || uint64_t{count} * 12 != r.data_len) {
+          return fail(r.offset, "an index record's data (" + std::to_string(r.data_len) +
+                                    " bytes) does not hold its count of 12-byte entries");
+        }
+        break;
+      }
+      case kOpChunkInfo: {
+        uint32_t count = 0;
+        uint64_t chunk_pos = 0;
+        if (!field_u32("count", &count) || uint64_t{count} * 8 != r.data_len ||
+            !field_u64("chunk_pos", &chunk_pos)) {
+          return fail(r.offset, "a chunk info record's fields or data size are inconsistent");
+        }
+        chunk_refs.emplace_back(r.offset, chunk_pos);
+        break;
+      }
+      default:
+        break;
+    }
+    op_at[r.offset] = r.op;
+    pos += r.data_len;
+  }
+  if (index_pos && *index_pos != 0) {
+    const auto it = op_at.find(*index_pos);
+    if (it == op_at.end() || (it->second != kOpConnection && it->second != kOpChunkInfo)) {
+      return Status::Error(path + ": not a readable ROS1 bag: the bag header's index position " +
+                           std::to_string(*index_pos) + " is not at a connection or chunk-info record");
+    }
+  }
+  for (const auto& [at, chunk_pos] : chunk_refs) {
+    const auto it = op_at.find(chunk_pos);
+    if (it == op_at.end() || it->second != kOpChunk) {
+      return fail(at, "a chunk info record points at byte " + std::to_string(chunk_pos) +
+                          ", where no chunk starts");
+    }
+  }
+  return Status::Ok();
+}
+
+}  // namespace lvicalib::internal

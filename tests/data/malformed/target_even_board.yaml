@@ -1,0 +1,5 @@
+target_type: 'checkerboard'
+targetCols: 6
+targetRows: 6
+rowSpacingMeters: 0.06
+colSpacingMeters: 0.06

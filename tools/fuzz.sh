@@ -1,0 +1,56 @@
+#!/usr/bin/env bash
+# Builds the libFuzzer targets of fuzz/ with clang, ASan and UBSan, and runs
+# each for a time, two at a time (one a core).
+# Usage: tools/fuzz.sh [seconds per target (default 60)] [target ...]
+#   Seeds: tools/fuzz_seeds.py (from the tests' data), then the corpus each
+#   run grows, kept in build-fuzz/corpus/<target>/ across runs. A crash,
+#   leak, timeout (10 s an input) or out-of-memory (2 GB) leaves its input in
+#   build-fuzz/artifacts/ and fails the script; make it a regression test.
+#   The executions of each target are printed at the end.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+seconds="${1:-60}"
+shift || true
+if ! [[ "$seconds" =~ ^[0-9]+$ ]]; then
+  echo "tools/fuzz.sh: the first argument is the seconds per target, got '$seconds'" >&2
+  exit 2
+fi
+bash tools/install_deps.sh
+BUILD_DIR="${LVICALIB_FUZZ_BUILD_DIR:-build-fuzz}"
+CC=clang CXX=clang++ cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  -DLVICALIB_FUZZ=ON -DBUILD_TESTING=OFF > "$BUILD_DIR.configure.log" 2>&1 ||
+  { cat "$BUILD_DIR.configure.log" >&2; exit 1; }
+cmake --build "$BUILD_DIR" -j"$(nproc)" --target lvicalib_fuzzers
+all=(bag_fuzzer folder_fuzzer pointcloud_fuzzer image_fuzzer pcd_fuzzer camchain_yaml_fuzzer
+     imu_yaml_fuzzer target_yaml_fuzzer rig_yaml_fuzzer ground_truth_yaml_fuzzer)
+targets=("$@")
+[ ${#targets[@]} -eq 0 ] && targets=("${all[@]}")
+/usr/bin/python3 tools/fuzz_seeds.py "$BUILD_DIR/seeds"
+mkdir -p "$BUILD_DIR/artifacts" "$BUILD_DIR/logs"
+export ASAN_OPTIONS="detect_leaks=1:allocator_may_return_null=0"
+export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
+run_one() {
+  local t="$1"
+  mkdir -p "$BUILD_DIR/corpus/$t"
+  "$BUILD_DIR/fuzz/$t" "$BUILD_DIR/corpus/$t" "$BUILD_DIR/seeds/$t" \
+    -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -malloc_limit_mb=2048 \
+    -max_len=65536 -print_final_stats=1 \
+    -artifact_prefix="$BUILD_DIR/artifacts/$t-" > "$BUILD_DIR/logs/$t.log" 2>&1
+}
+export -f run_one
+export BUILD_DIR seconds
+failed=0
+printf '%s\n' "${targets[@]}" | xargs -P "$(nproc)" -I{} bash -c 'run_one {}' || failed=1
+printf '%-26s %12s %10s  %s\n' target executions exec/s result
+for t in "${targets[@]}"; do
+  log="$BUILD_DIR/logs/$t.log"
+  runs=$(grep -o 'stat::number_of_executed_units: [0-9]*' "$log" | awk '{print $2}' | tail -1)
+  rate=$(grep -o 'stat::average_exec_per_sec: [0-9]*' "$log" | awk '{print $2}' | tail -1)
+  result=ok
+  if grep -q -E 'ERROR: (AddressSanitizer|LeakSanitizer|libFuzzer)|runtime error:|SUMMARY: ' "$log"; then
+    result="FAILED: $(grep -m1 -E 'ERROR:|runtime error:' "$log") (log: $log)"
+    failed=1
+  fi
+  printf '%-26s %12s %10s  %s\n' "$t" "${runs:-?}" "${rate:-?}" "$result"
+done
+exit "$failed"

@@ -1,0 +1,268 @@
+#!/usr/bin/python3
+"""Seed corpora for the libFuzzer targets of fuzz/ (tools/fuzz.sh calls it).
+
+Usage: tools/fuzz_seeds.py OUT_DIR
+
+Writes OUT_DIR/<target>/ for every target: small valid inputs taken from the
+tests' data and formats (real PCD scans cut to a few points, bags written by
+python3-rosbag with each chunk compression, the Kalibr example YAML of the
+config tests, the shipped rig example, PNG and JPEG payloads), each a few KB
+so that the fuzzers start from every branch of a parser quickly.
+"""
+import os
+import struct
+import sys
+import zlib
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def write(path, data):
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    with open(path, "wb") as f:
+        f.write(data if isinstance(data, bytes) else data.encode())
+
+
+def png(width, height, gray=True):
+    raw = b"".join(b"\0" + bytes((x * 37 + y * 11) & 255 for x in range(width * (1 if gray else 3)))
+                   for y in range(height))
+    def chunk(kind, body):
+        return struct.pack(">I", len(body)) + kind + body + struct.pack(">I", zlib.crc32(kind + body))
+    ihdr = struct.pack(">IIBBBBB", width, height, 8, 0 if gray else 2, 0, 0, 0)
+    return b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"IDAT", zlib.compress(raw)) + chunk(b"IEND", b"")
+
+
+# A baseline JPEG of 8x8 gray pixels, written by OpenCV (cv::imencode, quality 90).
+def jpeg_from_tests():
+    path = os.path.join(ROOT, "tests/data/real/opencv_stereo_chessboard")
+    for name in sorted(os.listdir(path)) if os.path.isdir(path) else []:
+        if name.endswith((".jpg", ".jpeg")):
+            data = open(os.path.join(path, name), "rb").read()
+            # Header segments up to the first scan plus a little of it: the
+            # size peek and the decoder's error paths start from here.
+            sos = data.find(b"\xff\xda")
+            return data[: sos + 600] + b"\xff\xd9" if sos > 0 else data[:4000]
+    return None
+
+
+def lzf_literal(data):
+    """LZF with literal runs only (valid input for any LZF decompressor)."""
+    out = bytearray()
+    for i in range(0, len(data), 32):
+        run = data[i:i + 32]
+        out.append(len(run) - 1)
+        out += run
+    return bytes(out)
+
+
+def pcd_seeds(out):
+    real = [
+        "tests/data/real/nebula_vlp16_scan/1673400472138016708.pcd",
+        "tests/data/real/opencalib_lidar64_ins/top_center_lidar/2021-10-26-16-21-29-468.pcd",
+    ]
+    for k, rel in enumerate(real):
+        data = open(os.path.join(ROOT, rel), "rb").read()
+        header_end = data.index(b"DATA ")
+        header_end = data.index(b"\n", header_end) + 1
+        header = data[:header_end].decode()
+        lines = header.splitlines()
+        get = lambda key: next(l.split()[1:] for l in lines if l.startswith(key))
+        sizes = [int(s) for s in get("SIZE")]
+        counts = [int(c) for c in get("COUNT")]
+        step = sum(s * c for s, c in zip(sizes, counts))
+        body = data[header_end:]
+        n = 6
+        if "binary_compressed" in lines[-1]:
+            csize, usize = struct.unpack("<II", body[:8])
+            # Decompress with a tiny LZF decoder, then keep n points per field.
+            soa = lzf_decompress(body[8:8 + csize], usize)
+            points = usize // step
+            cols, at = [], 0
+            for s, c in zip(sizes, counts):
+                cols.append(soa[at:at + points * s * c][: n * s * c])
+                at += points * s * c
+            aos = b"".join(b"".join(col[i * s * c:(i + 1) * s * c] for col, s, c in zip(cols, sizes, counts))
+                           for i in range(n))
+        else:
+            aos = body[: n * step]
+        def hdr(kind):
+            text = []
+            for l in lines:
+                if l.startswith(("WIDTH", "POINTS")):
+                    text.append(l.split()[0] + " %d" % n)
+                elif l.startswith("DATA"):
+                    text.append("DATA " + kind)
+                else:
+                    text.append(l)
+            return ("\n".join(text) + "\n").encode()
+        write(f"{out}/pcd_fuzzer/real{k}_binary.pcd", hdr("binary") + aos)
+        soa = b"".join(b"".join(aos[i * step + off:i * step + off + s * c] for i in range(n))
+                       for off, s, c in offsets(sizes, counts))
+        comp = lzf_literal(soa)
+        write(f"{out}/pcd_fuzzer/real{k}_compressed.pcd",
+              hdr("binary_compressed") + struct.pack("<II", len(comp), len(soa)) + comp)
+    write(f"{out}/pcd_fuzzer/ascii.pcd",
+          "VERSION 0.7\nFIELDS x y z intensity t\nSIZE 4 4 4 4 4\nTYPE F F F F U\nCOUNT 1 1 1 1 1\n"
+          "WIDTH 3\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 3\nDATA ascii\n"
+          "1 2 3 10 0\n4 5 6 20 50000\n7 8 9 30 100000\n")
+
+
+def offsets(sizes, counts):
+    at = 0
+    for s, c in zip(sizes, counts):
+        yield at, s, c
+        at += s * c
+
+
+def lzf_decompress(data, size):
+    out = bytearray()
+    i = 0
+    while i < len(data) and len(out) < size:
+        ctrl = data[i]
+        i += 1
+        if ctrl < 32:
+            out += data[i:i + ctrl + 1]
+            i += ctrl + 1
+        else:
+            length = ctrl >> 5
+            ref = len(out) - ((ctrl & 0x1F) << 8) - 1
+            if length == 7:
+                length += data[i]
+                i += 1
+            ref -= data[i]
+            i += 1
+            for _ in range(length + 2):
+                out.append(out[ref])
+                ref += 1
+    return bytes(out)
+
+
+def bag_seeds(out):
+    import rosbag
+    import rospy
+    from sensor_msgs.msg import Imu, PointCloud2, PointField, Image, CompressedImage
+    for compression in ("none", "bz2", "lz4"):
+        path = f"{out}/bag_fuzzer/{compression}.bag"
+        os.makedirs(os.path.dirname(path), exist_ok=True)
+        bag = rosbag.Bag(path, "w", compression=compression)
+        for k in range(3):
+            t = rospy.Time(1, 10000000 * (k + 1))
+            imu = Imu()
+            imu.header.stamp = t
+            imu.linear_acceleration.z = 9.81
+            bag.write("/imu", imu, t)
+            cloud = PointCloud2()
+            cloud.header.stamp = t
+            cloud.header.frame_id = "os"
+            cloud.height, cloud.width = 1, 2
+            cloud.fields = [PointField("x", 0, 7, 1), PointField("y", 4, 7, 1), PointField("z", 8, 7, 1),
+                            PointField("t", 12, 6, 1), PointField("ring", 16, 4, 1)]
+            cloud.point_step, cloud.row_step = 18, 36
+            cloud.data = struct.pack("<fffIH", 1, 2, 3, 0, 0) + struct.pack("<fffIH", 4, 5, 6, 50000, 1)
+            bag.write("/points", cloud, t)
+            img = Image()
+            img.header.stamp = t
+            img.height, img.width, img.encoding, img.step = 2, 3, "mono8", 3
+            img.data = bytes(range(6))
+            bag.write("/cam0/image_raw", img, t)
+            comp = CompressedImage()
+            comp.header.stamp = t
+            comp.format = "png"
+            comp.data = png(4, 3)
+            bag.write("/cam1/image_raw/compressed", comp, t)
+        bag.close()
+
+
+def folder_seeds(out):
+    # FuzzedDataProvider: strings from the front, each ended by a backslash
+    # and another byte; the presence flags from the back, last file first.
+    imu = "t_ns,wx,wy,wz,ax,ay,az\n1000000000,0.001,-0.002,0.0003,0.01,0.02,9.81\n" \
+          "1005000000,0.001,-0.002,0.0003,0.01,0.02,9.81\n"
+    scan = "x,y,z,intensity,ring,dt_ns\n1,2,3,10,0,0\n4,5,6,20,1,50000\n"
+    stamps = "t_ns,file\n1000000000,000000.png\n"
+    seed = (imu + "\\n" + scan + "\\n" + stamps).encode() + b"\x01\x01\x01"
+    write(f"{out}/folder_fuzzer/all.bin", seed)
+    write(f"{out}/folder_fuzzer/imu_only.bin", (imu + "\\n\\n").encode() + b"\x00\x00\x01")
+
+
+def image_seeds(out):
+    # Consumed from the back: compressed?, format index, expected size?
+    write(f"{out}/image_fuzzer/png_gray.bin", png(5, 4) + b"\x00\x00\x01")
+    write(f"{out}/image_fuzzer/png_colour.bin", png(4, 4, gray=False) + b"\x00\x00\x01")
+    jpeg = jpeg_from_tests()
+    if jpeg:
+        write(f"{out}/image_fuzzer/jpeg.bin", jpeg + b"\x00\x01\x01")
+    write(f"{out}/image_fuzzer/raw.bin", bytes(range(64)) + b"\x00\x03\x04\x04\x01\x00")
+
+
+def pointcloud_seeds(out):
+    write(f"{out}/pointcloud_fuzzer/zeros.bin", bytes(64))
+    write(f"{out}/pointcloud_fuzzer/ramp.bin", bytes(range(256)))
+
+
+CAMCHAIN = """cam0:
+  camera_model: pinhole
+  intrinsics: [461.629, 460.152, 362.680, 246.049]
+  distortion_model: radtan
+  distortion_coeffs: [-0.27695497, 0.06712482, 0.00087538, 0.00011556]
+  T_cam_imu:
+  - [0.01779318, 0.99967549, -0.01822936, 0.07008565]
+  - [-0.9998017, 0.01795239, 0.00860714, -0.01771023]
+  - [0.00893160, 0.01807260, 0.99979678, 0.00399246]
+  - [0.0, 0.0, 0.0, 1.0]
+  timeshift_cam_imu: -8.121e-05
+  rostopic: /cam0/image_raw
+  resolution: [752, 480]
+"""
+IMU = """accelerometer_noise_density: 1.86e-03
+accelerometer_random_walk:   4.33e-04
+gyroscope_noise_density:     1.87e-04
+gyroscope_random_walk:       2.66e-05
+rostopic:                    /imu0
+update_rate:                 200.0
+"""
+TARGET = """target_type: 'checkerboard'
+targetCols: 6
+targetRows: 7
+rowSpacingMeters: 0.06
+colSpacingMeters: 0.06
+"""
+POSE = "\n".join("  - [%s]" % ", ".join("1.0" if i == j else "0.0" for j in range(4)) for i in range(4))
+GT = f"""T_I_L:
+{POSE}
+T_I_C:
+{POSE}
+board:
+  T_W_B:
+{POSE}
+dt_I_C_s: 0.0
+dt_I_L_s: 0.0
+gravity_W: [0, 0, -9.81]
+imu:
+  initial_gyro_bias: [0, 0, 0]
+  initial_accel_bias: [0, 0, 0]
+"""
+
+
+def yaml_seeds(out):
+    write(f"{out}/camchain_yaml_fuzzer/camchain.yaml", CAMCHAIN)
+    write(f"{out}/imu_yaml_fuzzer/imu.yaml", IMU)
+    write(f"{out}/target_yaml_fuzzer/target.yaml", TARGET)
+    write(f"{out}/rig_yaml_fuzzer/rig.yaml", open(os.path.join(ROOT, "configs/rig.example.yaml")).read())
+    write(f"{out}/ground_truth_yaml_fuzzer/gt.yaml", GT)
+
+
+def main():
+    if len(sys.argv) != 2:
+        sys.exit(__doc__)
+    out = sys.argv[1]
+    pcd_seeds(out)
+    bag_seeds(out)
+    folder_seeds(out)
+    image_seeds(out)
+    pointcloud_seeds(out)
+    yaml_seeds(out)
+
+
+if __name__ == "__main__":
+    main()
