@@ -111,7 +111,11 @@ def run_case(binary, row):
                 continue
             text = p.stdout.decode(errors="replace")
             last = text.strip().splitlines()[-1] if text.strip() else "(no output)"
-            if p.returncode < 0:
+            sanitizer = next((l for l in text.splitlines() if "Sanitizer" in l and "ERROR" in l
+                              or "runtime error:" in l), None)
+            if sanitizer:  # the sanitizer build (tools/test.sh --sanitize) found something
+                failures.append(f"{name} {command}: {sanitizer.strip()}")
+            elif p.returncode < 0:
                 failures.append(f"{name} {command}: killed by signal {-p.returncode}: {last}")
             elif p.returncode == 0:
                 failures.append(f"{name} {command}: exit 0 (expected a refusal): {last}")

@@ -118,6 +118,23 @@ Status InitialExtrinsic(const StatusOr<HandEyeResult>& he, const std::optional<E
   if (he.ok()) {
     std::printf("hand-eye %s: %d pairs, residual %.3f deg\n", name, he->pairs, he->rms_deg);
     T->q = he->q_I_X;
+    if (prior) {
+      // A prior the data contradict: 3 sigma of the prior's rotation and of
+      // the hand-eye's per-pair residual (a bound on its own error) together.
+      // Starting from either would end confidently wrong (the outside probe:
+      // a prior 100 deg off with a tight sigma gave T_I_L 110 deg off).
+      const double angle_deg = AngleBetween(he->q_I_X, prior->T_I_X.q) / kDegToRad;
+      const double sigma_deg = std::hypot(prior->sigma.head<3>().norm() / kDegToRad, he->rms_deg);
+      if (angle_deg > 3.0 * sigma_deg) {
+        char why[400];
+        std::snprintf(why, sizeof(why),
+                      "%s: the rig YAML's prior %s is %.2f deg from the hand-eye rotation of the data (%d pairs, "
+                      "residual %.3f deg), more than 3 sigma (%.2f deg): the prior is wrong (frames, units, or "
+                      "its direction: T_I_X maps X into I) or its sigma is too tight",
+                      FLAGS_rig.c_str(), name, angle_deg, he->pairs, he->rms_deg, 3.0 * sigma_deg);
+        return Status::Error(why);
+      }
+    }
   } else if (prior) {
     LOG(WARNING) << he.status().message() << "; starting " << name << " from the rig YAML's prior instead";
     T->q = prior->T_I_X.q;

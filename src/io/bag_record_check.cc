@@ -2,6 +2,7 @@
 
 #include <sys/stat.h>
 
+#include <algorithm>
 #include <cstring>
 #include <fstream>
 #include <map>
@@ -57,6 +58,14 @@ Status CheckBagRecords(const std::string& path, const BagRecordLimits& limits) {
     return Status::Error(path + ": not a ROS1 bag (it does not start with '#ROSBAG V2.0')");
   }
   std::map<uint64_t, uint8_t> op_at;  // record offset -> op
+  // The chunk the index records that follow it point into: its uncompressed
+  // size and, for an uncompressed chunk, where each of its records starts.
+  struct LastChunk {
+    bool seen = false;
+    uint32_t size = 0;
+    bool uncompressed = false;
+    std::vector<uint32_t> record_starts;  // sorted
+  } chunk;
   std::optional<uint64_t> index_pos;
   std::vector<std::pair<uint64_t, uint64_t>> chunk_refs;  // (chunk info offset, chunk_pos)
   uint64_t pos = 13;
@@ -146,6 +155,38 @@ Status CheckBagRecords(const std::string& path, const BagRecordLimits& limits) {
                                     " is far above any real chunk's (at most " +
                                     std::to_string(limits.max_chunk_bytes) + ")");
         }
+        chunk = LastChunk{true, size, c == "none", {}};
+        if (chunk.uncompressed) {
+          // rosbag reads a message inside a chunk by the lengths in its
+          // record without checking them against the chunk (the fuzzer: a
+          // heap-buffer-overflow read in readMessageDataIntoStream). In an
+          // uncompressed chunk they are checked here; a compressed chunk's
+          // are not (it would have to be decompressed at every open), and
+          // its index entries are only checked to point inside it.
+          uint64_t at = 0;
+          while (at < size) {
+            char b[4];
+            if (size - at < 8) return fail(r.offset, "a record inside the chunk is cut short");
+            in.seekg(static_cast<std::streamoff>(pos + at));
+            in.read(b, 4);
+            const uint32_t inner_header = U32(b);
+            if (inner_header > size - at - 8) {
+              return fail(r.offset, "a record inside the chunk, at its byte " + std::to_string(at) +
+                                        ", has a header of " + std::to_string(inner_header) +
+                                        " bytes, past the chunk's end");
+            }
+            in.seekg(static_cast<std::streamoff>(pos + at + 4 + inner_header));
+            in.read(b, 4);
+            const uint32_t inner_data = U32(b);
+            if (inner_data > size - at - 8 - inner_header) {
+              return fail(r.offset, "a record inside the chunk, at its byte " + std::to_string(at) +
+                                        ", has " + std::to_string(inner_data) +
+                                        " bytes of data, past the chunk's end");
+            }
+            chunk.record_starts.push_back(static_cast<uint32_t>(at));
+            at += 8 + uint64_t{inner_header} + inner_data;
+          }
+        }
         break;
       }
       case kOpIndexData: {
@@ -153,6 +194,21 @@ Status CheckBagRecords(const std::string& path, const BagRecordLimits& limits) {
         if (!field_u32("count", &count) || uint64_t{count} * 12 != r.data_len) {
           return fail(r.offset, "an index record's data (" + std::to_string(r.data_len) +
                                     " bytes) does not hold its count of 12-byte entries");
+        }
+        if (!chunk.seen) return fail(r.offset, "an index record comes before any chunk");
+        std::string entries(r.data_len, '\0');
+        in.seekg(static_cast<std::streamoff>(pos));
+        in.read(entries.data(), r.data_len);
+        for (uint32_t k = 0; k < count; ++k) {
+          const uint32_t offset = U32(entries.data() + 12 * k + 8);  // after the 8-byte time
+          const bool inside = chunk.uncompressed
+                                  ? std::binary_search(chunk.record_starts.begin(), chunk.record_starts.end(), offset)
+                                  : uint64_t{offset} + 8 <= chunk.size;
+          if (!inside) {
+            return fail(r.offset, "index entry " + std::to_string(k) + " points at byte " + std::to_string(offset) +
+                                      " of its chunk, where no record starts (the chunk holds " +
+                                      std::to_string(chunk.size) + " bytes)");
+          }
         }
         break;
       }

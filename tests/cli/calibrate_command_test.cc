@@ -192,6 +192,28 @@ TEST(CalibrateCommand, DegenerateAndBadInputsSayWhatIsMissing) {
   CliRun missing = RunCli("calibrate --bag x.bag");
   EXPECT_EQ(missing.exit_code, 1);
   EXPECT_NE(missing.output.find("are required"), std::string::npos);
+  {
+    // The outside probe: a prior 100 degrees off with a tight sigma ended
+    // 110 degrees off with exit 0. The data's hand-eye rotation refutes it.
+    auto gt = LoadGroundTruth(dir + "/sim/gt.yaml");
+    ASSERT_TRUE(gt.ok());
+    const Pose wrong = Plus(gt->T_I_L, (Vec6() << 100.0 * M_PI / 180.0, 0, 0, 0, 0, 0).finished());
+    const Vec3 rpy = RpyFromRotation(wrong.R()) * 180.0 / M_PI;
+    std::ifstream in(dir + "/sim/rig.yaml");
+    std::stringstream rig;
+    rig << in.rdbuf();
+    char prior[300];
+    std::snprintf(prior, sizeof(prior), "priors:\n  T_I_L: {rpy_deg: [%.6f, %.6f, %.6f], xyz_m: [0, 0, 0], "
+                  "sigma_rpy_deg: [1, 1, 1], sigma_xyz_m: [0.1, 0.1, 0.1]}\n", rpy.x(), rpy.y(), rpy.z());
+    std::ofstream(dir + "/sim/rig_wrong_prior.yaml") << rig.str() << prior;
+    std::string wrong_args = args;
+    wrong_args.replace(wrong_args.find(dir + "/sim/rig.yaml"), (dir + "/sim/rig.yaml").size(),
+                       dir + "/sim/rig_wrong_prior.yaml");
+    CliRun p = RunCli("calibrate " + wrong_args + " --out " + dir + "/o_prior");
+    EXPECT_EQ(p.exit_code, 1) << p.output;
+    EXPECT_NE(p.output.find("the rig YAML's prior R_I_L is 100."), std::string::npos) << p.output;
+    EXPECT_NE(p.output.find("from the hand-eye rotation of the data"), std::string::npos) << p.output;
+  }
 
   // A blank board (its squares the colour of the background): no
   // detections; the LiDAR alone still calibrates.

@@ -367,11 +367,15 @@ TEST(CameraFrontend, BadFramesAreCountedAndTheSequenceIsCached) {
     EXPECT_FALSE(again.from_cache) << "corrupted with '" << bad << "'";
     EXPECT_EQ(again.Count(FrameVerdict::kAccepted), good - 4);
   }
-  // The corrupt compressed frames: decode failures, not fatal.
+  // The compressed topic holds only the 4 corrupt frames: a topic of which
+  // no frame can be used is an error naming it and the first cause (a
+  // single bad frame among good ones is counted, as above).
   CameraFrontendSummary third;
   auto c = fe->ProcessRecording(**src, "/camera/image_raw/compressed", &third);
-  ASSERT_TRUE(c.ok());
-  EXPECT_EQ(third.Count(FrameVerdict::kDecodeFailed), 4);
+  ASSERT_FALSE(c.ok());
+  EXPECT_NE(c.status().message().find("camera topic '/camera/image_raw/compressed': none of its 4 frames could be used"),
+            std::string::npos)
+      << c.status().message();
   // Subsampling: every 2nd frame.
   CameraFrontendOptions half = o;
   half.every_nth = 2;
@@ -389,13 +393,13 @@ TEST(CameraFrontend, BadFramesAreCountedAndTheSequenceIsCached) {
   auto fe3 = CameraFrontend::Create(wrong, TargetOf(*s), half);
   ASSERT_TRUE(fe3.ok());
   CameraFrontendSummary mismatch;
+  // Every frame of the wrong size: the topic is refused, and says why.
   auto e = fe3->ProcessRecording(**src, "/camera/image_raw", &mismatch);
-  ASSERT_TRUE(e.ok());
-  EXPECT_EQ(mismatch.Count(FrameVerdict::kAccepted), 0);
-  EXPECT_EQ(mismatch.Count(FrameVerdict::kDecodeFailed), 10);
-  bool said = false;
-  for (const auto& f : *e) said = said || f.error.find("the camchain's resolution") != std::string::npos;
-  EXPECT_TRUE(said);
+  ASSERT_FALSE(e.ok());
+  EXPECT_NE(e.status().message().find("none of its 10 frames could be used; the first: the image is 800x600, "
+                                      "the camchain's resolution 1600x1200"),
+            std::string::npos)
+      << e.status().message();
 }
 
 }  // namespace

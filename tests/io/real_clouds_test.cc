@@ -190,6 +190,16 @@ TEST(PcdReader, MalformedHeadersAndNonFilesAreErrors) {
       {"ascii_short.pcd", head + "COUNT 1 1 1\nWIDTH 3\nHEIGHT 1\nPOINTS 3\nDATA ascii\n1 2 3\n",
        "ascii data has 1 points, POINTS says 3"},
       {"empty_binary.pcd", head + "COUNT 1 1 1\nWIDTH 0\nHEIGHT 1\nPOINTS 0\nDATA binary\n", ""},
+      // Found by pcd_fuzzer: an ascii value outside its integer field's
+      // range was cast (undefined behaviour) instead of refused.
+      {"ascii_out_of_range.pcd",
+       "VERSION .7\nFIELDS x y z t\nSIZE 4 4 4 2\nTYPE F F F U\nCOUNT 1 1 1 1\nWIDTH 2\nHEIGHT 1\n"
+       "POINTS 2\nDATA ascii\n1 2 3 50000\n4 5 6 100000\n",
+       "'100000' does not fit field 't' (uint16)"},
+      {"ascii_nan_integer.pcd",
+       "VERSION .7\nFIELDS x y z t\nSIZE 4 4 4 4\nTYPE F F F U\nCOUNT 1 1 1 1\nWIDTH 1\nHEIGHT 1\n"
+       "POINTS 1\nDATA ascii\n1 2 3 nan\n",
+       "'nan' does not fit field 't' (uint32)"},
   };
   for (const auto& c : cases) {
     const std::string path = write(c.name, c.text);

@@ -194,6 +194,24 @@ def base():
     write_bag("base/recording.bag")
 
 
+def top_level_records(data):
+    """The records of a bag 2.0 file: op, header fields, where the data starts."""
+    out, at = [], 13
+    while at + 4 <= len(data):
+        header_len = struct.unpack("<I", data[at:at + 4])[0]
+        header, fields, i = data[at + 4:at + 4 + header_len], {}, 0
+        while i < len(header):
+            n = struct.unpack("<I", header[i:i + 4])[0]
+            name, _, value = header[i + 4:i + 4 + n].partition(b"=")
+            fields[name.decode()] = value
+            i += 4 + n
+        data_len_at = at + 4 + header_len
+        data_len = struct.unpack("<I", data[data_len_at:data_len_at + 4])[0]
+        out.append({"op": fields["op"][0], "fields": fields, "data_at": data_len_at + 4})
+        at = data_len_at + 4 + data_len
+    return out
+
+
 def bags():
     good = open(write_bag("bag_valid_for_surgery.bag", compression="none"), "rb").read()
     os.remove(os.path.join(HERE, "bag_valid_for_surgery.bag"))
@@ -214,6 +232,17 @@ def bags():
     at = good.index(b"index_pos=") + len(b"index_pos=")
     write("bag_index_past_end.bag", good[:at] + struct.pack("<Q", len(good) * 10) + good[at + 8:])
     case("bag_index_past_end.bag", "bag", ALL, "bag_index_past_end.bag")
+    # Inside the first (uncompressed) chunk: rosbag trusts these lengths and
+    # offsets (the fuzzer: a heap-buffer-overflow read in rosbag).
+    records = top_level_records(good)
+    chunk = next(r for r in records if r["op"] == 5)
+    inner = chunk["data_at"] + 4 + struct.unpack("<I", good[chunk["data_at"]:chunk["data_at"] + 4])[0]
+    write("bag_inner_record_past_chunk.bag", good[:inner] + struct.pack("<I", 0x7FFFFFF0) + good[inner + 4:])
+    case("bag_inner_record_past_chunk.bag", "bag", ALL, "past the chunk's end")
+    index = next(r for r in records if r["op"] == 4)
+    entry = index["data_at"] + 8  # the first entry's offset, after its time
+    write("bag_index_entry_offset.bag", good[:entry] + struct.pack("<I", 3) + good[entry + 4:])
+    case("bag_index_entry_offset.bag", "bag", ALL, "where no record starts")
     for compression in ("bz2", "lz4"):
         name = f"bag_corrupt_{compression}_chunk.bag"
         src = open(write_bag(name, compression=compression), "rb").read()
