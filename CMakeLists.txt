@@ -120,7 +120,8 @@ add_library(lvicalib_config
   src/config/target_config.cc
   src/config/rig_config.cc
   src/config/ground_truth.cc)
-target_link_libraries(lvicalib_config PUBLIC lvicalib_core PRIVATE yaml-cpp)
+# rig_config reads the per-point time spec with lvicalib_io's parsers.
+target_link_libraries(lvicalib_config PUBLIC lvicalib_core lvicalib_io PRIVATE yaml-cpp)
 
 # lvicalib_io: ROS1 bags, folders, PointCloud2 and image decoding.
 add_library(lvicalib_io

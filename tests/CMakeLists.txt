@@ -78,3 +78,40 @@ set_tests_properties(lie_test pointcloud_test image_decode_test bag_io_test fold
                      camera_frontend_test lidar_frontend_test residuals_test ekf_test calib_test
                      factors_test malformed_corpus_test
                      PROPERTIES LABELS sanitize)
+
+# The inputs the fuzzers found (tests/data/fuzz_regressions/<target>/),
+# replayed through the fuzz targets' own code with fuzz/replay_main.cc in
+# the ordinary build: each failed once (crash, UB or out-of-memory) and must
+# now run clean. FuzzedDataProvider.h comes with clang's libclang-rt-14-dev
+# (tools/install_deps.sh installs it).
+file(GLOB LVICALIB_CLANG_INCLUDE_DIRS /usr/lib/llvm-*/lib/clang/*/include)
+find_path(LVICALIB_FUZZED_DATA_PROVIDER_DIR fuzzer/FuzzedDataProvider.h HINTS ${LVICALIB_CLANG_INCLUDE_DIRS})
+if(NOT LVICALIB_FUZZED_DATA_PROVIDER_DIR)
+  message(FATAL_ERROR "fuzzer/FuzzedDataProvider.h not found: install libclang-rt-14-dev (tools/install_deps.sh)")
+endif()
+# Only that header, not clang's whole resource folder (its stddef.h is not gcc's).
+configure_file(${LVICALIB_FUZZED_DATA_PROVIDER_DIR}/fuzzer/FuzzedDataProvider.h
+               ${CMAKE_CURRENT_BINARY_DIR}/fuzz_include/fuzzer/FuzzedDataProvider.h COPYONLY)
+set(LVICALIB_REPLAYS "")
+# Each target with a regression folder; the YAML targets share one source
+# (LVICALIB_FUZZ_LOADER: 1 camchain, 2 imu, 3 target, 4 rig, 5 ground truth).
+set(LVICALIB_LOADER_camchain_yaml 1)
+set(LVICALIB_LOADER_rig_yaml 4)
+foreach(target bag pcd pointcloud image camchain_yaml rig_yaml)
+  if(DEFINED LVICALIB_LOADER_${target})
+    set(source config_fuzzer.cc)
+  else()
+    set(source ${target}_fuzzer.cc)
+  endif()
+  add_executable(${target}_replay ${CMAKE_SOURCE_DIR}/fuzz/${source} ${CMAKE_SOURCE_DIR}/fuzz/replay_main.cc)
+  target_include_directories(${target}_replay PRIVATE ${CMAKE_SOURCE_DIR}/fuzz)
+  target_include_directories(${target}_replay SYSTEM PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/fuzz_include)
+  target_link_libraries(${target}_replay PRIVATE lvicalib_io lvicalib_config lvicalib_ros)
+  if(DEFINED LVICALIB_LOADER_${target})
+    target_compile_definitions(${target}_replay PRIVATE LVICALIB_FUZZ_LOADER=${LVICALIB_LOADER_${target}})
+  endif()
+  add_test(NAME fuzz_regression_${target}
+           COMMAND ${target}_replay ${CMAKE_CURRENT_SOURCE_DIR}/data/fuzz_regressions/${target}_fuzzer)
+  list(APPEND LVICALIB_REPLAYS fuzz_regression_${target})
+endforeach()
+set_tests_properties(${LVICALIB_REPLAYS} PROPERTIES LABELS sanitize)

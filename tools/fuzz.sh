@@ -45,7 +45,7 @@ printf '%-26s %12s %10s  %s\n' target executions exec/s result
 for t in "${targets[@]}"; do
   log="$BUILD_DIR/logs/$t.log"
   runs=$(grep -o 'stat::number_of_executed_units: [0-9]*' "$log" | awk '{print $2}' | tail -1)
-  rate=$(grep -o 'stat::average_exec_per_sec: [0-9]*' "$log" | awk '{print $2}' | tail -1)
+  rate=$(grep -o 'exec/s: [0-9]*' "$log" | awk '{print $2}' | tail -1)
   result=ok
   if grep -q -E 'ERROR: (AddressSanitizer|LeakSanitizer|libFuzzer)|runtime error:|SUMMARY: ' "$log"; then
     result="FAILED: $(grep -m1 -E 'ERROR:|runtime error:' "$log") (log: $log)"

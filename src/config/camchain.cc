@@ -26,6 +26,10 @@ Status LoadCamera(const internal::YamlField& cam, CameraConfig* out) {
                                           std::to_string(K.fu) + ", " + std::to_string(K.fv));
   }
   LVICALIB_RETURN_IF_ERROR(cam.GetKey("resolution", &v, 2, "[width, height]"));
+  // 1e6 pixels a side is far above any camera (and keeps the casts defined).
+  if (!(v[0] >= 1 && v[0] <= 1e6 && v[1] >= 1 && v[1] <= 1e6)) {
+    return cam.Child("resolution")->Error("should be two whole numbers of pixels between 1 and 1000000");
+  }
   K.width = static_cast<int>(v[0]);
   K.height = static_cast<int>(v[1]);
   if (K.width <= 0 || K.height <= 0 || K.width != v[0] || K.height != v[1]) {

@@ -121,7 +121,8 @@ std::vector<std::string> YamlField::Keys() const {
   std::vector<std::string> keys;
   if (node_.IsMap()) {
     for (const auto& kv : node_) {
-      keys.push_back(kv.first.as<std::string>());
+      // A key that is itself a list or a map is never a known key.
+      keys.push_back(kv.first.IsScalar() ? kv.first.Scalar() : std::string("(a non-scalar key)"));
     }
   }
   return keys;

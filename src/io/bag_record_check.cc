@@ -32,6 +32,27 @@ struct Record {
   uint32_t data_len = 0;
 };
 
+// A ROS header (a sequence of 4-byte lengths, each followed by that many
+// bytes of "name=value"), every length checked against the bytes left.
+template <typename Fail>
+Status ParseFields(const std::string& bytes, std::map<std::string, std::string>* fields, const Fail& fail) {
+  for (size_t i = 0; i < bytes.size();) {
+    if (bytes.size() - i < 4) return fail("a header field is cut short");
+    const uint32_t field_len = U32(bytes.data() + i);
+    i += 4;
+    if (field_len > bytes.size() - i) {
+      return fail("a header field of " + std::to_string(field_len) + " bytes runs past its header of " +
+                  std::to_string(bytes.size()));
+    }
+    const std::string field = bytes.substr(i, field_len);
+    i += field_len;
+    const size_t eq = field.find('=');
+    if (eq == std::string::npos) return fail("a header field has no '='");
+    (*fields)[field.substr(0, eq)] = field.substr(eq + 1);
+  }
+  return Status::Ok();
+}
+
 }  // namespace
 
 Status CheckBagRecords(const std::string& path, const BagRecordLimits& limits) {
@@ -67,6 +88,8 @@ Status CheckBagRecords(const std::string& path, const BagRecordLimits& limits) {
     std::vector<uint32_t> record_starts;  // sorted
   } chunk;
   std::optional<uint64_t> index_pos;
+  uint32_t conn_count = 0, chunk_count = 0;  // the bag header's
+  uint32_t connections_after_index = 0, chunk_infos_after_index = 0;  // found there
   std::vector<std::pair<uint64_t, uint64_t>> chunk_refs;  // (chunk info offset, chunk_pos)
   uint64_t pos = 13;
   std::string header;
@@ -90,20 +113,9 @@ Status CheckBagRecords(const std::string& path, const BagRecordLimits& limits) {
     header.resize(header_len);
     in.read(header.data(), header_len);
     pos += header_len;
-    for (size_t i = 0; i < header.size();) {
-      if (header.size() - i < 4) return fail(r.offset, "a header field is cut short");
-      const uint32_t field_len = U32(header.data() + i);
-      i += 4;
-      if (field_len > header.size() - i) {
-        return fail(r.offset, "a header field of " + std::to_string(field_len) +
-                                  " bytes runs past its header of " + std::to_string(header_len));
-      }
-      const std::string field = header.substr(i, field_len);
-      i += field_len;
-      const size_t eq = field.find('=');
-      if (eq == std::string::npos) return fail(r.offset, "a header field has no '='");
-      r.fields[field.substr(0, eq)] = field.substr(eq + 1);
-    }
+    LVICALIB_RETURN_IF_ERROR(ParseFields(header, &r.fields, [&](const std::string& why) {
+      return fail(r.offset, why);
+    }));
     const auto op = r.fields.find("op");
     if (op == r.fields.end() || op->second.size() != 1) {
       return fail(r.offset, "the record has no one-byte 'op' field");
@@ -132,8 +144,27 @@ Status CheckBagRecords(const std::string& path, const BagRecordLimits& limits) {
     switch (r.op) {
       case kOpBagHeader: {
         uint64_t v;
-        if (!field_u64("index_pos", &v)) return fail(r.offset, "the bag header has no 8-byte index_pos");
+        if (!field_u64("index_pos", &v) || !field_u32("conn_count", &conn_count) ||
+            !field_u32("chunk_count", &chunk_count)) {
+          return fail(r.offset, "the bag header lacks its 8-byte index_pos or 4-byte conn_count, chunk_count");
+        }
         index_pos = v;
+        break;
+      }
+      case kOpConnection: {
+        // Its data is a connection header (topic, type, md5sum, definition),
+        // parsed by rosbag with the same unchecked lengths.
+        if (r.data_len > limits.max_header_bytes) {
+          return fail(r.offset, "a connection record of " + std::to_string(r.data_len) +
+                                    " bytes is far above any real one's");
+        }
+        std::string data(r.data_len, '\0');
+        in.read(data.data(), r.data_len);
+        std::map<std::string, std::string> connection;
+        LVICALIB_RETURN_IF_ERROR(ParseFields(data, &connection, [&](const std::string& why) {
+          return fail(r.offset, "connection header: " + why);
+        }));
+        if (index_pos && r.offset >= *index_pos) ++connections_after_index;
         break;
       }
       case kOpChunk: {
@@ -220,6 +251,7 @@ Status CheckBagRecords(const std::string& path, const BagRecordLimits& limits) {
           return fail(r.offset, "a chunk info record's fields or data size are inconsistent");
         }
         chunk_refs.emplace_back(r.offset, chunk_pos);
+        if (index_pos && r.offset >= *index_pos) ++chunk_infos_after_index;
         break;
       }
       default:
@@ -234,6 +266,13 @@ Status CheckBagRecords(const std::string& path, const BagRecordLimits& limits) {
       return Status::Error(path + ": not a readable ROS1 bag: the bag header's index position " +
                            std::to_string(*index_pos) + " is not at a connection or chunk-info record");
     }
+  }
+  if (index_pos && *index_pos != 0 &&
+      (conn_count > connections_after_index || chunk_count > chunk_infos_after_index)) {
+    // rosbag reads that many records from index_pos on, whatever is there.
+    return Status::Error(path + ": not a readable ROS1 bag: the bag header announces " + std::to_string(conn_count) +
+                         " connections and " + std::to_string(chunk_count) + " chunks, its index holds " +
+                         std::to_string(connections_after_index) + " and " + std::to_string(chunk_infos_after_index));
   }
   for (const auto& [at, chunk_pos] : chunk_refs) {
     const auto it = op_at.find(chunk_pos);

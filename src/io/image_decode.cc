@@ -1,6 +1,7 @@
 #include "lvicalib/io/image_decode.h"
 
 #include <algorithm>
+#include <climits>
 #include <cstdint>
 #include <cstring>
 
@@ -110,6 +111,16 @@ Status DecodeRaw(const ImageMessage& msg, ImageColor color, Image* out) {
   if (msg.step < min_step) {
     return Status::Error(Where(msg) + ": step " + std::to_string(msg.step) + " is smaller than " +
                          std::to_string(msg.width) + " x " + std::to_string(elem) + " bytes");
+  }
+  const size_t channel_bytes = CV_ELEM_SIZE1(enc->cv_type);
+  if (msg.step % channel_bytes != 0) {
+    // OpenCV cannot address rows that start inside a 16-bit sample.
+    return Status::Error(Where(msg) + ": step " + std::to_string(msg.step) + " is not a multiple of the " +
+                         std::to_string(channel_bytes) + "-byte sample of '" + msg.encoding + "'");
+  }
+  if (msg.width > static_cast<uint32_t>(INT32_MAX) || msg.height > static_cast<uint32_t>(INT32_MAX)) {
+    return Status::Error(Where(msg) + ": image of " + std::to_string(msg.width) + "x" +
+                         std::to_string(msg.height) + " pixels is larger than OpenCV can address");
   }
   const size_t needed = static_cast<size_t>(msg.step) * msg.height;
   if (msg.data.size() < needed) {

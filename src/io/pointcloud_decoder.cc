@@ -410,8 +410,16 @@ Status PointCloudDecoder::Decode(const uint8_t* data,
         dt_ns = std::llround(rel_ns);
       } else {
         const int64_t v = LoadAsInt64(p + time_.offset, time_.type, swap);
-        const int64_t in_ns =
-            time_scale_to_ns_ == 1.0 ? v : static_cast<int64_t>(v * time_scale_to_ns_);
+        // Scaled and compared in double first: a time whose nanoseconds do
+        // not fit int64, or an absolute time far from the stamp, is out of
+        // the scan (and the integer arithmetic below stays defined).
+        const double in_ns_d = static_cast<double>(v) * time_scale_to_ns_;
+        const double dt_d = absolute ? in_ns_d - static_cast<double>(stamp_ns) : in_ns_d;
+        if (!(std::abs(dt_d) <= 2.0 * kMaxPointTimeFromStampNs)) {
+          ++scan->dropped.time_out_of_scan;
+          continue;
+        }
+        const int64_t in_ns = time_scale_to_ns_ == 1.0 ? v : static_cast<int64_t>(in_ns_d);
         dt_ns = absolute ? in_ns - stamp_ns : in_ns;
         if (dt_ns > kMaxPointTimeFromStampNs || dt_ns < -kMaxPointTimeFromStampNs) {
           ++scan->dropped.time_out_of_scan;
