@@ -3,11 +3,11 @@
 
 Usage: tools/fuzz_seeds.py OUT_DIR
 
-Writes OUT_DIR/<target>/ for every target: small valid inputs taken from the
+Writes OUT_DIR/<target>/ for every target: small inputs taken from the
 tests' data and formats (real PCD scans cut to a few points, bags written by
-python3-rosbag with each chunk compression, the Kalibr example YAML of the
-config tests, the shipped rig example, PNG and JPEG payloads), each a few KB
-so that the fuzzers start from every branch of a parser quickly.
+python3-rosbag with each chunk compression, the malformed-input corpus'
+YAML, the shipped rig example, PNG and JPEG payloads), each a few KB, so
+that the fuzzers start from every branch of a parser quickly.
 """
 import os
 import struct
@@ -200,33 +200,6 @@ def pointcloud_seeds(out):
     write(f"{out}/pointcloud_fuzzer/ramp.bin", bytes(range(256)))
 
 
-CAMCHAIN = """cam0:
-  camera_model: pinhole
-  intrinsics: [461.629, 460.152, 362.680, 246.049]
-  distortion_model: radtan
-  distortion_coeffs: [-0.27695497, 0.06712482, 0.00087538, 0.00011556]
-  T_cam_imu:
-  - [0.01779318, 0.99967549, -0.01822936, 0.07008565]
-  - [-0.9998017, 0.01795239, 0.00860714, -0.01771023]
-  - [0.00893160, 0.01807260, 0.99979678, 0.00399246]
-  - [0.0, 0.0, 0.0, 1.0]
-  timeshift_cam_imu: -8.121e-05
-  rostopic: /cam0/image_raw
-  resolution: [752, 480]
-"""
-IMU = """accelerometer_noise_density: 1.86e-03
-accelerometer_random_walk:   4.33e-04
-gyroscope_noise_density:     1.87e-04
-gyroscope_random_walk:       2.66e-05
-rostopic:                    /imu0
-update_rate:                 200.0
-"""
-TARGET = """target_type: 'checkerboard'
-targetCols: 6
-targetRows: 7
-rowSpacingMeters: 0.06
-colSpacingMeters: 0.06
-"""
 POSE = "\n".join("  - [%s]" % ", ".join("1.0" if i == j else "0.0" for j in range(4)) for i in range(4))
 GT = f"""T_I_L:
 {POSE}
@@ -245,10 +218,16 @@ imu:
 
 
 def yaml_seeds(out):
-    write(f"{out}/camchain_yaml_fuzzer/camchain.yaml", CAMCHAIN)
-    write(f"{out}/imu_yaml_fuzzer/imu.yaml", IMU)
-    write(f"{out}/target_yaml_fuzzer/target.yaml", TARGET)
-    write(f"{out}/rig_yaml_fuzzer/rig.yaml", open(os.path.join(ROOT, "configs/rig.example.yaml")).read())
+    # The malformed-input corpus' valid base files and its malformed YAML
+    # cases (tests/data/malformed), the shipped rig example.
+    corpus = os.path.join(ROOT, "tests/data/malformed")
+    for target, prefix in (("camchain", "camchain"), ("imu", "imu"), ("target", "target"), ("rig", "rig")):
+        for name in sorted(os.listdir(corpus)) + [f"base/{prefix}.yaml"]:
+            if name.startswith(prefix) and name.endswith(".yaml") or name == f"base/{prefix}.yaml":
+                data = open(os.path.join(corpus, name), "rb").read()
+                if len(data) <= 65536:
+                    write(f"{out}/{target}_yaml_fuzzer/{os.path.basename(name)}", data)
+    write(f"{out}/rig_yaml_fuzzer/rig.example.yaml", open(os.path.join(ROOT, "configs/rig.example.yaml")).read())
     write(f"{out}/ground_truth_yaml_fuzzer/gt.yaml", GT)
 
 

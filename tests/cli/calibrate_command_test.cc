@@ -211,7 +211,9 @@ TEST(CalibrateCommand, DegenerateAndBadInputsSayWhatIsMissing) {
                        dir + "/sim/rig_wrong_prior.yaml");
     CliRun p = RunCli("calibrate " + wrong_args + " --out " + dir + "/o_prior");
     EXPECT_EQ(p.exit_code, 1) << p.output;
-    EXPECT_NE(p.output.find("the rig YAML's prior R_I_L is 100."), std::string::npos) << p.output;
+    const size_t at = p.output.find("the rig YAML's prior R_I_L is ");
+    ASSERT_NE(at, std::string::npos) << p.output;
+    EXPECT_NEAR(std::atof(p.output.c_str() + at + 30), 100.0, 1.0) << p.output;  // the hand-eye's own error
     EXPECT_NE(p.output.find("from the hand-eye rotation of the data"), std::string::npos) << p.output;
   }
 
