@@ -125,13 +125,17 @@ Status InitialExtrinsic(const StatusOr<HandEyeResult>& he, const std::optional<E
       // a prior 100 deg off with a tight sigma gave T_I_L 110 deg off).
       const double angle_deg = AngleBetween(he->q_I_X, prior->T_I_X.q) / kDegToRad;
       const double sigma_deg = std::hypot(prior->sigma.head<3>().norm() / kDegToRad, he->rms_deg);
-      if (angle_deg > 3.0 * sigma_deg) {
+      // 3 sigma: the bound the quality checks use; checked with correct
+      // priors of 0.05 deg sigma on the short and unsynchronised suites.
+      constexpr double kPriorAgreementSigmas = 3.0;
+      if (angle_deg > kPriorAgreementSigmas * sigma_deg) {
         char why[400];
         std::snprintf(why, sizeof(why),
                       "%s: the rig YAML's prior %s is %.2f deg from the hand-eye rotation of the data (%d pairs, "
                       "residual %.3f deg), more than 3 sigma (%.2f deg): the prior is wrong (frames, units, or "
                       "its direction: T_I_X maps X into I) or its sigma is too tight",
-                      FLAGS_rig.c_str(), name, angle_deg, he->pairs, he->rms_deg, 3.0 * sigma_deg);
+                      FLAGS_rig.c_str(), name, angle_deg, he->pairs, he->rms_deg,
+                      kPriorAgreementSigmas * sigma_deg);
         return Status::Error(why);
       }
     }
