@@ -191,22 +191,23 @@ class FilterDriver {
     const Pose& T_W_Ik = ekf_.imu().nav.T_W_I;
     const Pose& T_I_L = ekf_.T_I_L();
     std::optional<Pose> predicted;
-    if (ekf_.has_first_scan()) predicted = T_I_L.Inverse() * ekf_.T_W_I1().Inverse() * T_W_Ik * T_I_L;
+    if (ekf_.has_first_scan()) predicted = ekf_.PredictScanPose();
     if (!*matcher) matcher->emplace(MatcherOptionsFor(scan, d_.MatcherBase()));
     const ScanMatch m = (*matcher)->Add(stamp, FilterScan(scan, d_.scan_filter), predicted);
     int node = -1;
     if (m.accepted) {
       ++out->scans_matched;
       if (!ekf_.has_first_scan()) {
-        ekf_.UpdateScanPose(Pose(), Mat6::Identity());  // clones T_W_I1
+        ekf_.UpdateScanPose(Pose(), Mat6::Zero());  // clones T_W_I1: L1 is this scan
         node = AddNode(stamp);
         first_scan_node = node;
       } else {
         const Mat6 cov = scan_noise.scale() * ScanCovariance(m.information, o_);
-        const bool used = ekf_.UpdateScanPose(m.T_L1_Lk, cov);
+        const bool used = ekf_.UpdateScanPose(m.T_L1_Lk, cov, m.keyframe);
         scan_noise.Add(ekf_.last_chi2());
         node = AddNode(stamp);
-        if (used) scan_poses.push_back({node, m.T_L1_Lk, cov});
+        // Kept against L1 for the batch, which chooses its own reference.
+        if (used) scan_poses.push_back({first_scan_node, node, m.T_L1_Lk, cov});
       }
     } else {
       ++refused_[m.reason.substr(0, m.reason.find_first_of("0123456789"))];
@@ -399,7 +400,10 @@ StatusOr<FilterSolution> RunExtrinsicFilter(const CalibrationData& d, Calibratio
       d.sigma_I_L0.cwiseAbs2();
   if (UsesCamera(mode)) P0(ExtrinsicEkf::kDtC, ExtrinsicEkf::kDtC) = d.sigma_dt_I_C0 * d.sigma_dt_I_C0;
   if (UsesLidar(mode)) P0(ExtrinsicEkf::kDtL, ExtrinsicEkf::kDtL) = d.sigma_dt_I_L0 * d.sigma_dt_I_L0;
-  const ExtrinsicEkf::Options eo{o.pixel_sigma, 0.999};
+  ExtrinsicEkf::Options eo;
+  eo.pixel_sigma = o.pixel_sigma;
+  eo.gate_probability = 0.999;
+  eo.model_odometry_drift = o.model_odometry_drift;
   ExtrinsicEkf ekf(x0, g_W, d.T_I_C0, d.T_I_L0, d.dt_I_C0, d.dt_I_L0, P0, d.noise, eo);
   FilterDriver driver(d, mode, o, &ekf, k, start);
 

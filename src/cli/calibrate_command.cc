@@ -29,6 +29,13 @@ DEFINE_string(mode, "joint", "Calibration mode: joint, camera-imu or lidar-imu."
 DEFINE_string(plane_noise, "independent",
               "Board-plane noise model (FilterRunOptions::PlaneNoiseModel): independent (default; floored "
               "sigmas, n and d independent) or coupled (full covariances from the fit statistics; for studies).");
+DEFINE_bool(odometry_drift, false,
+            "The filter carries the LiDAR odometry's drift as a state, a random walk stepping at each keyframe "
+            "(ExtrinsicEkf::Options::model_odometry_drift; for studies). Off (the default): each scan pose is "
+            "independent, the paper's form.");
+DEFINE_string(batch_scan_pose_reference, "first",
+              "The same for the batch's scan-pose factors (BatchOptions::scan_pose_reference): first (default; "
+              "long baselines, the drift taken up by the correlation inflation) or previous (for studies).");
 DEFINE_bool(compare_individual, false, "Also run the individual camera-imu and lidar-imu modes and report them.");
 DEFINE_string(ground_truth, "", "gt.yaml of a simulated recording: adds error rows.");
 DEFINE_double(camera_rate, 10.0, "Camera frames per second used (0: all).");
@@ -360,6 +367,14 @@ int RunCalibrate() {
   } else if (FLAGS_plane_noise != "independent") {
     return Fail(Status::Error("--plane-noise: '" + FLAGS_plane_noise + "' is not independent or coupled"));
   }
+  ScanPoseReference batch_scan_pose_reference = ScanPoseReference::kFirstScan;
+  if (FLAGS_batch_scan_pose_reference == "previous") {
+    batch_scan_pose_reference = ScanPoseReference::kPreviousScan;
+  } else if (FLAGS_batch_scan_pose_reference != "first") {
+    return Fail(Status::Error("--batch-scan-pose-reference: '" + FLAGS_batch_scan_pose_reference +
+                              "' is not first or previous"));
+  }
+  fo.model_odometry_drift = FLAGS_odometry_drift;
   if (FLAGS_pixel_sigma > 0) {
     fo.pixel_sigma = FLAGS_pixel_sigma;
   } else if (!data.frames.empty()) {
@@ -411,6 +426,7 @@ int RunCalibrate() {
     bo.threads = FLAGS_threads > 0 ? FLAGS_threads : in.rig.solver.threads;
     bo.check_covariance = FLAGS_check_covariance;
     bo.max_outer_iterations = FLAGS_outer_iterations;
+    bo.scan_pose_reference = batch_scan_pose_reference;
     if (in.rig.prior_T_I_C) {
       bo.prior_T_I_C = in.rig.prior_T_I_C->T_I_X;
       bo.prior_sigma_I_C = in.rig.prior_T_I_C->sigma;

@@ -54,7 +54,8 @@ const std::vector<Command>& Commands() {
        {"bag", "cam", "imu", "target", "rig", "lidar_topic", "out", "force", "mode", "compare_individual", "ground_truth",
         "camera_rate", "init_window", "cache_dir", "no_batch", "linear_solver", "outer_iterations", "threads",
         "pixel_sigma", "fixed_time_offsets", "time_offset_sigma", "max_time_offset", "max_gated_share",
-        "max_whitened_rms", "max_filter_smoother_sigmas", "plane_noise", "check_covariance"},
+        "max_whitened_rms", "max_filter_smoother_sigmas", "plane_noise", "check_covariance", "odometry_drift",
+        "batch_scan_pose_reference"},
        &RunCalibrate},
   };
   return kCommands;

@@ -28,6 +28,8 @@ ExtrinsicEkf::ExtrinsicEkf(const ImuState& imu, const Vec3& g_W, const Pose& T_I
       dt_I_L_(dt_I_L_s), P_(P0), noise_(noise), options_(options) {
   P_.block<12, kDim>(kClone, 0).setZero();
   P_.block<kDim, 12>(0, kClone).setZero();
+  P_.block<6, kDim>(kOdo, 0).setZero();
+  P_.block<kDim, 6>(0, kOdo).setZero();
 }
 
 void ExtrinsicEkf::DropScanClone() {
@@ -162,14 +164,50 @@ bool ExtrinsicEkf::Update(const Eigen::MatrixXd& H, const Eigen::VectorXd& y, co
   T_I_L_ = Plus(T_I_L_, dx.segment<6>(kL));
   dt_I_C_ += dx(kDtC);
   dt_I_L_ += dx(kDtL);
+  e_odo_ += dx.segment<6>(kOdo);
   if (cloned_) T_W_I1_ = Plus(T_W_I1_, dx.segment<6>(kClone));
   if (scan_held_) T_W_Ii_ = Plus(T_W_Ii_, dx.segment<6>(kScan));
   return true;
 }
 
-bool ExtrinsicEkf::UpdateScanPose(const Pose& z, const Mat6& covariance) {
+namespace {
+
+// The odometry's drift e_odo = [e_R; e_t] acts in L1, on the left of the
+// scan poses (the map moved): z = (Exp(e_R) R_true, Exp(e_R) (t_true + e_t)),
+// so the drift-free pose is (Exp(-e_R) R_z, Exp(-e_R) t_z - e_t). In z's
+// tangent (right rotation perturbation, additive translation) the
+// corrected pose moves with e_odo by [-R_z^T 0; [t_z]x -I] to first order.
+Pose RemoveDrift(const Pose& z, const Vec6& e, Mat6* d_corrected_d_e) {
+  const Quat q = ExpQuat<double>(Vec3(-e.head<3>()));
+  if (d_corrected_d_e) {
+    d_corrected_d_e->setZero();
+    d_corrected_d_e->topLeftCorner<3, 3>() = -z.R().transpose();
+    d_corrected_d_e->bottomLeftCorner<3, 3>() = Skew<double>(z.t);
+    d_corrected_d_e->bottomRightCorner<3, 3>() = -Mat3::Identity();
+  }
+  return Pose(q * z.q, q * z.t - e.tail<3>());
+}
+
+// A keyframe's match error in its own tangent, moved to the left (L1):
+// rotation R eps_R, translation eps_t + [t]x R eps_R.
+Mat6 LeftOfRight(const Pose& z) {
+  Mat6 J = Mat6::Identity();
+  J.topLeftCorner<3, 3>() = z.R();
+  J.bottomLeftCorner<3, 3>() = Skew<double>(z.t) * z.R();
+  return J;
+}
+
+}  // namespace
+
+Pose ExtrinsicEkf::PredictScanPose() const {
+  const Pose h = T_I_L_.Inverse() * T_W_I1_.Inverse() * imu_.nav.T_W_I * T_I_L_;
+  const Quat q = ExpQuat<double>(Vec3(e_odo_.head<3>()));
+  return Pose(q * h.q, q * (h.t + e_odo_.tail<3>()));
+}
+
+bool ExtrinsicEkf::UpdateScanPose(const Pose& z_T_L1_Lk, const Mat6& covariance, bool keyframe) {
   if (!cloned_) {
-    // Clone the current pose: the clone's error equals the pose's error.
+    // The first scan defines L1; clone its pose (the clone's error equals the pose's error).
     cloned_ = true;
     T_W_I1_ = imu_.nav.T_W_I;
     rate_I1_ = rate();
@@ -179,6 +217,20 @@ bool ExtrinsicEkf::UpdateScanPose(const Pose& z, const Mat6& covariance) {
     P_.block<6, 6>(kClone, kClone) = P_.block<6, 6>(0, 0);
     return true;
   }
+  if (!options_.model_odometry_drift) return UpdateScanPoseAgainstClone(z_T_L1_Lk, covariance, nullptr);
+  Mat6 D;
+  const Pose z = RemoveDrift(z_T_L1_Lk, e_odo_, &D);
+  const bool used = UpdateScanPoseAgainstClone(z, covariance, &D);
+  // The sweep joined the map at its estimated pose: the map's error, and so
+  // every later sweep's, takes a step of about this match's own error.
+  if (keyframe) {
+    const Mat6 J = LeftOfRight(z_T_L1_Lk);
+    P_.block<6, 6>(kOdo, kOdo) += J * (0.5 * (covariance + covariance.transpose())) * J.transpose();
+  }
+  return used;
+}
+
+bool ExtrinsicEkf::UpdateScanPoseAgainstClone(const Pose& z, const Mat6& covariance, const Mat6* d_z_d_e_odo) {
   LidarImuPoseJacobians J;
   // The first sweep's pose at its stamp plus the current offset; this sweep's is now.
   Mat6 J_shift;
@@ -193,6 +245,7 @@ bool ExtrinsicEkf::UpdateScanPose(const Pose& z, const Mat6& covariance) {
   // The measurement's own noise, mapped by d r / d z = -Jr^-1(r_R) on the rotation.
   Mat6 Jz = -Mat6::Identity();
   Jz.topLeftCorner<3, 3>() = -RightJacobianInverseSO3(r.head<3>());
+  if (d_z_d_e_odo) H.block<6, 6>(0, kOdo) = Jz * *d_z_d_e_odo;
   if (!Update(H, -r, Jz * covariance * Jz.transpose())) {
     ++scan_gated_;
     return false;

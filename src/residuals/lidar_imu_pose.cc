@@ -32,4 +32,23 @@ Vec6 LidarImuPoseResidual(const Pose& z, const Pose& T_W_I1, const Pose& T_W_Ik,
   return r;
 }
 
+RelativeScanPose RelativeScanPoseBetween(const Pose& z_T_L1_La, const Mat6& C_a, const Pose& z_T_L1_Lk,
+                                         const Mat6& C_k, Mat6* J_a, Mat6* J_k) {
+  RelativeScanPose out;
+  out.z_T_La_Lk = z_T_L1_La.Inverse() * z_T_L1_Lk;
+  const Mat3 R_a = z_T_L1_La.R();
+  const Mat3 R = out.z_T_La_Lk.R();
+  Mat6 Jk = Mat6::Zero(), Ja = Mat6::Zero();
+  Jk.topLeftCorner<3, 3>().setIdentity();
+  Jk.bottomRightCorner<3, 3>() = R_a.transpose();
+  Ja.topLeftCorner<3, 3>() = -R.transpose();
+  Ja.bottomLeftCorner<3, 3>() = Skew<double>(out.z_T_La_Lk.t);
+  Ja.bottomRightCorner<3, 3>() = -R_a.transpose();
+  out.covariance = Jk * C_k * Jk.transpose() + Ja * C_a * Ja.transpose();
+  out.covariance = 0.5 * (out.covariance + out.covariance.transpose());
+  if (J_a) *J_a = Ja;
+  if (J_k) *J_k = Jk;
+  return out;
+}
+
 }  // namespace lvicalib

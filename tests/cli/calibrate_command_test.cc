@@ -429,6 +429,31 @@ TEST(CalibrateCommand, ImuGapsAreNamedAndTheLongestContinuousStretchIsUsed) {
   ExpectSmoothedErrorsBelow(dir + "/out/results.yaml", 0.1, 5e-3, 5e-3);
 }
 
+TEST(CalibrateCommand, TheScanPoseStudyOptionsRunEndToEnd) {
+  // --odometry_drift (the filter's drift state) and the batch's scan-pose
+  // factors against the previous sweep: both calibrate the short suite, and
+  // a wrong value is refused with the flag named.
+  const std::string dir = testing::TempDir("calibrate_scan_options");
+  const std::string args = Simulate(dir + "/sim", kShort);
+  CliRun c = RunCli("calibrate " + args + " --out " + dir + "/out --ground-truth " + dir +
+                    "/sim/gt.yaml --odometry_drift --batch-scan-pose-reference previous");
+  ASSERT_EQ(c.exit_code, 0) << c.output;
+  auto gt = LoadGroundTruth(dir + "/sim/gt.yaml");
+  ASSERT_TRUE(gt.ok());
+  const YAML::Node y = YAML::LoadFile(dir + "/out/results.yaml");
+  for (const char* key : {"filtered", "smoothed"}) {
+    const PoseError e_L = ErrorOf(PoseOf(y[key]["T_I_L"]), gt->T_I_L);
+    std::printf("%s T_I_L with the study options: %.4f deg, %.2f mm\n", key, e_L.rotation_deg, 1e3 * e_L.translation_m);
+    EXPECT_LT(e_L.rotation_deg, 0.1) << key;
+    EXPECT_LT(e_L.translation_m, 5e-3) << key;
+    ExpectTruthInside3Sigma(y[key], "I_L", gt->T_I_L);
+  }
+  CliRun bad = RunCli("calibrate " + args + " --out " + dir + "/bad --batch-scan-pose-reference last");
+  EXPECT_EQ(bad.exit_code, 1) << bad.output;
+  EXPECT_NE(bad.output.find("--batch-scan-pose-reference: 'last' is not first or previous"), std::string::npos)
+      << bad.output;
+}
+
 TEST(CalibrateCommand, ClockOffsetsFoundWithoutAGuess) {
   const std::string dir = testing::TempDir("calibrate_offsets");
   const double dt_C = -0.025, dt_L = 0.008;

@@ -13,9 +13,20 @@
 namespace lvicalib {
 namespace {
 
-void RunFilter(bool use_lidar, bool use_planes = false) {
+// Scan-to-map odometry's error: white per sweep, plus (drift) a random walk
+// that every later sweep shares, as when each keyframe joins the map at its
+// own estimated pose.
+struct ScanError {
+  bool drift = false;
+  bool model_drift = false;  ///< ExtrinsicEkf::Options::model_odometry_drift
+  bool expect_consistent = true;
+};
+
+// Returns the share of scan-pose updates gated.
+double RunFilter(bool use_lidar, bool use_planes = false, ScanError scan_error = {}) {
   auto s = sim::LoadScenario(std::string(LVICALIB_SOURCE_DIR) + "/configs/sim/short_test.yaml");
-  ASSERT_TRUE(s.ok());
+  EXPECT_TRUE(s.ok());
+  if (!s.ok()) return -1;
   const sim::Timeline tl(*s);
   const sim::RigMotion motion(*s);
   const sim::Scene scene(*s);
@@ -35,7 +46,8 @@ void RunFilter(bool use_lidar, bool use_planes = false) {
     truth.push_back(x);
   }
   auto still = EstimateStillStart(imu, s->gravity_m_s2);
-  ASSERT_TRUE(still.ok());
+  EXPECT_TRUE(still.ok());
+  if (!still.ok()) return -1;
 
   // Initial guess: rotation 0.5 degree off (hand-eye does 0.05), translation zero.
   const Pose T_I_C0(T_I_C_true.q * ExpQuat<double>(Vec3(0.005, -0.006, 0.004)), Vec3::Zero());
@@ -57,10 +69,17 @@ void RunFilter(bool use_lidar, bool use_planes = false) {
   P0.block<6, 6>(ExtrinsicEkf::kL, ExtrinsicEkf::kL).diagonal() << Vec3::Constant(std::pow(2 * deg, 2)),
       Vec3::Constant(0.3 * 0.3);
   // Clock offsets held at zero (zero variance): the measurements here are synchronous.
-  ExtrinsicEkf ekf(x0, g_B, T_I_C0, T_I_L0, 0.0, 0.0, P0, noise, ExtrinsicEkf::Options{});
-  // Scan matching: the true T_L1_Lk with 2 mm / 0.02 degree noise.
+  ExtrinsicEkf::Options eo;
+  eo.model_odometry_drift = scan_error.model_drift;
+  ExtrinsicEkf ekf(x0, g_B, T_I_C0, T_I_L0, 0.0, 0.0, P0, noise, eo);
+  // Scan matching: the true T_L1_Lk with 2 mm / 0.02 degree noise, and with
+  // drift a random walk that steps by the same at every fifth sweep (a
+  // keyframe joining the map at its own estimated pose; 10 mm / 0.1 degree
+  // after the 12 s).
   Mat6 scan_cov = Mat6::Zero();
   scan_cov.diagonal() << Vec3::Constant(std::pow(0.02 * deg, 2)), Vec3::Constant(0.002 * 0.002);
+  const int keyframe_every = 5;
+  Vec6 drift = Vec6::Zero();
   std::normal_distribution<double> unit(0, 1);
   int scan = 0;
   Pose T_W_L1;
@@ -73,9 +92,24 @@ void RunFilter(bool use_lidar, bool use_planes = false) {
     if (use_lidar && scan < tl.scans && std::abs(tl.ScanStart(scan) - tl.ImuTime(k + 1)) < 1e-9) {
       const Pose T_W_Lk = truth[k + 1].T_W_I * T_I_L_true;
       if (scan == 0) T_W_L1 = T_W_Lk;
-      Vec6 n;
+      Vec6 n, step;
       for (int i = 0; i < 6; ++i) n(i) = unit(rng) * std::sqrt(scan_cov(i, i));
-      ekf.UpdateScanPose(Plus(T_W_L1.Inverse() * T_W_Lk, n), scan_cov);
+      step.setZero();
+      if (scan_error.drift) {
+        for (int i = 0; i < 6; ++i) step(i) = unit(rng) * std::sqrt(scan_cov(i, i));
+      }
+      // The map's drift moves the sweep's pose in L1 (on the left).
+      const Pose z0 = Plus(T_W_L1.Inverse() * T_W_Lk, n);
+      const Quat q_drift = ExpQuat<double>(Vec3(drift.head<3>()));
+      const Pose z(q_drift * z0.q, q_drift * (z0.t + drift.tail<3>()));
+      const bool keyframe = scan_error.drift && scan > 0 && scan % keyframe_every == 0;
+      ekf.UpdateScanPose(z, scan_cov, keyframe);
+      if (keyframe) {
+        // The sweep joins the map at its own estimated pose: the map's error
+        // from now on takes a step of a match's error, in L1.
+        drift.head<3>() += z.R() * step.head<3>();
+        drift.tail<3>() += step.tail<3>() + z.t.cross(z.R() * step.head<3>());
+      }
       if (use_planes) {
         // The board plane in L_k (normal towards the LiDAR), 0.1 degree / 3 mm noise.
         const Pose T_L_B = (T_B_W * T_W_Lk).Inverse();
@@ -117,6 +151,15 @@ void RunFilter(bool use_lidar, bool use_planes = false) {
               "3-sigma %.4f deg, %.2f mm (largest)\n",
               ekf.updates(), ekf.rejected(), rot_deg, trans_mm, 3 * sigma.head<3>().maxCoeff() / deg,
               3e3 * sigma.tail<3>().maxCoeff());
+  const double scan_gated_share =
+      use_lidar ? static_cast<double>(ekf.scan_gated()) / std::max(1, ekf.scan_gated() + ekf.scan_updates()) : 0;
+  if (!scan_error.expect_consistent) {
+    const Vec6 el = Minus(T_I_L_true, ekf.T_I_L());
+    const Vec6 sl = ekf.P().block<6, 6>(ExtrinsicEkf::kL, ExtrinsicEkf::kL).diagonal().cwiseSqrt();
+    std::printf("  scan-pose updates gated: %d of %d; T_I_L's largest error %.1f sigma\n", ekf.scan_gated(),
+                ekf.scan_gated() + ekf.scan_updates(), el.cwiseQuotient(sl).cwiseAbs().maxCoeff());
+    return scan_gated_share;
+  }
   EXPECT_LT(rot_deg, 0.1);
   EXPECT_LT(trans_mm, 5.0);
   for (int i = 0; i < 6; ++i) EXPECT_LT(std::abs(e(i)), 3 * sigma(i)) << "direction " << i;
@@ -128,8 +171,10 @@ void RunFilter(bool use_lidar, bool use_planes = false) {
     const Vec6 sl = ekf.P().block<6, 6>(ExtrinsicEkf::kL, ExtrinsicEkf::kL).diagonal().cwiseSqrt();
     std::printf("  with LiDAR-IMU: %d scan updates; T_I_L error %.4f deg, %.2f mm; 3-sigma %.4f deg, %.2f mm\n",
                 ekf.scan_updates(), l_rot, l_mm, 3 * sl.head<3>().maxCoeff() / deg, 3e3 * sl.tail<3>().maxCoeff());
-    EXPECT_LT(l_rot, 0.1);
-    EXPECT_LT(l_mm, 10.0);
+    if (!scan_error.drift) {  // with drift the bound is the filter's own 3 sigma, below
+      EXPECT_LT(l_rot, 0.1);
+      EXPECT_LT(l_mm, 10.0);
+    }
     for (int i = 0; i < 6; ++i) EXPECT_LT(std::abs(el(i)), 3 * sl(i)) << "T_I_L direction " << i;
     EXPECT_GT(ekf.scan_updates(), tl.scans * 9 / 10);
     if (use_planes) {
@@ -137,6 +182,7 @@ void RunFilter(bool use_lidar, bool use_planes = false) {
       EXPECT_GT(ekf.plane_updates(), tl.scans * 8 / 10);
     }
   }
+  return scan_gated_share;
 }
 
 TEST(ExtrinsicEkf, CameraImuModeConvergesFromNoTranslationGuess) { RunFilter(false); }
@@ -144,6 +190,25 @@ TEST(ExtrinsicEkf, CameraImuModeConvergesFromNoTranslationGuess) { RunFilter(fal
 TEST(ExtrinsicEkf, CameraAndLidarFamiliesConvergeForBothExtrinsics) { RunFilter(true); }
 
 TEST(ExtrinsicEkf, JointWithTheCameraLidarPlanes) { RunFilter(true, true); }
+
+// A drifting odometry (the scan-to-map matcher's keyframes join the map at
+// their own estimated poses): with the drift as a state the filter stays
+// consistent and gates nothing; read as independent noise per sweep (the
+// paper's form) the truth ends outside 3 sigma or the gate refuses updates.
+TEST(ExtrinsicEkf, OdometryDriftAsAStateKeepsTheFilterConsistent) {
+  ScanError modelled;
+  modelled.drift = true;
+  modelled.model_drift = true;
+  const double gated_modelled = RunFilter(true, false, modelled);
+  ScanError ignored = modelled;
+  ignored.model_drift = false;
+  ignored.expect_consistent = false;
+  const double gated_ignored = RunFilter(true, false, ignored);
+  std::printf("drifting odometry: %.1f %% of the scan updates gated with the drift state, %.1f %% without\n",
+              100 * gated_modelled, 100 * gated_ignored);
+  EXPECT_LT(gated_modelled, 0.02);
+  EXPECT_GT(gated_ignored, 0.2);  // the scenario does drift
+}
 
 }  // namespace
 }  // namespace lvicalib

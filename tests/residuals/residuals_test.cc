@@ -104,6 +104,26 @@ TEST(LidarImuPose, ZeroAtTruthAndJacobians) {
   EXPECT_TRUE(J.d_r_d_T_I_L.allFinite());
 }
 
+TEST(LidarImuPose, RelativeScanPoseJacobiansAndCovariance) {
+  std::mt19937 rng(12);
+  std::normal_distribution<double> n(0, 1);
+  using F = std::function<Vec6(const Pose&)>;
+  for (int trial = 0; trial < 50; ++trial) {
+    const Pose z_a = RandomPose(rng), z_k = RandomPose(rng);
+    Mat6 A, B;
+    for (int i = 0; i < 36; ++i) A(i / 6, i % 6) = 0.1 * n(rng), B(i / 6, i % 6) = 0.1 * n(rng);
+    const Mat6 C_a = A * A.transpose(), C_k = B * B.transpose();
+    Mat6 J_a, J_k;
+    const RelativeScanPose rel = RelativeScanPoseBetween(z_a, C_a, z_k, C_k, &J_a, &J_k);
+    EXPECT_LT(Minus(rel.z_T_La_Lk, z_a.Inverse() * z_k).norm(), 1e-12);
+    ExpectClose(J_a, Numeric<6>(F([&](const Pose& x) { return Minus(x.Inverse() * z_k, rel.z_T_La_Lk); }), z_a), 1e-6,
+                "d z_a_k / d z_a");
+    ExpectClose(J_k, Numeric<6>(F([&](const Pose& x) { return Minus(z_a.Inverse() * x, rel.z_T_La_Lk); }), z_k), 1e-6,
+                "d z_a_k / d z_k");
+    ExpectClose(rel.covariance, J_a * C_a * J_a.transpose() + J_k * C_k * J_k.transpose(), 1e-12, "covariance");
+  }
+}
+
 TEST(CameraLidarPlane, ZeroAtTruthAndJacobians) {
   std::mt19937 rng(3);
   std::normal_distribution<double> n(0, 1);

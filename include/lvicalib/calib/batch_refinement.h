@@ -21,6 +21,12 @@
 
 namespace lvicalib {
 
+/// Which sweep the batch's scan-pose factors compare a sweep with.
+enum class ScanPoseReference {
+  kFirstScan,     ///< the first matched sweep, kept to the end (z = T_L1_Lk)
+  kPreviousScan,  ///< the previous matched sweep: z_prev^-1 z_k (RelativeScanPoseBetween)
+};
+
 struct BatchOptions {
   std::string linear_solver = "sparse_normal_cholesky";  ///< or "sparse_schur"
   std::string loss = "huber";                            ///< "huber", "cauchy" or "none"
@@ -49,6 +55,16 @@ struct BatchOptions {
   /// 50 sweeps: 5 s at 10 Hz, longer than a keyframe's reach.
   bool estimate_family_noise = true;
   int max_correlation_lag = 50;
+  /// The scan-pose factors' reference sweep. The first (default): each
+  /// factor ties a sweep to the first one, the long baselines carrying the
+  /// rotation's information, and the odometry's drift is taken up by the
+  /// correlation inflation above. The previous sweep (as the filter does):
+  /// the drift cancels, but 50-100 ms baselines carry far less of R_I_L.
+  /// Measured on 8 random rigs (30 s): against the previous sweep the
+  /// smoothed T_I_L rotation erred 0.03-0.34 degree where against the first
+  /// it erred 0.003-0.03 on the same rigs, one of them 5.7 sigma out, so
+  /// the first stays the default.
+  ScanPoseReference scan_pose_reference = ScanPoseReference::kFirstScan;
   /// A noise scale that moved by less than this fraction does not earn
   /// another solve (0.1: the scale's own relative error from a few hundred
   /// residuals is of that order).

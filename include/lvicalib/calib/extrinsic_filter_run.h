@@ -112,6 +112,9 @@ struct FilterRunOptions {
   /// pairs it exposes and kIndependent's floors hide, not yet found), so it
   /// is for studies (--plane-noise coupled), not the default.
   enum class PlaneNoiseModel { kIndependent, kCoupled };
+  /// The odometry's drift as a filter state (ExtrinsicEkf::Options::
+  /// model_odometry_drift; off, the default, is the paper's form).
+  bool model_odometry_drift = false;
   PlaneNoiseModel plane_noise_model = PlaneNoiseModel::kIndependent;
   /// 1-sigma: the floors (kIndependent) or the added noise (kCoupled) for
   /// what the statistics cannot see (deskew residue, a range bias that
@@ -153,11 +156,17 @@ struct TrajectoryNode {
 };
 
 /// A sweep's scan-matching pose against the first sweep (node indices).
+/// A scan-matching pose of the sweep at `node` in the LiDAR frame of the
+/// sweep at `reference_node` (the first matched sweep, or for the batch
+/// with BatchOptions::scan_pose_reference the previous), with its
+/// covariance (residuals/lidar_imu_pose.h).
 struct ScanPoseObservation {
+  int reference_node = -1;
   int node = -1;
-  Pose T_L1_Lk;
+  Pose T_Lref_Lk;
   Mat6 covariance = Mat6::Identity();
 };
+
 
 /// A sweep's board plane and the next image's (node indices), with 1-sigma.
 struct PlanePairObservation {

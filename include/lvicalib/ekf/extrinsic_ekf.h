@@ -1,15 +1,17 @@
 // The error-state EKF (DESIGN.md section 5): IMU pose, velocity, biases,
-// gravity direction, T_I_C and T_I_L, and the stochastic clone of T_W_I at
-// the first LiDAR scan (kept to the end). Updates: the board corners of each
-// image (camera-IMU family), the scan-matching pose of each scan against the
-// first (LiDAR-IMU family), and the board plane of a scan against the board
-// plane of the next image (camera-LiDAR family, the paper's eq. 1): the scan's
-// pose waits in a second clone for its image and is dropped after it.
+// gravity direction, T_I_C and T_I_L, the stochastic clone of T_W_I at the
+// first LiDAR scan (kept to the end), and the LiDAR odometry's drift. Updates:
+// the board corners of each image (camera-IMU family), the scan-matching pose
+// of each scan against the first (LiDAR-IMU family), and the board plane of a
+// scan against the board plane of the next image (camera-LiDAR family, the
+// paper's eq. 1): the scan's pose waits in a second clone for its image and is
+// dropped after it. The drift state e_odo (Options::model_odometry_drift) is
+// not in DESIGN.md section 5, which reads the scan poses as independent.
 //
-// Error state (43), right rotation perturbations (lie.h):
+// Error state (49), right rotation perturbations (lie.h):
 //   [dtheta_W_I, dp_W_I, dv_W, db_g, db_a] (15) | dg (2) | dT_I_C (6) |
 //   dT_I_L (6) | dT_W_I1 (6, first-scan clone) | dT_W_Ii (6, pending scan clone) |
-//   d dt_I_C (1) | d dt_I_L (1)
+//   d dt_I_C (1) | d dt_I_L (1) | e_odo (6, the odometry's drift: a motion of L1's map, [rotation; translation])
 // Clock offsets (t_I = t_S + dt_I_S, residuals/time_offset.h): the driver
 // processes an image at IMU time t_C + dt_I_C and a sweep at t_L + dt_I_L
 // with the current estimates, so a measurement of "now" gets
@@ -37,18 +39,39 @@ namespace lvicalib {
 
 class ExtrinsicEkf {
  public:
-  static constexpr int kDim = 43;
-  static constexpr int kG = 15, kC = 17, kL = 23, kClone = 29, kScan = 35, kDtC = 41, kDtL = 42;
+  static constexpr int kDim = 49;
+  static constexpr int kG = 15, kC = 17, kL = 23, kClone = 29, kScan = 35, kDtC = 41, kDtL = 42, kOdo = 43;
   using MatX = Eigen::Matrix<double, kDim, kDim>;
 
   struct Options {
     double pixel_sigma = 0.5;      ///< corner noise, px
     double gate_probability = 0.999;
+    /// The scan poses z = T_L1_Lk come from a scan-to-map odometry whose
+    /// keyframes join the map at their own estimated poses: its error is a
+    /// random walk common to every later sweep, not independent per sweep.
+    /// With this on the filter carries that drift as the state
+    /// e_odo, a motion of the map in L1 (on the left of z: a drift in z's own
+    /// right tangent would turn with the sweep and mimic R_I_L), zero at the
+    /// first sweep, whose covariance grows by the keyframe's own match
+    /// covariance (moved to L1) each time a sweep joins the map
+    /// (ScanMatch::keyframe). Off: DESIGN.md's and the paper's form, each z
+    /// independent; on sparse or noisy LiDARs that gated a quarter to half
+    /// of the scan updates (random rigs 5, 10, 13, 15, 19: 26-44 %), and in
+    /// tests/ekf/extrinsic_ekf_test.cc's drifting odometry 81 % (0.8 % with
+    /// the state) with T_I_L 14 sigma out. Off by default all the same: on 8
+    /// random rigs (30 s) the state turned 2 suspect runs into calibrated
+    /// ones and 1 calibrated into suspect, made the filtered T_I_L rotation
+    /// 2-7x less accurate on the rigs whose odometry barely drifts (its step,
+    /// the keyframe's inflated match covariance, is larger than their real
+    /// drift), and on a yaw-only recording left the filter 3.8 sigma from the
+    /// smoother in the unobservable directions. The drift's step should be
+    /// estimated from the data first (a separate issue).
+    bool model_odometry_drift = false;
   };
 
   /// P0 covers the first 29 states and the two offsets (kDtC, kDtL); the
-  /// clones' blocks are filled when they are made. A zero variance holds an
-  /// offset at its initial value.
+  /// clones' blocks are filled when they are made, e_odo's by the keyframes.
+  /// A zero variance holds an offset at its initial value.
   ExtrinsicEkf(const ImuState& imu, const Vec3& g_W, const Pose& T_I_C, const Pose& T_I_L, double dt_I_C_s,
                double dt_I_L_s, const MatX& P0, const ImuNoise& noise, const Options& options);
 
@@ -58,10 +81,15 @@ class ExtrinsicEkf {
   bool UpdateCorners(const CameraModel& camera, const std::vector<Vec3>& X_W,
                      const std::vector<Eigen::Vector2d>& z_px);
 
-  /// A scan at the current IMU time: the first one clones T_W_I (the
-  /// reference of L1); later ones update with z = T_L1_Lk and its covariance
-  /// (6x6, [rotation; translation]). Returns false when gated out.
-  bool UpdateScanPose(const Pose& z_T_L1_Lk, const Mat6& covariance);
+  /// A scan at the current IMU time: the first one clones T_W_I (L1 is its
+  /// LiDAR frame; z and the covariance are ignored); later ones update with
+  /// z = T_L1_Lk and its covariance (6x6, [rotation; translation]).
+  /// `keyframe`: the sweep joined the matcher's map (the drift's step).
+  /// Returns false when gated out.
+  bool UpdateScanPose(const Pose& z_T_L1_Lk, const Mat6& covariance, bool keyframe = false);
+  /// The scan pose T_L1_Lk that the state predicts for a scan now (the
+  /// matcher's initial guess, drift included), once the first scan is cloned.
+  Pose PredictScanPose() const;
 
   /// The LiDAR's board plane in a scan at the current IMU time: clones the
   /// pose, replacing any plane still waiting for its image. `covariance`
@@ -82,9 +110,8 @@ class ExtrinsicEkf {
   const MatX& P() const { return P_; }
   /// The corner noise of the next updates, px.
   void set_pixel_sigma(double sigma_px) { options_.pixel_sigma = sigma_px; }
-  /// The first scan's IMU pose T_W_I1 (the reference of L1), once cloned.
+  /// Whether the first scan (the one that defines L1) is cloned.
   bool has_first_scan() const { return cloned_; }
-  const Pose& T_W_I1() const { return T_W_I1_; }
   int updates() const { return updates_; }
   int rejected() const { return rejected_; }
   /// Updates refused because the innovation covariance could not be
@@ -109,9 +136,11 @@ class ExtrinsicEkf {
   double dt_I_C_ = 0, dt_I_L_ = 0;
   Vec3 omega_I_ = Vec3::Zero();
   bool cloned_ = false;
-  Pose T_W_I1_;
+  Pose T_W_I1_;              // the first scan's IMU pose (the clone)
   ImuRate rate_I1_;          // the rate at the first-scan clone
   double dt_I_L_at_I1_ = 0;  // the LiDAR offset when it was cloned
+  Vec6 e_odo_ = Vec6::Zero();  // the odometry's drift (state kOdo)
+  bool UpdateScanPoseAgainstClone(const Pose& z, const Mat6& covariance, const Mat6* d_z_d_e_odo);
   MatX P_;
   bool Update(const Eigen::MatrixXd& H, const Eigen::VectorXd& y, const Eigen::MatrixXd& R);
   ImuNoise noise_;

@@ -112,6 +112,9 @@ struct ScanMatch {
   Mat6 information = Mat6::Zero();
   double residual_rms_m = 0.0;
   double inlier_fraction = 0.0;
+  /// The sweep joined the map as a keyframe, at T_L1_Lk: the map's error
+  /// (the odometry's drift) takes a step of about this match's own error.
+  bool keyframe = false;
 };
 
 class ScanToMapMatcher {

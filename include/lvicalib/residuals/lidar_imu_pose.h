@@ -36,4 +36,29 @@ Vec6 LidarImuPoseResidual(const Pose& z_T_L1_Lk,
                           const Pose& T_I_L,
                           LidarImuPoseJacobians* J = nullptr);
 
+/// A scan-to-map odometry's poses T_L1_Lk drift: each keyframe joins the map
+/// at its own estimated pose, so the error of z_k is a random walk over the
+/// recording, common to every later sweep, while the matcher's covariance
+/// describes only the sweep's own noise against the map. Between two sweeps
+/// matched against the same map the common error cancels, so the relative
+/// pose of sweep k from sweep a,
+///   z_a_k = z_a^-1 z_k:  R = R_a^T R_k,  t = R_a^T (t_k - t_a),
+/// has the covariance of the two sweeps' own noises (independent), mapped
+/// to z_a_k's tangent:
+///   C_a_k = J_k C_k J_k^T + J_a C_a J_a^T,
+///   J_k = [I 0; 0 R_a^T],   J_a = [-R^T 0; [t]x -R_a^T]
+/// (perturbing R_a by Exp(e) turns R into R Exp(-R^T e) and t into t + [t]x e
+/// to first order; t_a + d into t - R_a^T d). The same residual above then
+/// applies with T_W_I1 the IMU pose at sweep a (the "L1" of z_a_k is L_a).
+/// The batch's factors use it with BatchOptions::scan_pose_reference =
+/// kPreviousScan (the EKF carries the drift as a state instead,
+/// ekf/extrinsic_ekf.h); tests/residuals/residuals_test.cc checks J_a and
+/// J_k numerically.
+struct RelativeScanPose {
+  Pose z_T_La_Lk;
+  Mat6 covariance;
+};
+RelativeScanPose RelativeScanPoseBetween(const Pose& z_T_L1_La, const Mat6& C_a, const Pose& z_T_L1_Lk,
+                                         const Mat6& C_k, Mat6* J_a = nullptr, Mat6* J_k = nullptr);
+
 }  // namespace lvicalib

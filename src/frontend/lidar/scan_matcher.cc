@@ -437,6 +437,7 @@ ScanMatch ScanToMapMatcher::Add(int64_t stamp_ns, const PointsL& points,
   if (moved.tail<3>().norm() > m.o.keyframe_distance_m ||
       moved.head<3>().norm() * 180 / M_PI > m.o.keyframe_angle_deg) {
     m.AddKeyframe(points, out.T_L1_Lk);
+    out.keyframe = true;
   }
   return out;
 }
