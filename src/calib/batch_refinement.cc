@@ -7,6 +7,7 @@
 #include <map>
 #include <optional>
 #include <thread>
+#include <utility>
 
 #include <ceres/ceres.h>
 #include <ceres/covariance.h>
@@ -129,57 +130,30 @@ StatusOr<PoseTrajectory> SmoothedTrajectory(const State& s, const std::vector<Tr
   return PoseTrajectory::Create(std::move(poses));
 }
 
-// Turns a sweep's match z = T_L1_Lk into the observation against its
-// reference and moves the reference on (kPreviousScan).
-class ScanPoseChain {
- public:
-  explicit ScanPoseChain(ScanPoseReference reference) : reference_(reference) {}
-  /// The first matched sweep: L1 (identity, without error).
-  void Start(int node);
-  bool started() const { return reference_node_ >= 0; }
-  ScanPoseObservation Next(int node, const Pose& z_T_L1_Lk, const Mat6& covariance);
-
- private:
-  ScanPoseReference reference_;
-  int reference_node_ = -1;
-  Pose z_T_L1_Lref_;
-  Mat6 reference_covariance_ = Mat6::Zero();
-};
-
-void ScanPoseChain::Start(int node) {
-  reference_node_ = node;
-  z_T_L1_Lref_ = Pose();
-  reference_covariance_.setZero();
-}
-
-ScanPoseObservation ScanPoseChain::Next(int node, const Pose& z_T_L1_Lk, const Mat6& covariance) {
-  ScanPoseObservation out;
-  out.reference_node = reference_node_;
-  out.node = node;
-  if (reference_ == ScanPoseReference::kFirstScan) {
-    out.T_Lref_Lk = z_T_L1_Lk;
-    out.covariance = covariance;
-    return out;
+// Rewrites scan poses against the first sweep (z = T_L1_Lk, in time order)
+// as poses against the previous one (BatchOptions::scan_pose_reference).
+void ReferToPreviousSweep(Observations* obs) {
+  int reference_node = obs->first_scan_node;
+  Pose z_T_L1_Lref;  // the first sweep: identity, without error
+  Mat6 reference_covariance = Mat6::Zero();
+  for (ScanPoseObservation& m : obs->scans) {
+    const RelativeScanPose rel = RelativeScanPoseBetween(z_T_L1_Lref, reference_covariance, m.T_Lref_Lk, m.covariance);
+    z_T_L1_Lref = m.T_Lref_Lk;
+    reference_covariance = m.covariance;
+    m.reference_node = std::exchange(reference_node, m.node);
+    m.T_Lref_Lk = rel.z_T_La_Lk;
+    m.covariance = rel.covariance;
   }
-  const RelativeScanPose rel = RelativeScanPoseBetween(z_T_L1_Lref_, reference_covariance_, z_T_L1_Lk, covariance);
-  out.T_Lref_Lk = rel.z_T_La_Lk;
-  out.covariance = rel.covariance;
-  reference_node_ = node;
-  z_T_L1_Lref_ = z_T_L1_Lk;
-  reference_covariance_ = covariance;
-  return out;
 }
 
 // Re-deskews and re-matches every sweep with the smoothed trajectory and
 // T_I_L, and re-extracts the board planes, onto the existing nodes.
 StatusOr<Observations> Rematch(const CalibrationData& d, CalibrationMode mode, const State& s,
                                const std::vector<TrajectoryNode>& nodes, int first_scan_node,
-                               const FilterRunOptions& fo, ScanPoseReference reference,
-                               double scan_noise_scale, bool progress_on) {
+                               const FilterRunOptions& fo, double scan_noise_scale, bool progress_on) {
   auto traj = SmoothedTrajectory(s, nodes, *d.imu);
   if (!traj.ok()) return traj.status();
   Observations out;
-  ScanPoseChain chain(reference);
   std::optional<ScanToMapMatcher> matcher;
   const Pose T_I_L = s.L();
   // Sweeps by their LiDAR stamps onto the nodes the filter placed them at.
@@ -209,9 +183,9 @@ StatusOr<Observations> Rematch(const CalibrationData& d, CalibrationMode mode, c
     if (out.first_scan_node < 0) {
       if (!m.accepted) return;
       out.first_scan_node = node;
-      chain.Start(node);
     } else if (m.accepted) {
-      out.scans.push_back(chain.Next(node, m.T_L1_Lk, scan_noise_scale * ScanCovariance(m.information, fo)));
+      out.scans.push_back(
+          {out.first_scan_node, node, m.T_L1_Lk, scan_noise_scale * ScanCovariance(m.information, fo)});
     }
     if (mode != CalibrationMode::kJoint) return;
     int partner = -1;
@@ -821,11 +795,8 @@ StatusOr<BatchSolution> RefineBatch(const CalibrationData& d, CalibrationMode mo
   State s;
   s.From(nodes, filter.T_I_C, filter.T_I_L, filter.g_W, filter.dt_I_C_s, filter.dt_I_L_s);
   Observations obs{filter.first_scan_node, filter.scan_poses, filter.plane_pairs};
-  if (o.scan_pose_reference == ScanPoseReference::kPreviousScan && !obs.scans.empty()) {
-    ScanPoseChain chain(o.scan_pose_reference);
-    chain.Start(obs.first_scan_node);
-    for (ScanPoseObservation& m : obs.scans) m = chain.Next(m.node, m.T_Lref_Lk, m.covariance);
-  }
+  const bool against_previous = o.scan_pose_reference == ScanPoseReference::kPreviousScan;
+  if (against_previous) ReferToPreviousSweep(&obs);
   BatchProblem bp(d, mode, o, fo);
   bp.dt_I_C_placed_ = filter.dt_I_C_s;
   bp.dt_I_L_placed_ = filter.dt_I_L_s;
@@ -835,13 +806,13 @@ StatusOr<BatchSolution> RefineBatch(const CalibrationData& d, CalibrationMode mo
   for (int it = 0; it < outer + 1; ++it) {
     if (it == outer && !last_pass) break;
     if (it > 0 && !last_pass) {
-      auto re = Rematch(d, mode, s, nodes, obs.first_scan_node, fo, o.scan_pose_reference, filter.scan_noise_scale,
-                        o.progress);
+      auto re = Rematch(d, mode, s, nodes, obs.first_scan_node, fo, filter.scan_noise_scale, o.progress);
       if (!re.ok()) return re.status();
       if (re->first_scan_node != obs.first_scan_node) {
         LOG(WARNING) << "the first sweep did not match again; keeping the previous observations";
       } else {
         obs = std::move(re).value();
+        if (against_previous) ReferToPreviousSweep(&obs);
       }
     }
     const int reint = bp.Reintegrate(s);
