@@ -134,7 +134,8 @@ add_library(lvicalib_io
   src/io/folder_reader.cc
   src/io/pcd_reader.cc
   src/io/recording_summary.cc
-  src/io/stream_common.cc)
+  src/io/stream_common.cc
+  src/io/sweep_store.cc)
 target_link_libraries(lvicalib_io
   PUBLIC lvicalib_core
   PRIVATE lvicalib_ros ${OpenCV_LIBS} Threads::Threads)

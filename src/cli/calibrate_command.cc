@@ -22,6 +22,7 @@
 #include "lvicalib/config/imu_config.h"
 #include "lvicalib/config/rig_config.h"
 #include "lvicalib/imu_integration.h"
+#include "lvicalib/io/sweep_store.h"
 #include "lvicalib/logging.h"
 #include "lvicalib/output_files.h"
 
@@ -64,6 +65,9 @@ DEFINE_double(max_whitened_rms, 3.0,
 DEFINE_double(max_filter_smoother_sigmas, 3.0,
               "Quality check: |smoothed - filtered| per DoF, in the filter's 1-sigma, above which the run is "
               "suspect.");
+DEFINE_double(sweep_store_gb, 1.5,
+              "Memory for the LiDAR sweeps decoded once and read from memory by every later pass, GB "
+              "(io/sweep_store.h); a recording that does not fit is read from the file at every pass; 0: off.");
 DEFINE_int32(outer_iterations, 3, "Batch outer iterations (re-deskew and re-match the sweeps, re-solve).");
 
 namespace lvicalib::cli {
@@ -324,8 +328,15 @@ int RunCalibrate() {
   }
 
   // LiDAR: R_I_L by hand-eye over the first seconds of motion.
+  std::unique_ptr<SweepStoreSource> sweeps;
   if (need_lidar) {
-    data.source = in.source;
+    SweepStoreOptions store;
+    store.max_bytes = static_cast<int64_t>(std::max(0.0, FLAGS_sweep_store_gb) * 1e9);
+    auto loaded = SweepStoreSource::Load(in.source, in.lidar_topic, in.rig.lidar_time, store);
+    if (!loaded.ok()) return Fail(loaded.status());
+    sweeps = std::move(loaded).value();
+    LOG(INFO) << FLAGS_bag << " '" << in.lidar_topic << "': " << sweeps->Describe();
+    data.source = sweeps.get();
     data.lidar_topic = in.lidar_topic;
     data.lidar_time = in.rig.lidar_time;
     data.scan_filter.min_range_m = in.rig.lidar_min_range_m;
@@ -336,7 +347,7 @@ int RunCalibrate() {
     if (in.rig.lidar_range_noise_m) lo.matcher.point_noise_m = *in.rig.lidar_range_noise_m;
     TimeOffsetSearchOptions so;
     so.max_abs_s = FLAGS_max_time_offset;
-    auto init = InitializeLidarRotation(*in.source, in.lidar_topic, in.rig.lidar_time, *gyro, lo, so,
+    auto init = InitializeLidarRotation(*sweeps, in.lidar_topic, in.rig.lidar_time, *gyro, lo, so,
                                         FLAGS_fixed_time_offsets ? std::optional<double>(0.0) : std::nullopt);
     StatusOr<HandEyeResult> he = init.ok() ? StatusOr<HandEyeResult>(init->rotation) : init.status();
     if (Status st = InitialExtrinsic(he, in.rig.prior_T_I_L, "R_I_L", &data.T_I_L0, &data.sigma_I_L0); !st.ok()) {

@@ -1,0 +1,90 @@
+// The LiDAR topic of a recording decoded once and held in memory, so that
+// the calibration's passes over the sweeps (two for the initialisation, the
+// filter's, one per outer iteration of the batch) read and decode the bag
+// only once.
+//
+// A sweep is held as it was decoded, in a compact form: per point its
+// position in L (float, as decoded), its time from the stamp (ns) and its
+// ring, 17 bytes instead of LidarPoint's 24. The intensity and the column
+// are not kept (nothing in the estimation reads them; a served scan has
+// them 0). Every other field of the scan (stamp, frame id, size of the
+// source cloud, drop counts) is kept, so a pass served from memory sees the
+// same scans, bit for bit in what it reads, as a pass over the recording.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "lvicalib/io/sensor_source.h"
+
+namespace lvicalib {
+
+struct SweepStoreOptions {
+  /// The most memory the held sweeps may take, bytes. When the topic would
+  /// not fit (judged from the first sweep's size times the topic's message
+  /// count, and checked as the sweeps arrive), nothing is held and every
+  /// pass reads the recording as before. 1.5 GiB holds a 60 s Ouster-128
+  /// recording at 10 Hz (about 600 sweeps of 130,000 points, 1.3 GB) inside
+  /// the 2 GB peak the project targets, with room for the camera's
+  /// detections and the batch problem. 0 turns the store off.
+  int64_t max_bytes = int64_t{3} << 29;
+  bool progress = true;  ///< a progress line on a terminal while loading
+};
+
+/// A SensorSource that answers reads of one LiDAR topic from memory and
+/// hands every other read to the source it wraps.
+class SweepStoreSource : public SensorSource {
+ public:
+  /// Reads `topic` of `base` (with its per-point time `time`) once. A
+  /// structural error of the read (missing topic, wrong type, no time
+  /// field) is returned as the recording's reader gives it. When the sweeps
+  /// do not fit in `options.max_bytes`, the source still works: it then
+  /// hands every read to `base` (held() is false).
+  static StatusOr<std::unique_ptr<SweepStoreSource>> Load(SensorSource* base, const std::string& topic,
+                                                          const TimeFieldSpec& time,
+                                                          const SweepStoreOptions& options);
+
+  const std::string& path() const override { return base_->path(); }
+  std::vector<TopicInfo> Topics() const override { return base_->Topics(); }
+  /// A request for only the held topic, with the same time field, is
+  /// answered from memory (sweeps stamped after request.end_ns are not
+  /// delivered); `report` then gets the load's statistics for the topic,
+  /// with `delivered` counting what this read handed over.
+  Status Read(const StreamRequest& request, const StreamHandlers& handlers, StreamReport* report) override;
+
+  bool held() const { return held_; }
+  int64_t sweeps() const { return static_cast<int64_t>(sweeps_.size()); }
+  int64_t bytes() const { return bytes_; }
+  /// "412 sweeps, 53.1 M points, 0.90 GB in memory" or why none are held.
+  std::string Describe() const;
+
+ private:
+  struct Sweep {
+    int64_t stamp_ns = 0;
+    std::string frame_id;
+    uint32_t width = 0, height = 0;
+    ScanDropCounts dropped;
+    std::vector<float> xyz;        ///< 3 per point
+    std::vector<int32_t> dt_ns;    ///< 1 per point
+    std::vector<uint8_t> ring8;    ///< 1 per point when every ring < 256
+    std::vector<uint16_t> ring16;  ///< else 1 per point
+  };
+  SweepStoreSource(SensorSource* base, std::string topic, TimeFieldSpec time)
+      : base_(base), topic_(std::move(topic)), time_(std::move(time)) {}
+  bool Serves(const StreamRequest& r) const;
+  void Hold(LidarScan&& scan);
+  LidarScan Unpack(const Sweep& s) const;
+
+  SensorSource* base_;
+  std::string topic_;
+  TimeFieldSpec time_;
+  bool held_ = false;
+  std::string not_held_reason_;
+  std::vector<Sweep> sweeps_;
+  int64_t bytes_ = 0, points_ = 0;
+  StreamReport load_report_;
+};
+
+}  // namespace lvicalib
