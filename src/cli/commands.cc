@@ -50,12 +50,13 @@ const std::vector<Command>& Commands() {
        "--bag FILE|DIR --imu imu.yaml --out DIR [--force] [--cam camchain.yaml --target target.yaml] [--lidar-topic TOPIC] "
        "[--rig rig.yaml] [--mode joint|camera-imu|lidar-imu] [--compare-individual] [--ground-truth gt.yaml] "
        "[--camera-rate HZ] [--pixel-sigma PX] [--no-batch] [--linear-solver sparse_normal_cholesky|sparse_schur] "
-       "[--outer-iterations N] [--fixed-time-offsets] [--time-offset-sigma S] [--max-time-offset S]",
+       "[--outer-iterations N] [--fixed-time-offsets] [--time-offset-sigma S] [--max-time-offset S] "
+       "[--sweep-store-gb GB]",
        {"bag", "cam", "imu", "target", "rig", "lidar_topic", "out", "force", "mode", "compare_individual", "ground_truth",
         "camera_rate", "init_window", "cache_dir", "no_batch", "linear_solver", "outer_iterations", "threads",
         "pixel_sigma", "fixed_time_offsets", "time_offset_sigma", "max_time_offset", "max_gated_share",
         "max_whitened_rms", "max_filter_smoother_sigmas", "plane_noise", "check_covariance", "odometry_drift",
-        "batch_scan_pose_reference"},
+        "batch_scan_pose_reference", "sweep_store_gb"},
        &RunCalibrate},
   };
   return kCommands;
@@ -134,6 +135,7 @@ const FlagRange kFlagRanges[] = {
     {"max_gated_share", 0, 1, false, "(a share)"},
     {"max_whitened_rms", 0, 1e6, true, "(in units of the assumed noise)"},
     {"max_filter_smoother_sigmas", 0, 1e6, true, "sigmas"},
+    {"sweep_store_gb", 0, 1e6, false, "GB (0: off)"},
 };
 
 bool CheckFlagRanges(const Command& c) {

@@ -327,9 +327,14 @@ TEST(CameraFrontend, BadFramesAreCountedAndTheSequenceIsCached) {
     EXPECT_EQ((*a)[i].verdict, (*b)[i].verdict);
     EXPECT_EQ((*a)[i].stamp_ns, (*b)[i].stamp_ns);
     if ((*a)[i].verdict == FrameVerdict::kAccepted) {
-      EXPECT_LT(((*a)[i].board.T_C_B.t - (*b)[i].board.T_C_B.t).norm(), 1e-12);
-      EXPECT_LT(((*a)[i].corners_px[5] - (*b)[i].corners_px[5]).norm(), 1e-5);
-      EXPECT_NEAR((*a)[i].d_C, (*b)[i].d_C, 1e-9);
+      // Bit for bit: a run from the cache is the run that detected.
+      EXPECT_EQ((*a)[i].board.T_C_B.t, (*b)[i].board.T_C_B.t);
+      EXPECT_EQ((*a)[i].board.T_C_B.q.coeffs(), (*b)[i].board.T_C_B.q.coeffs());
+      EXPECT_EQ((*a)[i].board.covariance, (*b)[i].board.covariance);
+      EXPECT_EQ((*a)[i].board.rms_px, (*b)[i].board.rms_px);
+      EXPECT_EQ((*a)[i].corners_px, (*b)[i].corners_px);
+      EXPECT_EQ((*a)[i].n_C, (*b)[i].n_C);
+      EXPECT_EQ((*a)[i].d_C, (*b)[i].d_C);
     }
   }
   // A corrupted cache (the outside probe's cases: a verdict of 1000, a corner

@@ -21,7 +21,7 @@
 namespace lvicalib {
 namespace {
 
-constexpr int kCacheVersion = 1;
+constexpr int kCacheVersion = 2;  // 2: corners and covariance written exactly
 
 uint64_t Fnv(const std::string& s, uint64_t h = 1469598103934665603ull) {
   for (unsigned char c : s) {
@@ -76,8 +76,11 @@ bool WriteCache(const std::string& path, const std::vector<CameraFrame>& frames)
                  static_cast<long long>(fr.stamp_ns), static_cast<int>(fr.verdict), fr.board.rms_px,
                  fr.board.iterations, T.q.x(), T.q.y(), T.q.z(), T.q.w(), T.t.x(), T.t.y(), T.t.z(),
                  fr.corners_px.size());
-    for (const auto& c : fr.corners_px) std::fprintf(f, " %.9g %.9g", c.x(), c.y());
-    for (int i = 0; i < 36; ++i) std::fprintf(f, " %.9g", fr.board.covariance.data()[i]);
+    // %.17g: every double reads back bit for bit, so a run from the cache
+    // is the run that detected (9 digits moved the corners by 1e-6 px and
+    // the smoothed T_I_L by 1e-7 between the first run and the next).
+    for (const auto& c : fr.corners_px) std::fprintf(f, " %.17g %.17g", c.x(), c.y());
+    for (int i = 0; i < 36; ++i) std::fprintf(f, " %.17g", fr.board.covariance.data()[i]);
     std::fprintf(f, "\n");
   }
   return (*out)->Commit().ok();
@@ -136,7 +139,11 @@ bool ReadCache(const std::string& path, int board_corners, int64_t max_frames, s
       *why = "frame " + std::to_string(i) + " is truncated or has a non-finite value";
       return false;
     }
-    fr.board.T_C_B = Pose(QuatFromXyzw(q[0], q[1], q[2], q[3]), Vec3(t[0], t[1], t[2]));
+    // As written: normalising a unit quaternion again can move its last
+    // bit; only a hand-edited cache is normalised.
+    fr.board.T_C_B.q = Quat(q[3], q[0], q[1], q[2]);
+    if (std::abs(qv.norm() - 1.0) > 1e-12) fr.board.T_C_B.q.normalize();
+    fr.board.T_C_B.t = Vec3(t[0], t[1], t[2]);
     if (fr.verdict == FrameVerdict::kAccepted || fr.verdict == FrameVerdict::kReprojection) {
       BoardPlaneInCamera(fr.board.T_C_B, &fr.n_C, &fr.d_C);
     }
