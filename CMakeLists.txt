@@ -58,6 +58,10 @@ find_package(yaml-cpp REQUIRED)
 find_package(GTest REQUIRED)
 find_package(benchmark QUIET)
 find_package(Threads REQUIRED)
+# OpenMP (GCC's libgomp) runs the per-point sums of the scan matching on all
+# cores; without it (e.g. clang without libomp, the fuzz build) they run on
+# one, with the same results (fixed partitions, frontend/scan_matcher.h).
+find_package(OpenMP COMPONENTS CXX)
 
 # glog and gflags: Debian ships CMake configs for both; fall back to the bare
 # libraries if a config is missing.
@@ -153,6 +157,9 @@ add_library(lvicalib_frontend
 target_link_libraries(lvicalib_frontend
   PUBLIC lvicalib_core lvicalib_residuals lvicalib_io lvicalib_config
   PRIVATE opencv_core opencv_imgproc opencv_imgcodecs opencv_calib3d ${PCL_LIBRARIES} Threads::Threads)
+if(OpenMP_CXX_FOUND)
+  target_link_libraries(lvicalib_frontend PRIVATE OpenMP::OpenMP_CXX)
+endif()
 target_include_directories(lvicalib_frontend SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(lvicalib_frontend PRIVATE ${PCL_DEFINITIONS})
 
