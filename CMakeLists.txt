@@ -58,9 +58,9 @@ find_package(yaml-cpp REQUIRED)
 find_package(GTest REQUIRED)
 find_package(benchmark QUIET)
 find_package(Threads REQUIRED)
-# OpenMP (GCC's libgomp) runs the per-point sums of the scan matching on all
-# cores; without it (e.g. clang without libomp, the fuzz build) they run on
-# one, with the same results (fixed partitions, frontend/scan_matcher.h).
+# OpenMP (GCC's libgomp) runs the batch's per-sweep work (deskew, filter,
+# board plane) on all cores; without it (e.g. clang without libomp, the fuzz
+# build) on one, with the same results (each sweep's work is its own).
 find_package(OpenMP COMPONENTS CXX)
 
 # glog and gflags: Debian ships CMake configs for both; fall back to the bare
@@ -157,9 +157,6 @@ add_library(lvicalib_frontend
 target_link_libraries(lvicalib_frontend
   PUBLIC lvicalib_core lvicalib_residuals lvicalib_io lvicalib_config
   PRIVATE opencv_core opencv_imgproc opencv_imgcodecs opencv_calib3d ${PCL_LIBRARIES} Threads::Threads)
-if(OpenMP_CXX_FOUND)
-  target_link_libraries(lvicalib_frontend PRIVATE OpenMP::OpenMP_CXX)
-endif()
 target_include_directories(lvicalib_frontend SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(lvicalib_frontend PRIVATE ${PCL_DEFINITIONS})
 
@@ -202,6 +199,9 @@ add_library(lvicalib_calib
   src/calib/batch_refinement.cc)
 target_link_libraries(lvicalib_calib PUBLIC lvicalib_frontend lvicalib_ekf lvicalib_io lvicalib_config
   PRIVATE lvicalib_factors)
+if(OpenMP_CXX_FOUND)
+  target_link_libraries(lvicalib_calib PRIVATE OpenMP::OpenMP_CXX)
+endif()
 
 # lvicalib_cli: the subcommands (flags live here only).
 add_library(lvicalib_cli

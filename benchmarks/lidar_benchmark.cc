@@ -1,13 +1,12 @@
 // LiDAR passes from memory: one scan-to-map odometry pass (filter and match
-// every sweep) over the first seconds of a recording, at 1 and at all
-// threads; and the in-memory pass alone against a pass that reads and
-// decodes the bag. Needs a recording:
+// every sweep) over the first seconds of a recording; and reading the same
+// sweeps from memory against reading and decoding them from the bag. Needs
+// a recording:
 //   LVICALIB_BENCH_BAG=out/paper_suite/data.bag LVICALIB_BENCH_TOPIC=/os_cloud_node/points \
 //     build/benchmarks/lidar_benchmark --benchmark_repetitions=5
 #include <cstdlib>
 #include <memory>
 #include <string>
-#include <thread>
 
 #include <benchmark/benchmark.h>
 
@@ -72,7 +71,6 @@ void BM_OdometryPassFromMemory(benchmark::State& state) {
   LidarOdometryOptions o;
   o.end_ns = r.end_ns;
   o.progress = false;
-  o.matcher.threads = static_cast<int>(state.range(0));
   int64_t scans = 0;
   for (auto _ : state) {
     auto odo = RunLidarOdometry(*r.store, r.topic, TimeFieldSpec{}, nullptr, nullptr, o);
@@ -82,8 +80,6 @@ void BM_OdometryPassFromMemory(benchmark::State& state) {
   state.SetItemsProcessed(scans);  // sweeps per second
 }
 BENCHMARK(BM_OdometryPassFromMemory)
-    ->Arg(1)
-    ->Arg(std::max(2u, std::thread::hardware_concurrency()))
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 

@@ -148,9 +148,15 @@ void ReferToPreviousSweep(Observations* obs) {
 
 // Re-deskews and re-matches every sweep with the smoothed trajectory and
 // T_I_L, and re-extracts the board planes, onto the existing nodes.
+//
+// What a sweep needs from the trajectory alone (deskew, filter, board plane)
+// runs on `threads` threads over a few sweeps at a time; the matches, which
+// build the map sweep by sweep, then run in time order. Each sweep's work
+// does not depend on the others', so the result is the same at every thread
+// count.
 StatusOr<Observations> Rematch(const CalibrationData& d, CalibrationMode mode, const State& s,
                                const std::vector<TrajectoryNode>& nodes, int first_scan_node,
-                               const FilterRunOptions& fo, double scan_noise_scale, bool progress_on) {
+                               const FilterRunOptions& fo, double scan_noise_scale, int threads, bool progress_on) {
   auto traj = SmoothedTrajectory(s, nodes, *d.imu);
   if (!traj.ok()) return traj.status();
   Observations out;
@@ -162,49 +168,81 @@ StatusOr<Observations> Rematch(const CalibrationData& d, CalibrationMode mode, c
     if (nodes[k].scan_stamp_ns >= 0) node_of_stamp[nodes[k].scan_stamp_ns] = static_cast<int>(k);
   }
   const int64_t dt_L = SecondsToNs(s.dt_I_L), dt_C = SecondsToNs(s.dt_I_C);
-  auto on_scan = [&](LidarScan&& scan) {
+  struct Prepared {
+    bool usable = false;
+    int node = -1;
+    int64_t stamp_ns = 0;      ///< the LiDAR's own
+    Pose T_W_Ik;
+    ScanMatcherOptions matcher;  ///< for this sweep's density (used at the first)
+    PointsL points;            ///< deskewed and filtered
+    int partner = -1;          ///< the node of the next image (joint mode)
+    bool has_plane = false;
+    PlanePairObservation plane;
+  };
+  auto prepare = [&](LidarScan& scan, Prepared* p) {
     if (scan.points.empty()) return;
     auto it = node_of_stamp.find(scan.stamp_ns);
-    if (it == node_of_stamp.end()) return;
-    const int node = it->second;
-    if (node < first_scan_node) return;
-    if (out.first_scan_node < 0 && node != first_scan_node) return;
-    const int64_t stamp = scan.stamp_ns;
+    if (it == node_of_stamp.end() || it->second < first_scan_node) return;
+    p->node = it->second;
+    p->stamp_ns = scan.stamp_ns;
     scan.stamp_ns += dt_L;  // deskewed into the frame at the current offset
     if (!DeskewScan(*traj, T_I_L, &scan).ok()) return;
-    const Pose T_W_Ik = ScanShift(nodes[node]).At(s.NodePose(node), s.dt_I_L);
-    std::optional<Pose> predicted;
-    if (out.first_scan_node >= 0) {
-      const Pose T_W_I1 = ScanShift(nodes[first_scan_node]).At(s.NodePose(first_scan_node), s.dt_I_L);
-      predicted = T_I_L.Inverse() * T_W_I1.Inverse() * T_W_Ik * T_I_L;
-    }
-    if (!matcher) matcher.emplace(MatcherOptionsFor(scan, d.MatcherBase()));
-    const ScanMatch m = matcher->Add(stamp, FilterScan(scan, d.scan_filter), predicted);
-    if (out.first_scan_node < 0) {
-      if (!m.accepted) return;
-      out.first_scan_node = node;
-    } else if (m.accepted) {
-      out.scans.push_back(
-          {out.first_scan_node, node, m.T_L1_Lk, scan_noise_scale * ScanCovariance(m.information, fo)});
-    }
+    p->usable = true;
+    p->T_W_Ik = ScanShift(nodes[p->node]).At(s.NodePose(p->node), s.dt_I_L);
+    p->matcher = MatcherOptionsFor(scan, d.MatcherBase());
+    p->points = FilterScan(scan, d.scan_filter);
     if (mode != CalibrationMode::kJoint) return;
-    int partner = -1;
-    for (size_t k = node + 1; k < nodes.size(); ++k) {
+    for (size_t k = p->node + 1; k < nodes.size(); ++k) {
       if (nodes[k].frame >= 0) {
-        partner = static_cast<int>(k);
+        p->partner = static_cast<int>(k);
         break;
       }
     }
-    PlanePairObservation pp;
-    if (partner < 0 || !FindSweepBoardPlane(d, fo, scan, T_W_Ik, T_I_L, dt_C, &pp)) return;
-    pp.scan_node = node;
-    pp.frame_node = partner;
-    const CameraFrame& f = *d.frames[nodes[partner].frame];
+    p->has_plane = p->partner >= 0 && FindSweepBoardPlane(d, fo, scan, p->T_W_Ik, T_I_L, dt_C, &p->plane);
+  };
+  auto consume = [&](const Prepared& p) {
+    if (!p.usable) return;
+    if (out.first_scan_node < 0 && p.node != first_scan_node) return;
+    std::optional<Pose> predicted;
+    if (out.first_scan_node >= 0) {
+      const Pose T_W_I1 = ScanShift(nodes[first_scan_node]).At(s.NodePose(first_scan_node), s.dt_I_L);
+      predicted = T_I_L.Inverse() * T_W_I1.Inverse() * p.T_W_Ik * T_I_L;
+    }
+    if (!matcher) matcher.emplace(p.matcher);
+    const ScanMatch m = matcher->Add(p.stamp_ns, p.points, predicted);
+    if (out.first_scan_node < 0) {
+      if (!m.accepted) return;
+      out.first_scan_node = p.node;
+    } else if (m.accepted) {
+      out.scans.push_back(
+          {out.first_scan_node, p.node, m.T_L1_Lk, scan_noise_scale * ScanCovariance(m.information, fo)});
+    }
+    if (!p.has_plane) return;
+    PlanePairObservation pp = p.plane;
+    pp.scan_node = p.node;
+    pp.frame_node = p.partner;
+    const CameraFrame& f = *d.frames[nodes[p.partner].frame];
     pp.plane_C = {f.n_C, f.d_C};
     pp.covariance_C = CameraPlaneNoise(f, d.board_extent ? &*d.board_extent : nullptr, fo);
     out.planes.push_back(pp);
   };
-  LVICALIB_RETURN_IF_ERROR(d.ForEachSweep("re-matching sweeps", progress_on, on_scan));
+  // A few sweeps per thread at a time: enough to keep the threads busy,
+  // few enough to hold (an Ouster-128 sweep is about 3 MB).
+  const size_t batch_size = 4 * static_cast<size_t>(std::max(1, threads));
+  std::vector<LidarScan> batch;
+  auto run_batch = [&] {
+    std::vector<Prepared> prepared(batch.size());
+    const int n = static_cast<int>(batch.size());
+#pragma omp parallel for schedule(dynamic, 1) num_threads(std::max(1, threads))
+    for (int i = 0; i < n; ++i) prepare(batch[i], &prepared[i]);
+    for (const Prepared& p : prepared) consume(p);
+    batch.clear();
+  };
+  LVICALIB_RETURN_IF_ERROR(d.ForEachSweep("re-matching sweeps", progress_on, [&](LidarScan&& scan) {
+    batch.push_back(std::move(scan));
+    if (batch.size() >= batch_size) run_batch();
+  }));
+  run_batch();
   return out;
 }
 
@@ -805,8 +843,12 @@ StatusOr<BatchSolution> RefineBatch(const CalibrationData& d, CalibrationMode mo
   bool last_pass = false;
   for (int it = 0; it < outer + 1; ++it) {
     if (it == outer && !last_pass) break;
+    double rematch_s = 0;
     if (it > 0 && !last_pass) {
-      auto re = Rematch(d, mode, s, nodes, obs.first_scan_node, fo, filter.scan_noise_scale, o.progress);
+      const auto r0 = std::chrono::steady_clock::now();
+      auto re = Rematch(d, mode, s, nodes, obs.first_scan_node, fo, filter.scan_noise_scale,
+                        o.threads > 0 ? o.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency())),
+                        o.progress);
       if (!re.ok()) return re.status();
       if (re->first_scan_node != obs.first_scan_node) {
         LOG(WARNING) << "the first sweep did not match again; keeping the previous observations";
@@ -814,6 +856,7 @@ StatusOr<BatchSolution> RefineBatch(const CalibrationData& d, CalibrationMode mo
         obs = std::move(re).value();
         if (against_previous) ReferToPreviousSweep(&obs);
       }
+      rematch_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - r0).count();
     }
     const int reint = bp.Reintegrate(s);
     if (reint > 0) LOG(INFO) << "re-integrated " << reint << " preintegrations (bias moved)";
@@ -841,6 +884,7 @@ StatusOr<BatchSolution> RefineBatch(const CalibrationData& d, CalibrationMode mo
     const ceres::Solver::Summary summary = bp.Solve();
     BatchIteration bi;
     bi.solve_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    bi.rematch_s = rematch_s;
     bi.ceres_iterations = static_cast<int>(summary.iterations.size());
     bi.initial_cost = summary.initial_cost;
     bi.final_cost = summary.final_cost;

@@ -273,15 +273,22 @@ Status WriteResultsYaml(const std::string& path, const CalibrationReport& report
   return WriteFileAtomically(path, y.str());
 }
 
-Status WriteTimingsYaml(const std::string& path, const CalibrationReport& report, double wall_s) {
+Status WriteTimingsYaml(const std::string& path, const CalibrationReport& report, double wall_s,
+                        const std::vector<std::pair<std::string, double>>& stages) {
   std::ostringstream y;
   y.precision(6);
   y << "# lvicalib calibrate: where the time went (s, wall clock). Kept apart from results.yaml, which is\n"
     << "# byte-identical across runs of the same inputs.\n"
     << "wall_s: " << wall_s << "\n";
+  if (!stages.empty()) {
+    y << "stages_s:\n";
+    for (const auto& [name, s] : stages) y << "  " << name << ": " << s << "\n";
+  }
   auto batch = [&](const char* key, const std::optional<BatchSolution>& b) {
     if (!b) return;
-    y << key << ": {wall_s: " << b->wall_s << ", covariance_s: " << b->covariance_s << ", solve_s: [";
+    y << key << ": {wall_s: " << b->wall_s << ", covariance_s: " << b->covariance_s << ", rematch_s: [";
+    for (size_t i = 0; i < b->iterations.size(); ++i) y << (i ? ", " : "") << b->iterations[i].rematch_s;
+    y << "], solve_s: [";
     for (size_t i = 0; i < b->iterations.size(); ++i) y << (i ? ", " : "") << b->iterations[i].solve_s;
     y << "]}\n";
   };

@@ -168,6 +168,14 @@ Status InitialExtrinsic(const StatusOr<HandEyeResult>& he, const std::optional<E
 
 int RunCalibrate() {
   const auto wall0 = std::chrono::steady_clock::now();
+  // Wall time per stage, for timings.yaml: each lap the time since the last.
+  std::vector<std::pair<std::string, double>> stages;
+  auto lap_start = wall0;
+  auto lap = [&](const std::string& stage) {
+    const auto now = std::chrono::steady_clock::now();
+    stages.emplace_back(stage, std::chrono::duration<double>(now - lap_start).count());
+    lap_start = now;
+  };
   if (Status st = UseRigFilePaths(); !st.ok()) return Fail(st);
   if (FLAGS_bag.empty() || FLAGS_imu.empty() || FLAGS_out.empty()) {
     return Fail(Status::Error("lvicalib calibrate: --bag, --imu and --out are required (and --cam, --target, "
@@ -207,6 +215,7 @@ int RunCalibrate() {
                                 " IMU samples"));
     }
   }
+  lap("imu_read");
   const ImuGapReport gaps = KeepLongestContinuousStretch(&imu);
   if (gaps.gaps > 0) {
     LOG(WARNING) << FLAGS_bag << " '" << in.imu_cfg.rostopic << "': " << gaps.Describe();
@@ -227,6 +236,7 @@ int RunCalibrate() {
                               "and translate)"));
   }
   auto gyro = IntegrateGyro(imu, still->b_g);
+  lap("still_start");
   if (!gyro.ok()) return Fail(gyro.status().WithContext(imu_where));
 
   CalibrationData data;
@@ -253,6 +263,7 @@ int RunCalibrate() {
     CameraFrontendSummary summary;
     auto fr = fe->ProcessRecording(*in.source, in.camera->topic, &summary);
     if (!fr.ok()) return Fail(fr.status());
+    lap("camera");
     frames = std::move(fr).value();
     for (const auto& f : frames) {
       if (f.verdict == FrameVerdict::kAccepted) data.frames.push_back(&f);
@@ -328,6 +339,7 @@ int RunCalibrate() {
   }
 
   // LiDAR: R_I_L by hand-eye over the first seconds of motion.
+  if (need_camera) lap("camera_init");
   std::unique_ptr<SweepStoreSource> sweeps;
   if (need_lidar) {
     SweepStoreOptions store;
@@ -336,6 +348,7 @@ int RunCalibrate() {
     if (!loaded.ok()) return Fail(loaded.status());
     sweeps = std::move(loaded).value();
     LOG(INFO) << FLAGS_bag << " '" << in.lidar_topic << "': " << sweeps->Describe();
+    lap("lidar_read");
     data.source = sweeps.get();
     data.lidar_topic = in.lidar_topic;
     data.lidar_time = in.rig.lidar_time;
@@ -397,8 +410,11 @@ int RunCalibrate() {
     fo.pixel_sigma = std::max(0.05, 1.5 * rms[rms.size() / 2]);
   }
   if (need_camera) std::printf("corner noise: %.3f px (1-sigma)\n", fo.pixel_sigma);
+  if (need_lidar) lap("lidar_init");
   auto run = [&](CalibrationMode m) -> StatusOr<FilterSolution> {
+    lap("other");
     auto s = RunExtrinsicFilter(data, m, fo);
+    lap("filter_" + CalibrationModeName(m));
     if (!s.ok()) return s.status().WithContext(FLAGS_bag);
     std::printf("filter (%s): %d corner, %d scan, %d plane updates, %d gated; %lld of %lld sweeps matched, "
                 "%lld board planes; %.1f s\n",
@@ -447,7 +463,9 @@ int RunCalibrate() {
       bo.prior_sigma_I_L = in.rig.prior_T_I_L->sigma;
     }
     auto refine = [&](const FilterSolution& f) -> StatusOr<BatchSolution> {
+      lap("other");
       auto b = RefineBatch(data, f.mode, f, fo, bo);
+      lap("batch_" + CalibrationModeName(f.mode));
       if (!b.ok()) return b.status().WithContext(FLAGS_bag);
       double solve = 0;
       int its = 0;
@@ -507,7 +525,18 @@ int RunCalibrate() {
   if (Status st = WriteResultsYaml(FLAGS_out + "/results.yaml", report); !st.ok()) return Fail(st);
   if (Status st = WriteFilterHistoryCsv(FLAGS_out + "/filter_history.csv", *main); !st.ok()) return Fail(st);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-  if (Status st = WriteTimingsYaml(FLAGS_out + "/timings.yaml", report, wall); !st.ok()) return Fail(st);
+  lap("other");
+  // Stages that ran more than once (the "other" between them) summed.
+  std::vector<std::pair<std::string, double>> summed;
+  for (const auto& [name, t] : stages) {
+    auto it = std::find_if(summed.begin(), summed.end(), [&](const auto& e) { return e.first == name; });
+    if (it == summed.end()) {
+      summed.emplace_back(name, t);
+    } else {
+      it->second += t;
+    }
+  }
+  if (Status st = WriteTimingsYaml(FLAGS_out + "/timings.yaml", report, wall, summed); !st.ok()) return Fail(st);
   std::printf("%s", FormatCalibrationTable(report).c_str());
   std::printf("\nWrote %s/results.yaml, filter_history.csv and timings.yaml (%.1f s)\n", FLAGS_out.c_str(), wall);
   if (!report.quality_warnings.empty()) {

@@ -334,7 +334,8 @@ std::string ReadFile(const std::string& path) {
 TEST(CalibrateCommand, ResultsAreByteIdenticalAcrossRunsAndThreadCounts) {
   // results.yaml holds no timings (they go to timings.yaml), and nothing in
   // the pipeline depends on thread scheduling or on memory addresses: the
-  // same inputs give the same bytes on 1, 2 and 4 threads.
+  // same inputs give the same bytes on 1, 2 and 4 threads, with the LiDAR
+  // sweeps held in memory or read from the bag at every pass.
   const std::string dir = testing::TempDir("calibrate_determinism");
   const std::string args = Simulate(dir + "/sim", kShort);
   std::string first;
@@ -351,6 +352,14 @@ TEST(CalibrateCommand, ResultsAreByteIdenticalAcrossRunsAndThreadCounts) {
       EXPECT_TRUE(yaml == first) << "results.yaml with --threads " << threads << " differs from --threads 1";
     }
     EXPECT_NE(ReadFile(out + "/timings.yaml").find("wall_s: "), std::string::npos);
+  }
+  // The sweeps decoded once and held in memory (the default) or read from
+  // the bag at every pass: the same bytes.
+  {
+    CliRun c = RunCli("calibrate " + args + " --threads 2 --sweep-store-gb 0 --out " + dir + "/no_store --force");
+    ASSERT_EQ(c.exit_code, 0) << c.output;
+    EXPECT_NE(c.output.find("read from the recording at every pass"), std::string::npos) << c.output;
+    EXPECT_TRUE(ReadFile(dir + "/no_store/results.yaml") == first) << "results.yaml without the sweep store differs";
   }
   // The batch's covariance (Schur complement of the whole problem's
   // information) against ceres::Covariance with SuiteSparseQR.

@@ -1,5 +1,8 @@
 // LiDAR front-end against the simulator's truth, and on real scans.
+#include <array>
 #include <chrono>
+#include <cmath>
+#include <set>
 #include <cstring>
 #include <optional>
 #include <random>
@@ -120,6 +123,37 @@ TEST(ScanMatching, RangeNoiseOfRealSensors) {
       EXPECT_LE(st.median_r, 2 * ratio * base.median_r) << name << " at " << noise << " m";
     }
   }
+}
+
+// The isolated-point filter against its plain definition, in point order:
+// a point is kept when at least 2 of the 26 voxels around its own are
+// occupied.
+TEST(ScanFilter, IsolatedPointsAgainstTheirDefinition) {
+  const SimRun r = MakeRun("short_test", 0.03);
+  ScanFilterOptions no_filter;
+  no_filter.voxel_m = 0;
+  const PointsL down = VoxelDownsample(FilterScan(
+      sim::SimulateLidarScan(r.s, *r.tl, *r.motion, *r.scene, 3).scan, no_filter), 0.05);
+  ASSERT_GT(down.size(), 1000u);
+  auto key = [](const Eigen::Vector3f& p) {
+    return std::array<int, 3>{static_cast<int>(std::floor(p.x() / 0.05f)), static_cast<int>(std::floor(p.y() / 0.05f)),
+                              static_cast<int>(std::floor(p.z() / 0.05f))};
+  };
+  std::set<std::array<int, 3>> occupied;
+  for (const auto& p : down) occupied.insert(key(p));
+  PointsL expected;
+  for (const auto& p : down) {
+    const auto k = key(p);
+    int n = 0;
+    for (int dx = -1; dx <= 1; ++dx)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dz = -1; dz <= 1; ++dz)
+          n += (dx || dy || dz) && occupied.count({k[0] + dx, k[1] + dy, k[2] + dz});
+    if (n >= 2) expected.push_back(p);
+  }
+  const PointsL kept = RemoveIsolatedPoints(down, 0.05, 2);
+  EXPECT_LT(kept.size(), down.size());
+  EXPECT_EQ(kept, expected);
 }
 
 TEST(ScanMatching, TrueTrajectoryBothMatchersAndTheEffectOfDeskewing) {

@@ -88,6 +88,7 @@ struct BatchOptions {
 
 struct BatchIteration {
   int ceres_iterations = 0;
+  double rematch_s = 0;  ///< re-deskewing and re-matching the sweeps before the solve (0 in the first)
   double solve_s = 0;
   double initial_cost = 0, final_cost = 0;
   /// How far the extrinsics moved in this outer iteration.

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <optional>
+#include <utility>
 #include <string>
 #include <vector>
 
@@ -52,7 +53,10 @@ struct CalibrationReport {
 Status WriteResultsYaml(const std::string& path, const CalibrationReport& report);
 /// timings.yaml: the run's wall time and the batch's solve and covariance
 /// times, apart from results.yaml so that it is byte-identical across runs.
-Status WriteTimingsYaml(const std::string& path, const CalibrationReport& report, double wall_s);
+/// `stages`: the wall time of each stage of the run in order ("imu_read",
+/// "camera", "lidar_read", "lidar_init", "filter_joint", "batch_joint", ...).
+Status WriteTimingsYaml(const std::string& path, const CalibrationReport& report, double wall_s,
+                        const std::vector<std::pair<std::string, double>>& stages = {});
 /// t_s, then per DoF of T_I_C and T_I_L the value and its 3-sigma bound
 /// (degrees for roll/pitch/yaw, metres for x/y/z).
 Status WriteFilterHistoryCsv(const std::string& path, const FilterSolution& s);

@@ -94,15 +94,7 @@ struct ScanMatcherOptions {
   double max_point_fitness_m2 = 0.05;  ///< GICP / NDT (sparse rings inflate it)
   double max_jump_m = 0.3;             ///< from the prediction
   double max_jump_deg = 10.0;
-  /// Threads of the point-to-plane solve (OpenMP; 0: all cores). The
-  /// points are summed in a fixed partition (kMatchBlocks blocks, each summed
-  /// in point order, the blocks in their order), so a match is bit for bit
-  /// the same at every thread count.
-  int threads = 0;
 };
-
-/// The fixed partition of a sweep's points in the point-to-plane solve.
-inline constexpr int kMatchBlocks = 16;
 
 /// Options for a LiDAR of this scan's density: with fewer than 24 rings
 /// (VLP-16-like), 0.3 m cells rarely hold two rings, so most cells are lines,

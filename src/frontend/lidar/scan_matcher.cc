@@ -11,9 +11,6 @@
 #include <pcl/registration/ndt.h>
 
 #include <Eigen/Eigenvalues>
-#ifdef _OPENMP
-#include <omp.h>
-#endif
 
 #include "lvicalib/logging.h"
 
@@ -165,13 +162,6 @@ class PlaneVoxelMap {
 
 struct ScanToMapMatcher::Impl {
   ScanMatcherOptions o;
-  int Threads() const {
-#ifdef _OPENMP
-    return o.threads > 0 ? o.threads : omp_get_max_threads();
-#else
-    return 1;
-#endif
-  }
   std::unique_ptr<PlaneVoxelMap> planes;
   PointsL map_points;  // in L1
   Cloud::Ptr map;
@@ -241,66 +231,38 @@ struct ScanToMapMatcher::Impl {
   /// Gauss-Newton on point-to-plane residuals against the voxel planes, with
   /// a shrinking gate and Huber weights. Returns the pose; fills fitness
   /// (mean squared residual of the inliers), information and RMS.
-  /// One block's sums of the Gauss-Newton step.
-  struct Sums {
-    Mat6 H = Mat6::Zero();
-    Vec6 b = Vec6::Zero();
-    double sum_r2 = 0;
-    int inliers = 0, with_plane = 0;
-    void Add(const Sums& o) {
-      H += o.H;
-      b += o.b;
-      sum_r2 += o.sum_r2;
-      inliers += o.inliers;
-      with_plane += o.with_plane;
-    }
-  };
-
   Pose AlignPointToPlane(const PointsL& pts, const Pose& guess, ScanMatch* out) const {
     Pose T = guess;
     const double gates[] = {0.5, 0.3, 0.2, 0.1, 0.1, 0.1, 0.1, 0.1};  // the prediction's error, m
     const double gate_floor = o.gate_sigmas * noise_m, huber = o.huber_sigmas * noise_m;
     Mat6 H = Mat6::Zero();
     double sum_r2 = 0;
-    int inliers = 0;
+    int inliers = 0, with_plane = 0;
     out->converged = false;
-    const int64_t n_pts = static_cast<int64_t>(pts.size());
-    std::vector<Sums> blocks(kMatchBlocks);
     for (int it = 0; it < o.max_iterations; ++it) {
       const double gate = std::max(gates[std::min<int>(it, 7)], gate_floor);
       const Mat3 R = T.R();
-      const Pose T_it = T;
-      // Each block in point order, then the blocks in order: the same sums
-      // at every thread count (ScanMatcherOptions::threads).
-#pragma omp parallel for schedule(static) num_threads(Threads()) if (n_pts > 4096)
-      for (int k = 0; k < kMatchBlocks; ++k) {
-        Sums& s = blocks[k];
-        s = Sums();
-        const int64_t begin = n_pts * k / kMatchBlocks, end = n_pts * (k + 1) / kMatchBlocks;
-        for (int64_t i = begin; i < end; ++i) {
-          const Vec3 p = pts[i].cast<double>();
-          const Vec3 q = R * p + T_it.t;
-          const PlaneVoxelMap::Plane* pl = planes->Find(q);
-          if (pl == nullptr) continue;
-          ++s.with_plane;
-          const double r = pl->normal.dot(q - pl->mean);
-          if (std::abs(r) > gate) continue;
-          const double w = std::abs(r) <= huber ? 1.0 : huber / std::abs(r);
-          Eigen::Matrix<double, 1, 6> J;
-          J.leftCols<3>() = -pl->normal.transpose() * R * Skew(p);
-          J.rightCols<3>() = pl->normal.transpose();
-          s.H += w * J.transpose() * J;
-          s.b += w * J.transpose() * r;
-          s.sum_r2 += r * r;
-          ++s.inliers;
-        }
+      H.setZero();
+      Vec6 b = Vec6::Zero();
+      sum_r2 = 0;
+      inliers = with_plane = 0;
+      for (const auto& pf : pts) {
+        const Vec3 p = pf.cast<double>();
+        const Vec3 q = R * p + T.t;
+        const PlaneVoxelMap::Plane* pl = planes->Find(q);
+        if (pl == nullptr) continue;
+        ++with_plane;
+        const double r = pl->normal.dot(q - pl->mean);
+        if (std::abs(r) > gate) continue;
+        const double w = std::abs(r) <= huber ? 1.0 : huber / std::abs(r);
+        Eigen::Matrix<double, 1, 6> J;
+        J.leftCols<3>() = -pl->normal.transpose() * R * Skew(p);
+        J.rightCols<3>() = pl->normal.transpose();
+        H += w * J.transpose() * J;
+        b += w * J.transpose() * r;
+        sum_r2 += r * r;
+        ++inliers;
       }
-      Sums all;
-      for (const Sums& s : blocks) all.Add(s);
-      H = all.H;
-      const Vec6 b = all.b;
-      sum_r2 = all.sum_r2;
-      inliers = all.inliers;
       if (inliers < o.min_inliers) break;
       // H is a sum of J^T J: positive semi-definite unless a point was not
       // finite. A failed factorisation ends the match (not converged).

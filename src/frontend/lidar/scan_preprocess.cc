@@ -93,31 +93,19 @@ PointsL RemoveIsolatedPoints(const PointsL& points, double voxel_m, int min_neig
   std::unordered_map<VoxelKey, int, VoxelHash> occupied;
   occupied.reserve(points.size() * 2);
   for (const auto& p : points) ++occupied[key(p)];
-  // The neighbour counts in fixed blocks of the points, kept in point order
-  // and joined in block order: the same output at every thread count.
-  constexpr int kBlocks = 16;
-  const int64_t n_pts = static_cast<int64_t>(points.size());
-  std::vector<PointsL> kept(kBlocks);
-#pragma omp parallel for schedule(static) if (n_pts > 4096)
-  for (int b = 0; b < kBlocks; ++b) {
-    const int64_t begin = n_pts * b / kBlocks, end = n_pts * (b + 1) / kBlocks;
-    kept[b].reserve(static_cast<size_t>(end - begin));
-    for (int64_t i = begin; i < end; ++i) {
-      const Eigen::Vector3f& p = points[i];
-      const VoxelKey k = key(p);
-      int n = 0;
-      for (int dx = -1; dx <= 1 && n < min_neighbours; ++dx)
-        for (int dy = -1; dy <= 1 && n < min_neighbours; ++dy)
-          for (int dz = -1; dz <= 1 && n < min_neighbours; ++dz) {
-            if (dx == 0 && dy == 0 && dz == 0) continue;
-            n += occupied.count(VoxelKey{k.x + dx, k.y + dy, k.z + dz}) > 0;
-          }
-      if (n >= min_neighbours) kept[b].push_back(p);
-    }
-  }
   PointsL out;
   out.reserve(points.size());
-  for (const PointsL& k : kept) out.insert(out.end(), k.begin(), k.end());
+  for (const auto& p : points) {
+    const VoxelKey k = key(p);
+    int n = 0;
+    for (int dx = -1; dx <= 1 && n < min_neighbours; ++dx)
+      for (int dy = -1; dy <= 1 && n < min_neighbours; ++dy)
+        for (int dz = -1; dz <= 1 && n < min_neighbours; ++dz) {
+          if (dx == 0 && dy == 0 && dz == 0) continue;
+          n += occupied.count(VoxelKey{k.x + dx, k.y + dy, k.z + dz}) > 0;
+        }
+    if (n >= min_neighbours) out.push_back(p);
+  }
   return out;
 }
 
