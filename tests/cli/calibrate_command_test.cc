@@ -351,7 +351,12 @@ TEST(CalibrateCommand, ResultsAreByteIdenticalAcrossRunsAndThreadCounts) {
     } else {
       EXPECT_TRUE(yaml == first) << "results.yaml with --threads " << threads << " differs from --threads 1";
     }
-    EXPECT_NE(ReadFile(out + "/timings.yaml").find("wall_s: "), std::string::npos);
+    const std::string timings = ReadFile(out + "/timings.yaml");
+    EXPECT_NE(timings.find("wall_s: "), std::string::npos);
+    for (const char* stage : {"imu_read: ", "camera: ", "lidar_read: ", "lidar_init: ", "filter_joint: ",
+                              "batch_joint: ", "rematch_s: ["}) {
+      EXPECT_NE(timings.find(stage), std::string::npos) << stage << " missing from timings.yaml:\n" << timings;
+    }
   }
   // The sweeps decoded once and held in memory (the default) or read from
   // the bag at every pass: the same bytes.
