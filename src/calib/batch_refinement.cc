@@ -173,7 +173,7 @@ StatusOr<Observations> Rematch(const CalibrationData& d, CalibrationMode mode, c
     int node = -1;
     int64_t stamp_ns = 0;      ///< the LiDAR's own
     Pose T_W_Ik;
-    ScanMatcherOptions matcher;  ///< for this sweep's density (used at the first)
+    std::optional<ScanMatcherOptions> matcher;  ///< for its density: the first sweep's only (the matcher's)
     PointsL points;            ///< deskewed and filtered
     int partner = -1;          ///< the node of the next image (joint mode)
     bool has_plane = false;
@@ -189,7 +189,7 @@ StatusOr<Observations> Rematch(const CalibrationData& d, CalibrationMode mode, c
     if (!DeskewScan(*traj, T_I_L, &scan).ok()) return;
     p->usable = true;
     p->T_W_Ik = ScanShift(nodes[p->node]).At(s.NodePose(p->node), s.dt_I_L);
-    p->matcher = MatcherOptionsFor(scan, d.MatcherBase());
+    if (p->node == first_scan_node) p->matcher = MatcherOptionsFor(scan, d.MatcherBase());
     p->points = FilterScan(scan, d.scan_filter);
     if (mode != CalibrationMode::kJoint) return;
     for (size_t k = p->node + 1; k < nodes.size(); ++k) {
@@ -208,7 +208,7 @@ StatusOr<Observations> Rematch(const CalibrationData& d, CalibrationMode mode, c
       const Pose T_W_I1 = ScanShift(nodes[first_scan_node]).At(s.NodePose(first_scan_node), s.dt_I_L);
       predicted = T_I_L.Inverse() * T_W_I1.Inverse() * p.T_W_Ik * T_I_L;
     }
-    if (!matcher) matcher.emplace(p.matcher);
+    if (!matcher) matcher.emplace(*p.matcher);  // p is the first sweep's (above)
     const ScanMatch m = matcher->Add(p.stamp_ns, p.points, predicted);
     if (out.first_scan_node < 0) {
       if (!m.accepted) return;
@@ -846,9 +846,7 @@ StatusOr<BatchSolution> RefineBatch(const CalibrationData& d, CalibrationMode mo
     double rematch_s = 0;
     if (it > 0 && !last_pass) {
       const auto r0 = std::chrono::steady_clock::now();
-      auto re = Rematch(d, mode, s, nodes, obs.first_scan_node, fo, filter.scan_noise_scale,
-                        o.threads > 0 ? o.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency())),
-                        o.progress);
+      auto re = Rematch(d, mode, s, nodes, obs.first_scan_node, fo, filter.scan_noise_scale, bp.Threads(), o.progress);
       if (!re.ok()) return re.status();
       if (re->first_scan_node != obs.first_scan_node) {
         LOG(WARNING) << "the first sweep did not match again; keeping the previous observations";

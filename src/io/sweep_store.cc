@@ -61,8 +61,7 @@ StatusOr<std::unique_ptr<SweepStoreSource>> SweepStoreSource::Load(SensorSource*
   const Status st = base->Read(req, h, &s->load_report_);
   progress.Finish();
   LVICALIB_RETURN_IF_ERROR(st);
-  s->held_ = fits;
-  if (!fits) std::vector<Sweep>().swap(s->sweeps_);
+  s->held_ = fits;  // a store that stopped fitting was emptied at once (above)
   return s;
 }
 

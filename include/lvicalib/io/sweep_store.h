@@ -25,11 +25,11 @@ struct SweepStoreOptions {
   /// The most memory the held sweeps may take, bytes. When the topic would
   /// not fit (judged from the first sweep's size times the topic's message
   /// count, and checked as the sweeps arrive), nothing is held and every
-  /// pass reads the recording as before. 1.5 GiB holds a 60 s Ouster-128
+  /// pass reads the recording as before. 1.5 GB holds a 60 s Ouster-128
   /// recording at 10 Hz (about 600 sweeps of 130,000 points, 1.3 GB) inside
   /// the 2 GB peak the project targets, with room for the camera's
   /// detections and the batch problem. 0 turns the store off.
-  int64_t max_bytes = int64_t{3} << 29;
+  int64_t max_bytes = 1'500'000'000;  // 1.5 GB, calibrate's --sweep-store-gb default
   bool progress = true;  ///< a progress line on a terminal while loading
 };
 
