@@ -96,7 +96,8 @@ add_library(lvicalib_core
   src/core/progress.cc
   src/core/output_files.cc
   src/core/camera_model.cc
-  src/core/imu_integration.cc)
+  src/core/imu_integration.cc
+  src/core/still_detection.cc)
 target_include_directories(lvicalib_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(lvicalib_core PUBLIC Eigen3::Eigen glog::glog)
 
@@ -194,9 +195,18 @@ add_library(lvicalib_calib
   src/calib/time_offset_init.cc
   src/calib/imu_gaps.cc
   src/calib/quality_checks.cc
+  src/calib/calibration_data.cc
+  src/calib/measurement_models.cc
+  src/calib/filter_initial_state.cc
+  src/calib/filter_driver.cc
   src/calib/extrinsic_filter_run.cc
   src/calib/calibration_report.cc
-  src/calib/batch_refinement.cc)
+  src/calib/sweep_rematch.cc
+  src/calib/batch_problem.cc
+  src/calib/batch_marginals.cc
+  src/calib/batch_refinement.cc
+  src/calib/calibrate.cc
+  src/calib/estimation_settings.cc)
 target_link_libraries(lvicalib_calib PUBLIC lvicalib_frontend lvicalib_ekf lvicalib_io lvicalib_config
   PRIVATE lvicalib_factors)
 if(OpenMP_CXX_FOUND)

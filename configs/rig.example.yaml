@@ -29,3 +29,15 @@ solver:
   linear_solver: sparse_normal_cholesky   # or sparse_schur
   loss: huber                # huber | cauchy | none
   loss_scale_px: 1.0
+# Optional: any estimation tunable (calib/estimation_settings.h lists them all
+# with their units; results.yaml echoes every value a run used, in this form,
+# so a run can be reproduced from its output). Sections: calibrate,
+# measurement, filter, batch, matcher, still, quality. Unknown keys are
+# errors. Flags given on the command line win over this block.
+# estimation:
+#   filter:
+#     gate_probability: 0.999        # innovation gate (chi-square probability)
+#   measurement:
+#     scan_rotation_floor_deg: 0.03  # added to each scan pose's rotation 1-sigma
+#   matcher:
+#     min_inliers: 30                # a scan match needs this many inliers

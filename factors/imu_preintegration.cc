@@ -2,10 +2,9 @@
 
 #include <algorithm>
 
-namespace lvicalib {
-namespace {
+#include "lvicalib/imu_integration.h"
 
-}  // namespace
+namespace lvicalib {
 
 StatusOr<ImuPreintegration> ImuPreintegration::Create(const std::vector<ImuSample>& s, int64_t t_i, int64_t t_j,
                                                       const Vec3& b_g0, const Vec3& b_a0,
@@ -56,7 +55,7 @@ void ImuPreintegration::Integrate() {
     // commutator term, specific force rotated at both ends (trapezoid).
     const Vec3 w_a = a0.omega_I - b_g0_, w_b = a1.omega_I - b_g0_;
     const Vec3 f_a = a0.accel_I - b_a0_, f_b = a1.accel_I - b_a0_;
-    const Vec3 theta = 0.5 * (w_a + w_b) * dt + w_a.cross(w_b) * (dt * dt / 12.0);
+    const Vec3 theta = MagnusRotationStep(w_a, w_b, dt);
     const Quat step = ExpQuat<double>(theta);
     const Mat3 R0 = dR_.toRotationMatrix();
     const Quat dR1 = (dR_ * step).normalized();

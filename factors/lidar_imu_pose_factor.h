@@ -3,8 +3,8 @@
 //   Measurement: z = T_L1_Lk from scan-to-map matching, covariance Sigma_z
 //   (6x6, [rotation; translation]).
 //   Prediction: h = T_I_L^-1 T_W_I1^-1 T_W_Ik T_I_L; residual (6) =
-//   S (h minus z) on SO(3) x R^3, S^T S = Sigma_z^-1 (the rotation's
-//   Jr^-1 of the small residual taken as I in the whitening).
+//   S (h minus z) on SO(3) x R^3, S^T S = Sigma_z^-1 (Sigma_z is the
+//   residual's own covariance, as in the EKF: residuals/lidar_imu_pose.h).
 //   Both sweeps were taken at their stamps plus dt_I_L; nodes 1 and k hold
 //   the poses at the stamps plus the offsets they were placed with
 //   (residuals/time_offset.h): T_W_I1 and T_W_Ik enter through

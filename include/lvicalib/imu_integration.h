@@ -14,6 +14,16 @@ struct NavState {
   Vec3 v_W = Vec3::Zero();     ///< IMU velocity in W, m/s
 };
 
+/// The rotation increment over one step whose bias-corrected rate goes
+/// linearly from w_a to w_b over dt seconds, to third order:
+///   theta = (w_a + w_b) dt / 2 + (w_a x w_b) dt^2 / 12
+/// (the mean rate plus Magnus' commutator term). The one step of every
+/// integrator of the project: IntegrateImu, IntegrateGyro and the
+/// preintegration (factors/imu_preintegration.cc).
+inline Vec3 MagnusRotationStep(const Vec3& w_a, const Vec3& w_b, double dt) {
+  return 0.5 * dt * (w_a + w_b) + (dt * dt / 12.0) * w_a.cross(w_b);
+}
+
 /// Propagates `x` from sample a to sample b (dt = b.t_ns - a.t_ns).
 ///   theta = (w_a + w_b) dt / 2 + (w_a x w_b) dt^2 / 12   (bias-corrected rates;
 ///           the second term is Magnus' commutator for a linear rate),
@@ -32,6 +42,7 @@ NavState IntegrateImu(const NavState& x,
 #include <vector>
 
 #include "lvicalib/pose_trajectory.h"
+#include "lvicalib/still_detection.h"
 
 namespace lvicalib {
 
@@ -41,8 +52,9 @@ namespace lvicalib {
 /// Uses the same rotation step as IntegrateImu. Fails on fewer than 2 samples.
 StatusOr<PoseTrajectory> IntegrateGyro(const std::vector<ImuSample>& samples, const Vec3& b_g);
 
-/// Mean gyro rate over the still start (the first `window_s` seconds), as a
-/// gyro bias estimate; zero if the rig moves in that window.
-Vec3 GyroBiasFromStillStart(const std::vector<ImuSample>& samples, double window_s = 1.0);
+/// Mean gyro rate over the still start (FindStillStart, still_detection.h),
+/// as a gyro bias estimate; zero without at least `min_still_s` of it.
+Vec3 GyroBiasFromStillStart(const std::vector<ImuSample>& samples, const StillStartOptions& options,
+                            double min_still_s = 0.5);
 
 }  // namespace lvicalib

@@ -5,20 +5,20 @@
 #include <sstream>
 
 #include "lvicalib/output_files.h"
+#include "lvicalib/units.h"
 
 namespace lvicalib {
 namespace {
 
-constexpr double kDeg = 180.0 / M_PI;
 
 Vec6 RpyXyz(const Pose& T) {
   Vec6 v;
-  v << RpyFromRotation(T.R()) * kDeg, T.t;
+  v << RpyFromRotation(T.R()) * kDegPerRad, T.t;
   return v;
 }
 Vec6 SigmaUnits(const Mat6& P) {
   Vec6 s = P.diagonal().cwiseMax(0.0).cwiseSqrt();
-  s.head<3>() *= kDeg;
+  s.head<3>() *= kDegPerRad;
   return s;
 }
 
@@ -269,6 +269,12 @@ Status WriteResultsYaml(const std::string& path, const CalibrationReport& report
     if (report.smoothed_camera_imu && report.smoothed_lidar_imu) {
       chained("chained_smoothed", CombineIndividual(*report.smoothed_camera_imu, *report.smoothed_lidar_imu));
     }
+  }
+  if (!report.estimation_settings_yaml.empty()) {
+    y << "# Every estimation tunable as this run used it (defaults, then the rig YAML's estimation: block,\n"
+      << "# then the flags): in a rig YAML's estimation: block it reproduces the run.\n"
+      << "estimation:\n"
+      << report.estimation_settings_yaml;
   }
   return WriteFileAtomically(path, y.str());
 }

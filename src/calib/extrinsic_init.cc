@@ -1,6 +1,7 @@
 #include "lvicalib/calib/extrinsic_init.h"
 
 #include "lvicalib/logging.h"
+#include "lvicalib/units.h"
 
 namespace lvicalib {
 namespace {
@@ -59,19 +60,20 @@ std::vector<RotationInterval> LidarRotationIntervals(const LidarOdometry& odo, d
 }
 
 StatusOr<HandEyeResult> CameraRotationByHandEye(const std::vector<const CameraFrame*>& frames,
-                                                const PoseTrajectory& gyro, double dt_I_C_s, double min_gap_s) {
-  auto pairs = Pairs(frames, gyro, dt_I_C_s, min_gap_s, [](const CameraFrame* f) { return f->stamp_ns; },
+                                                const PoseTrajectory& gyro, double dt_I_C_s,
+                                                const HandEyeOptions& options) {
+  auto pairs = Pairs(frames, gyro, dt_I_C_s, options.min_gap_s, [](const CameraFrame* f) { return f->stamp_ns; },
                      CameraRelative);
-  auto r = HandEyeRotation(pairs);
+  auto r = HandEyeRotation(pairs, options);
   if (!r.ok()) return r.status().WithContext("camera-IMU rotation (gyro vs board poses)");
   return r;
 }
 
 StatusOr<HandEyeResult> LidarRotationByHandEye(const std::vector<ScanMatch>& matches, const PoseTrajectory& gyro,
-                                               double dt_I_L_s, double min_gap_s) {
-  auto pairs = Pairs(matches, gyro, dt_I_L_s, min_gap_s, [](const ScanMatch& m) { return m.stamp_ns; },
+                                               double dt_I_L_s, const HandEyeOptions& options) {
+  auto pairs = Pairs(matches, gyro, dt_I_L_s, options.min_gap_s, [](const ScanMatch& m) { return m.stamp_ns; },
                      LidarRelative);
-  auto r = HandEyeRotation(pairs);
+  auto r = HandEyeRotation(pairs, options);
   if (!r.ok()) return r.status().WithContext("LiDAR-IMU rotation (gyro vs LiDAR odometry)");
   return r;
 }
@@ -80,7 +82,8 @@ StatusOr<LidarInitialization> InitializeLidarRotation(SensorSource& source, cons
                                                       const TimeFieldSpec& time_field, const PoseTrajectory& gyro,
                                                       const LidarOdometryOptions& options,
                                                       const TimeOffsetSearchOptions& search,
-                                                      std::optional<double> fixed_dt_I_L_s) {
+                                                      std::optional<double> fixed_dt_I_L_s,
+                                                      const HandEyeOptions& hand_eye) {
   const std::string where = source.path() + " '" + topic + "'";
   LidarInitialization out;
   // dt_I_L from one pass's matches (or held at its prior).
@@ -117,7 +120,7 @@ StatusOr<LidarInitialization> InitializeLidarRotation(SensorSource& source, cons
     return st.WithContext(odometry_says("sweeps as recorded", *raw));
   }
   if (out.offset_estimated) LOG(INFO) << "LiDAR clock offset, sweeps as recorded: " << out.offset.Describe();
-  auto first = LidarRotationByHandEye(MatchesAtPoseTime(*raw), gyro, out.offset.dt_s);
+  auto first = LidarRotationByHandEye(MatchesAtPoseTime(*raw), gyro, out.offset.dt_s, hand_eye);
   if (!first.ok()) return first.status().WithContext(where + ": " + odometry_says("sweeps as recorded", *raw));
   const Pose T_I_L(first->q_I_X, Vec3::Zero());
   LidarOdometryOptions shifted = options;
@@ -129,13 +132,13 @@ StatusOr<LidarInitialization> InitializeLidarRotation(SensorSource& source, cons
     return st.WithContext(odometry_says("sweeps deskewed by the gyro", *deskewed));
   }
   if (out.offset_estimated) LOG(INFO) << "LiDAR clock offset, deskewed sweeps: " << out.offset.Describe();
-  auto second = LidarRotationByHandEye(deskewed->matches, gyro, out.offset.dt_s);
+  auto second = LidarRotationByHandEye(deskewed->matches, gyro, out.offset.dt_s, hand_eye);
   if (!second.ok()) {
     return second.status().WithContext(where + ": " + odometry_says("sweeps deskewed by the gyro", *deskewed));
   }
   LOG(INFO) << "hand-eye R_I_L: " << first->pairs << " pairs, residual " << first->rms_deg << " deg as recorded, "
             << second->rms_deg << " deg deskewed; moved "
-            << AngleBetween(first->q_I_X, second->q_I_X) * 180.0 / M_PI << " deg";
+            << AngleBetween(first->q_I_X, second->q_I_X) * kDegPerRad << " deg";
   out.rotation = *second;
   out.point_noise_m = deskewed->point_noise_m;
   out.median_residual_m = deskewed->median_residual_m;

@@ -7,6 +7,7 @@
 
 #include "lvicalib/logging.h"
 #include "lvicalib/progress.h"
+#include "lvicalib/residuals/lidar_imu_pose.h"
 
 namespace lvicalib {
 
@@ -69,7 +70,7 @@ StatusOr<LidarOdometry> RunLidarOdometry(SensorSource& source, const std::string
       }
       const Pose R_k = gyro->At(scan.stamp_ns + options.dt_I_L_ns);
       if (!first_R) first_R = R_k;
-      Pose rel = T_I_L->Inverse() * first_R->Inverse() * R_k * *T_I_L;
+      Pose rel = PredictedScanPose(*first_R, R_k, *T_I_L);
       if (last) rel.t = last->t;  // rotation from the gyro, position held
       if (!out.matches.empty()) predicted = rel;
     }

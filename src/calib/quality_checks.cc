@@ -3,6 +3,8 @@
 #include <cmath>
 #include <cstdio>
 
+#include "lvicalib/units.h"
+
 namespace lvicalib {
 namespace {
 
@@ -65,7 +67,7 @@ std::vector<std::string> CheckBatchQuality(const BatchSolution& b, const FilterS
       if (k > o.max_filter_smoother_sigmas) {
         const bool rot = i < 3;
         out.push_back(std::string("filtered and smoothed ") + name + " disagree in " + kDof[i] + " by " +
-                      Format("%.2f filter sigmas (%.4g ", k, rot ? std::abs(d(i)) * 180 / M_PI : std::abs(d(i)) * 1e3) +
+                      Format("%.2f filter sigmas (%.4g ", k, rot ? std::abs(d(i)) * kDegPerRad : std::abs(d(i)) * 1e3) +
                       (rot ? "deg" : "mm") + Format(", above %.1f sigmas)", o.max_filter_smoother_sigmas, 0));
       }
     }

@@ -4,12 +4,14 @@
 #include <cstdio>
 #include <limits>
 
+#include "lvicalib/units.h"
+
 namespace lvicalib {
 
 std::string TimeOffsetEstimate::Describe() const {
   char buf[200];
   std::snprintf(buf, sizeof(buf), "dt = %+.3f ms (1-sigma %.3f ms, %d intervals, angle RMS %.4f deg; %.4f deg at 0)",
-                dt_s * 1e3, sigma_s * 1e3, intervals, rms_rad * 180.0 / M_PI, zero_rms_rad * 180.0 / M_PI);
+                dt_s * 1e3, sigma_s * 1e3, intervals, rms_rad * kDegPerRad, zero_rms_rad * kDegPerRad);
   return buf;
 }
 
@@ -61,9 +63,9 @@ StatusOr<TimeOffsetEstimate> EstimateTimeOffset(const std::vector<RotationInterv
                          std::to_string(o.max_abs_s) + " s inside the IMU stream (need " +
                          std::to_string(min_intervals) + ")");
   }
-  if (turned < M_PI / 180.0) {
+  if (turned < kRadPerDeg) {
     return Status::Error("time offset search: the sensor turned through only " +
-                         std::to_string(turned * 180.0 / M_PI) +
+                         std::to_string(turned * kDegPerRad) +
                          " deg in all: its clock cannot be correlated with the gyro's");
   }
   // Coarse grid.

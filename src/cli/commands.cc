@@ -51,12 +51,12 @@ const std::vector<Command>& Commands() {
        "[--rig rig.yaml] [--mode joint|camera-imu|lidar-imu] [--compare-individual] [--ground-truth gt.yaml] "
        "[--camera-rate HZ] [--pixel-sigma PX] [--no-batch] [--linear-solver sparse_normal_cholesky|sparse_schur] "
        "[--outer-iterations N] [--fixed-time-offsets] [--time-offset-sigma S] [--max-time-offset S] "
-       "[--sweep-store-gb GB]",
+       "[--sweep-store-gb GB] [--background-lidar-read=false]",
        {"bag", "cam", "imu", "target", "rig", "lidar_topic", "out", "force", "mode", "compare_individual", "ground_truth",
         "camera_rate", "init_window", "cache_dir", "no_batch", "linear_solver", "outer_iterations", "threads",
         "pixel_sigma", "fixed_time_offsets", "time_offset_sigma", "max_time_offset", "max_gated_share",
         "max_whitened_rms", "max_filter_smoother_sigmas", "plane_noise", "check_covariance", "odometry_drift",
-        "batch_scan_pose_reference", "sweep_store_gb"},
+        "batch_scan_pose_reference", "sweep_store_gb", "background_lidar_read"},
        &RunCalibrate},
   };
   return kCommands;

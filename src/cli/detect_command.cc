@@ -131,7 +131,10 @@ Status RunLidar(SensorSource& source, const std::vector<CameraFrame>& frames, Pe
     StreamHandlers h;
     h.on_imu = [&](const ImuSample& s) { samples.push_back(s); };
     LVICALIB_RETURN_IF_ERROR(source.Read(req, h, nullptr));
-    auto traj = IntegrateGyro(samples, GyroBiasFromStillStart(samples));
+    StillStartOptions still;
+    still.gyroscope_noise_density = imu->gyroscope_noise_density;
+    still.accelerometer_noise_density = imu->accelerometer_noise_density;
+    auto traj = IntegrateGyro(samples, GyroBiasFromStillStart(samples, still));
     if (!traj.ok()) return traj.status().WithContext(FLAGS_bag + " '" + imu->rostopic + "'");
     gyro = std::move(traj).value();
     T_I_L = rig.prior_T_I_L->T_I_X;

@@ -66,6 +66,8 @@ int RunInfo() {
     if (!imu.ok()) return Fail(imu.status());
     options.imu_topic = imu->rostopic;
     options.expected_imu_rate_hz = imu->update_rate_hz;
+    options.still.gyroscope_noise_density = imu->gyroscope_noise_density;
+    options.still.accelerometer_noise_density = imu->accelerometer_noise_density;
   }
   if (!FLAGS_cam.empty()) {
     auto chain = LoadCameraChain(FLAGS_cam);

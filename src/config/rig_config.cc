@@ -2,12 +2,12 @@
 
 #include <cmath>
 
+#include "lvicalib/units.h"
 #include "yaml_fields.h"
 
 namespace lvicalib {
 namespace {
 
-constexpr double kDegToRad = M_PI / 180.0;
 
 std::string Resolve(const std::string& rig_path, const std::string& file) {
   if (file.empty() || file[0] == '/') {
@@ -35,9 +35,9 @@ Status LoadPrior(const internal::YamlField& node, ExtrinsicPrior* prior) {
       return node.Child("sigma_xyz_m")->Error("a sigma over 100 m is implausible");
     }
   }
-  prior->T_I_X = Pose(RotationFromRpy(rpy[0] * kDegToRad, rpy[1] * kDegToRad, rpy[2] * kDegToRad),
+  prior->T_I_X = Pose(RotationFromRpy(rpy[0] * kRadPerDeg, rpy[1] * kRadPerDeg, rpy[2] * kRadPerDeg),
                       Vec3(xyz[0], xyz[1], xyz[2]));
-  prior->sigma << s_rpy[0] * kDegToRad, s_rpy[1] * kDegToRad, s_rpy[2] * kDegToRad, s_xyz[0],
+  prior->sigma << s_rpy[0] * kRadPerDeg, s_rpy[1] * kRadPerDeg, s_rpy[2] * kRadPerDeg, s_xyz[0],
       s_xyz[1], s_xyz[2];
   return Status::Ok();
 }
@@ -130,13 +130,36 @@ Status LoadSolver(const internal::YamlField& node, SolverConfig* s) {
   return Status::Ok();
 }
 
+// The estimation: block's leaves, with their key paths below `estimation`.
+// Its maps nest by section (filter:, batch:, ...); every leaf is a scalar.
+Status LoadEstimation(const internal::YamlField& node, const std::string& prefix, std::vector<RigSetting>* out) {
+  if (!node.IsMap()) return node.Error("should be a map of sections (filter:, batch:, ...) and values");
+  for (const std::string& key : node.Keys()) {
+    if (key == "(a non-scalar key)") return node.Error("has a key that is not a name");
+    auto child = node.Child(key);
+    if (!child.ok()) return child.status();
+    const std::string path = prefix.empty() ? key : prefix + "." + key;
+    if (child->IsMap()) {
+      LVICALIB_RETURN_IF_ERROR(LoadEstimation(*child, path, out));
+    } else if (child->node().IsScalar()) {
+      std::string where = child->file() + ": key '" + child->key_path() + "'";
+      if (child->node().Mark().line >= 0) where += " (line " + std::to_string(child->node().Mark().line + 1) + ")";
+      out->push_back({path, child->node().Scalar(), where});
+    } else {
+      return child->Error("should be a number, true/false or a name");
+    }
+  }
+  return Status::Ok();
+}
+
 }  // namespace
 
 StatusOr<RigConfig> LoadRigConfig(const std::string& path) {
   auto root = internal::YamlField::LoadFile(path);
   if (!root.ok()) return root.status();
   LVICALIB_RETURN_IF_ERROR(root->CheckKnownKeys(
-      {"camchain", "imu", "target", "lidar", "gravity_m_s2", "priors", "solver", "board_extent_m"}));
+      {"camchain", "imu", "target", "lidar", "gravity_m_s2", "priors", "solver", "board_extent_m",
+       "estimation"}));
   RigConfig rig;
   rig.path = path;
   for (auto [key, out] : {std::pair<const char*, std::string*>{"camchain", &rig.camchain_path},
@@ -186,6 +209,9 @@ StatusOr<RigConfig> LoadRigConfig(const std::string& path) {
   }
   if (root->Has("solver")) {
     LVICALIB_RETURN_IF_ERROR(LoadSolver(*root->Child("solver"), &rig.solver));
+  }
+  if (root->Has("estimation")) {
+    LVICALIB_RETURN_IF_ERROR(LoadEstimation(*root->Child("estimation"), "", &rig.estimation));
   }
   return rig;
 }

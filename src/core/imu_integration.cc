@@ -12,9 +12,7 @@ NavState IntegrateImu(const NavState& x,
                       const Vec3& b_a) {
   const double dt = NsToSeconds(b.t_ns - a.t_ns);
   const Vec3 w_a = a.omega_I - b_g, w_b = b.omega_I - b_g;
-  // Rotation increment for a rate linear in time, to third order (Magnus):
-  // the mean rate plus the commutator term dt^2/12 (w_a x w_b).
-  const Vec3 theta = 0.5 * dt * (w_a + w_b) + (dt * dt / 12.0) * w_a.cross(w_b);
+  const Vec3 theta = MagnusRotationStep(w_a, w_b, dt);
   const Quat q_b = x.T_W_I.q * ExpQuat<double>(theta);
   // Specific force rotated into W at both ends, plus gravity; trapezoid for
   // v, and the exact double integral of a linear a_W for p.
@@ -39,27 +37,18 @@ StatusOr<PoseTrajectory> IntegrateGyro(const std::vector<ImuSample>& s, const Ve
   for (size_t k = 1; k < s.size(); ++k) {
     const double dt = NsToSeconds(s[k].t_ns - s[k - 1].t_ns);
     const Vec3 w_a = s[k - 1].omega_I - b_g, w_b = s[k].omega_I - b_g;
-    q = (q * ExpQuat<double>(Vec3(0.5 * dt * (w_a + w_b) + (dt * dt / 12.0) * w_a.cross(w_b))))
-            .normalized();
+    q = (q * ExpQuat<double>(MagnusRotationStep(w_a, w_b, dt))).normalized();
     poses.push_back({s[k].t_ns, Pose(q, Vec3::Zero())});
   }
   return PoseTrajectory::Create(std::move(poses));
 }
 
-Vec3 GyroBiasFromStillStart(const std::vector<ImuSample>& s, double window_s) {
-  if (s.empty()) return Vec3::Zero();
-  Vec3 sum = Vec3::Zero(), sum2 = Vec3::Zero();
-  int n = 0;
-  for (const auto& m : s) {
-    if (NsToSeconds(m.t_ns - s.front().t_ns) > window_s) break;
-    sum += m.omega_I;
-    sum2 += m.omega_I.cwiseAbs2();
-    ++n;
-  }
-  if (n < 10) return Vec3::Zero();
-  const Vec3 mean = sum / n;
-  const double spread = std::sqrt(std::max(0.0, (sum2 / n - mean.cwiseAbs2()).sum()));
-  return spread < 0.03 ? mean : Vec3::Zero();  // still: the mean is the bias
+Vec3 GyroBiasFromStillStart(const std::vector<ImuSample>& s, const StillStartOptions& options, double min_still_s) {
+  const StillSpan span = FindStillStart(s, options);
+  if (span.end == 0 || span.duration_s < min_still_s) return Vec3::Zero();
+  Vec3 sum = Vec3::Zero();
+  for (size_t k = 0; k < span.end; ++k) sum += s[k].omega_I;
+  return sum / static_cast<double>(span.end);  // still: the mean is the bias
 }
 
 }  // namespace lvicalib

@@ -200,7 +200,7 @@ Mat6 LeftOfRight(const Pose& z) {
 }  // namespace
 
 Pose ExtrinsicEkf::PredictScanPose() const {
-  const Pose h = T_I_L_.Inverse() * T_W_I1_.Inverse() * imu_.nav.T_W_I * T_I_L_;
+  const Pose h = PredictedScanPose(T_W_I1_, imu_.nav.T_W_I, T_I_L_);
   const Quat q = ExpQuat<double>(Vec3(e_odo_.head<3>()));
   return Pose(q * h.q, q * (h.t + e_odo_.tail<3>()));
 }
@@ -242,9 +242,9 @@ bool ExtrinsicEkf::UpdateScanPoseAgainstClone(const Pose& z, const Mat6& covaria
   H.block<6, 6>(0, 0) = J.d_r_d_T_W_Ik;
   H.block<6, 6>(0, kL) = J.d_r_d_T_I_L;
   H.block<6, 1>(0, kDtL) = J.d_r_d_T_W_I1 * J_delta + J.d_r_d_T_W_Ik * rate().Tangent();
-  // The measurement's own noise, mapped by d r / d z = -Jr^-1(r_R) on the rotation.
-  Mat6 Jz = -Mat6::Identity();
-  Jz.topLeftCorner<3, 3>() = -RightJacobianInverseSO3(r.head<3>());
+  // The measurement's own noise: Sigma_z is the residual's covariance
+  // (residuals/lidar_imu_pose.h, noise model), d r / d z = -I.
+  const Mat6 Jz = -Mat6::Identity();
   if (d_z_d_e_odo) H.block<6, 6>(0, kOdo) = Jz * *d_z_d_e_odo;
   if (!Update(H, -r, Jz * covariance * Jz.transpose())) {
     ++scan_gated_;

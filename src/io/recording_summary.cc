@@ -11,16 +11,12 @@
 
 #include "lvicalib/io/image_decode.h"
 #include "lvicalib/progress.h"
+#include "lvicalib/still_detection.h"
 #include "lvicalib/time.h"
 
 namespace lvicalib {
 namespace {
 
-/// Motion thresholds for a still window: well above the white noise of
-/// consumer and tactical IMUs alike, well below hand-held motion.
-constexpr double kStaticWindowS = 0.5;
-constexpr double kStaticGyroStd = 0.03;   // rad/s
-constexpr double kStaticAccelStd = 0.15;  // m/s^2
 constexpr double kMinImuRateHz = 100.0;
 
 double Median(std::vector<double> v) {
@@ -53,54 +49,38 @@ StreamTiming Timing(const std::vector<int64_t>& stamps) {
   return t;
 }
 
-/// Running mean and variance of a 3-vector over one window.
-struct Window {
-  int64_t n = 0;
-  Eigen::Vector3d sum_w = Eigen::Vector3d::Zero(), sum_w2 = Eigen::Vector3d::Zero();
-  Eigen::Vector3d sum_a = Eigen::Vector3d::Zero(), sum_a2 = Eigen::Vector3d::Zero();
-  void Add(const ImuSample& s) {
-    ++n;
-    sum_w += s.omega_I;
-    sum_w2 += s.omega_I.cwiseAbs2();
-    sum_a += s.accel_I;
-    sum_a2 += s.accel_I.cwiseAbs2();
-  }
-  double Std(const Eigen::Vector3d& sum, const Eigen::Vector3d& sum2) const {
-    const Eigen::Vector3d mean = sum / n;
-    return std::sqrt(std::max(0.0, (sum2 / n - mean.cwiseAbs2()).sum()));
-  }
-  bool IsStatic() const {
-    return n >= 5 && Std(sum_w, sum_w2) < kStaticGyroStd && Std(sum_a, sum_a2) < kStaticAccelStd;
-  }
-};
-
+// Still windows (still_detection.h) in fixed time bins of the still start's
+// window length: the still start and the share of still time.
 struct ImuAccumulator {
+  explicit ImuAccumulator(const StillStartOptions& still) : still_(still) {}
+  StillStartOptions still_;
   std::vector<int64_t> stamps;
-  std::vector<Window> windows;
+  std::vector<ImuWindowSpread> windows;
   int64_t window_start_ns = 0;
   double max_gyro = 0.0;
   void Add(const ImuSample& s) {
     if (stamps.empty()) window_start_ns = s.t_ns;
     stamps.push_back(s.t_ns);
-    const auto idx = static_cast<size_t>(NsToSeconds(s.t_ns - window_start_ns) / kStaticWindowS);
+    const auto idx = static_cast<size_t>(NsToSeconds(s.t_ns - window_start_ns) / still_.window_s);
     if (idx >= windows.size()) windows.resize(idx + 1);
     windows[idx].Add(s);
     max_gyro = std::max(max_gyro, s.omega_I.norm());
   }
-  ImuTopicSummary Summarize() const {
+  ImuTopicSummary Summarize(double rate_hz) const {
+    const StillThresholds thresholds = StillThresholdsFor(still_, rate_hz);
     ImuTopicSummary out;
     out.max_gyro_norm = max_gyro;
     int64_t static_windows = 0, filled = 0;
     bool in_start = true;
     Eigen::Vector3d accel_sum = Eigen::Vector3d::Zero();
     int64_t accel_n = 0;
-    for (const Window& w : windows) {
+    for (const ImuWindowSpread& w : windows) {
       if (w.n == 0) continue;
       ++filled;
-      const bool still = w.IsStatic();
+      const bool still = w.n >= 5 && w.IsStill(thresholds);
       static_windows += still;
       if (in_start && still) {
-        out.static_start_s += kStaticWindowS;
+        out.static_start_s += still_.window_s;
         accel_sum += w.sum_a;
         accel_n += w.n;
       } else {
@@ -108,7 +88,7 @@ struct ImuAccumulator {
       }
     }
     if (accel_n == 0) {
-      for (const Window& w : windows) {
+      for (const ImuWindowSpread& w : windows) {
         accel_sum += w.sum_a;
         accel_n += w.n;
       }
@@ -261,7 +241,7 @@ StatusOr<RecordingSummary> SummarizeRecording(SensorSource& source, const Summar
                     options.show_progress && Progress::DefaultEnabled());
   int64_t done = 0;
 
-  ImuAccumulator imu;
+  ImuAccumulator imu(options.still);
   std::map<std::string, CloudAccumulator> cloud_acc;
   std::map<std::string, ImageAccumulator> image_acc;
   std::map<std::string, StreamReport> reports;
@@ -314,7 +294,7 @@ StatusOr<RecordingSummary> SummarizeRecording(SensorSource& source, const Summar
     t.topic = request.imu_topic;
     fill_stats(&t);
     t.timing = Timing(imu.stamps);
-    t.imu = imu.Summarize();
+    t.imu = imu.Summarize(t.timing.mean_rate_hz);
     TimingWarnings(t, &summary.warnings);
     if (t.timing.count > 1) {
       if (t.timing.mean_rate_hz < kMinImuRateHz) {

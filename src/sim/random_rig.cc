@@ -4,10 +4,11 @@
 #include <random>
 #include <sstream>
 
+#include "lvicalib/units.h"
+
 namespace lvicalib::sim {
 namespace {
 
-constexpr double kDeg = M_PI / 180.0;
 
 class Draw {
  public:
@@ -97,7 +98,7 @@ Scenario DrawRandomRig(const Scenario& base, uint64_t seed, RandomRigSummary* su
   s.lidar.dt_I_L_s = d.Uniform(-0.05, 0.05);
   // The board's direction in L at an elevation inside the middle 40 % of the
   // field of view, any azimuth; any roll about it.
-  const double el = d.Uniform(-0.4, 0.4) * half_fov * kDeg, az = d.Uniform(-M_PI, M_PI);
+  const double el = d.Uniform(-0.4, 0.4) * half_fov * kRadPerDeg, az = d.Uniform(-M_PI, M_PI);
   const Vec3 board_L(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
   const Vec3 lever_L = d.LeverArm(0.5);
   s.T_R_L = Pose(Facing(board_L, d.Uniform(-M_PI, M_PI)), q_R_I * lever_L);
@@ -115,7 +116,7 @@ Scenario DrawRandomRig(const Scenario& base, uint64_t seed, RandomRigSummary* su
   K.width = kRes[r][0];
   K.height = kRes[r][1];
   const double hfov = d.Uniform(55.0, 100.0);
-  K.fu = 0.5 * K.width / std::tan(0.5 * hfov * kDeg);
+  K.fu = 0.5 * K.width / std::tan(0.5 * hfov * kRadPerDeg);
   K.fv = K.fu * d.Uniform(0.995, 1.005);
   K.cu = 0.5 * K.width + d.Uniform(-0.02, 0.02) * K.width;
   K.cv = 0.5 * K.height + d.Uniform(-0.02, 0.02) * K.height;
@@ -132,7 +133,7 @@ Scenario DrawRandomRig(const Scenario& base, uint64_t seed, RandomRigSummary* su
   // Optical axis (z of C) within 10 deg of the board's direction, any roll.
   const double tilt_dir = d.Uniform(-M_PI, M_PI);
   const Vec3 axis_C =
-      (Vec3::UnitZ() + std::tan(d.Uniform(0, 10) * kDeg) * Vec3(std::cos(tilt_dir), std::sin(tilt_dir), 0))
+      (Vec3::UnitZ() + std::tan(d.Uniform(0, 10) * kRadPerDeg) * Vec3(std::cos(tilt_dir), std::sin(tilt_dir), 0))
           .normalized();
   const Vec3 lever_C = d.LeverArm(0.5);
   s.T_R_C = Pose(Facing(axis_C, d.Uniform(-M_PI, M_PI)), q_R_I * lever_C);

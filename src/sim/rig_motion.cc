@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "lvicalib/units.h"
+
 namespace lvicalib::sim {
 
 RigMotion::RigMotion(const Scenario& s) : m_(s.motion) {
@@ -32,7 +34,7 @@ RigState RigMotion::At(double t) const {
   const double tau = t - m_.static_start_s;
 
   Vec3 d, dd, ddd, g, dg;
-  const Vec3 rot_amp = m_.rotation_amplitude_deg * (M_PI / 180.0);
+  const Vec3 rot_amp = m_.rotation_amplitude_deg * kRadPerDeg;
   for (int i = 0; i < 3; ++i) {
     const double wp = 2.0 * M_PI * m_.translation_frequency_hz(i);
     const double ap = m_.translation_amplitude_m(i);

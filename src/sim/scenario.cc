@@ -3,12 +3,12 @@
 #include <cmath>
 
 #include "../config/yaml_fields.h"
+#include "lvicalib/units.h"
 
 namespace lvicalib::sim {
 namespace {
 
 using internal::YamlField;
-constexpr double kDeg = M_PI / 180.0;
 
 /// Optional scalar or string: read when present, else keep the default.
 template <typename T>
@@ -45,7 +45,7 @@ Status LoadMount(const YamlField& node, const char* key, bool rotation_only, Pos
   if (rotation_only && Vec3(xyz[0], xyz[1], xyz[2]).norm() > 0) {
     return m->Child("xyz_m")->Error("the IMU is the origin of the rig frame: its xyz must be zero");
   }
-  *out = Pose(RotationFromRpy(rpy[0] * kDeg, rpy[1] * kDeg, rpy[2] * kDeg),
+  *out = Pose(RotationFromRpy(rpy[0] * kRadPerDeg, rpy[1] * kRadPerDeg, rpy[2] * kRadPerDeg),
               Vec3(xyz[0], xyz[1], xyz[2]));
   return Status::Ok();
 }

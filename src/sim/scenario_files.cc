@@ -6,6 +6,7 @@
 #include "lvicalib/sim/scene.h"
 #include "lvicalib/sim/sensors.h"
 #include "lvicalib/sim/simulator.h"
+#include "lvicalib/units.h"
 
 namespace lvicalib::sim {
 namespace {
@@ -34,7 +35,7 @@ std::string Matrix4(const Pose& T, const std::string& indent) {
 }
 
 std::string RpyXyz(const Pose& T) {
-  const Vec3 rpy = RpyFromRotation(T.R()) * (180.0 / M_PI);
+  const Vec3 rpy = RpyFromRotation(T.R()) * kDegPerRad;
   return List({rpy.x(), rpy.y(), rpy.z(), T.t.x(), T.t.y(), T.t.z()});
 }
 

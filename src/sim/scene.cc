@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "lvicalib/units.h"
+
 namespace lvicalib::sim {
 namespace {
 
@@ -58,7 +60,7 @@ double HitCylinder(double cx, double cy, double r, double z0, double z1, const V
 
 Scene::Scene(const Scenario& s) : cfg_(s.scene) {
   const BoardConfig& b = s.board;
-  const double yaw = b.yaw_deg * M_PI / 180.0;
+  const double yaw = b.yaw_deg * kRadPerDeg;
   const Mat3 Rz = ExpSO3(Vec3(0, 0, yaw));
   Mat3 R_W_B;
   R_W_B.col(0) = Rz * Vec3(0, -1, 0);

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "lvicalib/units.h"
+
 namespace lvicalib::sim {
 
 uint64_t FrameSeed(uint64_t seed, uint64_t stream, uint64_t index) {
@@ -54,8 +56,8 @@ SimScan SimulateLidarScan(const Scenario& s, const Timeline& tl, const RigMotion
     const double el_deg = c.beams == 1 ? 0.5 * (c.max_elevation_deg + c.min_elevation_deg)
                                        : c.max_elevation_deg - b * (c.max_elevation_deg - c.min_elevation_deg) /
                                                                    (c.beams - 1);
-    cos_el[b] = std::cos(el_deg * M_PI / 180.0);
-    sin_el[b] = std::sin(el_deg * M_PI / 180.0);
+    cos_el[b] = std::cos(el_deg * kRadPerDeg);
+    sin_el[b] = std::sin(el_deg * kRadPerDeg);
   }
   const double column_period_s = 1.0 / (c.rate_hz * c.columns);
   for (int col = 0; col < c.columns; ++col) {

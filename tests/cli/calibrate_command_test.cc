@@ -162,6 +162,11 @@ TEST(CalibrateCommand, JointAndIndividualModesOnTheShortSuite) {
   };
   EXPECT_LT(column(last, 2 + 2 * 9), 0.5 * column(first, 2 + 2 * 9));  // I_L x 3-sigma
   EXPECT_EQ(c.output.find("nan"), std::string::npos);
+  // Every estimation setting echoed, in the rig YAML's form.
+  ASSERT_TRUE(y["estimation"]) << "no estimation block in results.yaml";
+  EXPECT_EQ(y["estimation"]["filter"]["gate_probability"].as<double>(), 0.999);
+  EXPECT_EQ(y["estimation"]["matcher"]["min_inliers"].as<int>(), 30);
+  EXPECT_EQ(y["estimation"]["batch"]["scan_pose_reference"].as<std::string>(), "first");
 
   // --no-batch: the filtered solution only.
   CliRun nb = RunCli("calibrate " + args + " --out " + dir + "/out_nb --mode camera-imu --no-batch");
@@ -215,6 +220,40 @@ TEST(CalibrateCommand, DegenerateAndBadInputsSayWhatIsMissing) {
     ASSERT_NE(at, std::string::npos) << p.output;
     EXPECT_NEAR(std::atof(p.output.c_str() + at + 30), 100.0, 1.0) << p.output;  // the hand-eye's own error
     EXPECT_NE(p.output.find("from the hand-eye rotation of the data"), std::string::npos) << p.output;
+  }
+
+  // The rig YAML's estimation: block reaches the run, a flag given on the
+  // command line wins over it, and a wrong key is refused before any work.
+  {
+    std::ifstream in(dir + "/sim/rig.yaml");
+    std::stringstream rig;
+    rig << in.rdbuf();
+    const std::string rig_path = dir + "/sim/rig.yaml";
+    auto with_rig = [&](const std::string& name, const std::string& block) {
+      std::ofstream(dir + "/sim/" + name) << rig.str() << "estimation:\n" << block;
+      std::string a = args;
+      a.replace(a.find(rig_path), rig_path.size(), dir + "/sim/" + name);
+      return a;
+    };
+    const std::string strict =
+        with_rig("rig_strict.yaml", "  calibrate:\n    min_accepted_frames: 100000\n    camera_rate_hz: 2\n");
+    CliRun e = RunCli("calibrate " + strict + " --out " + dir + "/o_est --camera-rate 5");
+    EXPECT_EQ(e.exit_code, 1) << e.output;
+    const size_t at = e.output.find(" frames show the whole board");
+    ASSERT_NE(at, std::string::npos) << e.output;
+    // "only N of M frames ...": M from the flag's 5 Hz over the 12 s suite,
+    // not the YAML's 2 Hz.
+    const size_t of = e.output.rfind(" of ", at);
+    ASSERT_NE(of, std::string::npos) << e.output;
+    EXPECT_GT(std::atoi(e.output.c_str() + of + 4), 40) << e.output;
+    std::ifstream none(dir + "/o_est/results.yaml");
+    EXPECT_FALSE(none.good());
+    CliRun k = RunCli("calibrate " + with_rig("rig_typo.yaml", "  filter:\n    gate_probabilty: 0.99\n") + " --out " +
+                      dir + "/o_typo");
+    EXPECT_EQ(k.exit_code, 1) << k.output;
+    EXPECT_NE(k.output.find("rig_typo.yaml: key 'estimation.filter.gate_probabilty'"), std::string::npos) << k.output;
+    EXPECT_NE(k.output.find("unknown estimation setting"), std::string::npos) << k.output;
+    EXPECT_EQ(k.output.find("corner noise"), std::string::npos) << "refused before any work: " << k.output;
   }
 
   // A blank board (its squares the colour of the background): no
@@ -358,10 +397,12 @@ TEST(CalibrateCommand, ResultsAreByteIdenticalAcrossRunsAndThreadCounts) {
       EXPECT_NE(timings.find(stage), std::string::npos) << stage << " missing from timings.yaml:\n" << timings;
     }
   }
-  // The sweeps decoded once and held in memory (the default) or read from
-  // the bag at every pass: the same bytes.
+  // The sweeps decoded once, on a second reader while the camera runs, and
+  // held in memory (the default), or read from the bag at every pass after
+  // the camera: the same bytes.
   {
-    CliRun c = RunCli("calibrate " + args + " --threads 2 --sweep-store-gb 0 --out " + dir + "/no_store --force");
+    CliRun c = RunCli("calibrate " + args + " --threads 2 --sweep-store-gb 0 --background-lidar-read=false --out " +
+                      dir + "/no_store --force");
     ASSERT_EQ(c.exit_code, 0) << c.output;
     EXPECT_NE(c.output.find("read from the recording at every pass"), std::string::npos) << c.output;
     EXPECT_TRUE(ReadFile(dir + "/no_store/results.yaml") == first) << "results.yaml without the sweep store differs";

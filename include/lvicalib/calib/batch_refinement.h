@@ -2,15 +2,23 @@
 // Ceres problem over the whole recording, with nodes at every image used and
 // every sweep (the filter's TrajectoryNode list), IMU preintegration and bias
 // random-walk factors between consecutive nodes, the three residual
-// families (factors/), optional extrinsic priors, then ceres::Covariance on
-// the extrinsics. Outer iterations re-deskew and re-match the sweeps and
+// families (factors/), optional extrinsic priors, then the extrinsics'
+// marginal covariance (the Schur complement of the data's information onto
+// them; ceres::Covariance only as a check, --check-covariance). Outer iterations re-deskew and re-match the sweeps and
 // re-extract the board planes with the smoothed trajectory and T_I_L, and
 // re-solve, until the extrinsics move less than a tolerance.
 //
 // Gauge: with the camera, W is the board frame (fixed by the corners);
 // LiDAR-IMU alone, the first node is held constant. Gravity lives on
 // SphereManifold<3> with its magnitude from the rig YAML.
-// The Ceres types stay in the .cc (STYLE.md section 5).
+// The Ceres types stay in the .cc files (STYLE.md section 5). The batch
+// takes the filter's solution as its start and the measurement models the
+// filter used (MeasurementModelOptions), never the filter's own options.
+//
+// Files: batch_refinement.cc (the outer iterations), batch_problem.cc (the
+// problem, its solve and residual statistics), batch_marginals.cc
+// (covariance, weak directions), sweep_rematch.cc (smoothed trajectory,
+// re-matching), batch_state.h (the state and the observations).
 #pragma once
 
 #include <optional>
@@ -33,6 +41,11 @@ struct BatchOptions {
   double loss_scale_px = 1.0;                            ///< robust-loss scale for pixels
   double loss_scale_sigma = 3.0;  ///< for scan poses and planes, in their sigmas
   int max_iterations = 50;
+  /// Ceres' convergence tests (Solver::Options): the relative cost change
+  /// and the relative step below which a solve stops. 1e-9 and 1e-10: well
+  /// below the extrinsics' 1-sigma in relative terms (1e-5 on the default
+  /// suites), so the solve's own stopping error never shows in a result.
+  double function_tolerance = 1e-9, parameter_tolerance = 1e-10;
   int threads = 0;  ///< 0: all cores
   /// Diagnostic (--check-covariance): also compute ceres::Covariance
   /// (SuiteSparseQR) and report the largest difference from the Schur
@@ -140,6 +153,6 @@ struct BatchSolution {
 /// rank-deficient covariance is not a failure: covariance_ok is false and
 /// weak_directions names the unobservable directions.
 StatusOr<BatchSolution> RefineBatch(const CalibrationData& data, CalibrationMode mode, const FilterSolution& filter,
-                                    const FilterRunOptions& filter_options, const BatchOptions& options);
+                                    const MeasurementModelOptions& measurement, const BatchOptions& options);
 
 }  // namespace lvicalib

@@ -47,6 +47,10 @@ struct CalibrationReport {
   /// calib/quality_checks.h: empty for a plain success; otherwise the run is
   /// written with `status: suspect` and these reasons.
   std::vector<std::string> quality_warnings;
+  /// The estimation settings the run used, as the body of a YAML
+  /// `estimation:` block indented by 2 (calib/estimation_settings.h);
+  /// written last in results.yaml.
+  std::string estimation_settings_yaml;
 };
 
 /// results.yaml: filtered, smoothed, individual.

@@ -14,17 +14,17 @@
 
 namespace lvicalib {
 
-/// R_I_C from consecutive accepted frames at least `min_gap_s` apart:
+/// R_I_C from consecutive accepted frames at least options.min_gap_s apart:
 /// q_Ca_Cb = q_Ca_B q_Cb_B^-1 against the gyro's q_Ia_Ib, the gyro read at
 /// the frames' stamps plus `dt_I_C_s` (t_I = t_C + dt_I_C).
 StatusOr<HandEyeResult> CameraRotationByHandEye(const std::vector<const CameraFrame*>& frames,
                                                 const PoseTrajectory& gyro, double dt_I_C_s = 0.0,
-                                                double min_gap_s = 0.3);
+                                                const HandEyeOptions& options = HandEyeOptions{});
 
-/// R_I_L from consecutive matched scans at least `min_gap_s` apart, the gyro
+/// R_I_L from consecutive matched scans at least options.min_gap_s apart, the gyro
 /// read at the scans' stamps plus `dt_I_L_s`.
 StatusOr<HandEyeResult> LidarRotationByHandEye(const std::vector<ScanMatch>& matches, const PoseTrajectory& gyro,
-                                               double dt_I_L_s = 0.0, double min_gap_s = 0.3);
+                                               double dt_I_L_s = 0.0, const HandEyeOptions& options = HandEyeOptions{});
 
 /// The rotation angles of consecutive accepted frames (board poses) and of
 /// consecutive matched sweeps, at most `max_gap_s` apart, for the clock
@@ -52,6 +52,7 @@ StatusOr<LidarInitialization> InitializeLidarRotation(SensorSource& source, cons
                                                       const TimeFieldSpec& time_field, const PoseTrajectory& gyro,
                                                       const LidarOdometryOptions& options,
                                                       const TimeOffsetSearchOptions& search,
-                                                      std::optional<double> fixed_dt_I_L_s);
+                                                      std::optional<double> fixed_dt_I_L_s,
+                                                      const HandEyeOptions& hand_eye = HandEyeOptions{});
 
 }  // namespace lvicalib

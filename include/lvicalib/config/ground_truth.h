@@ -7,6 +7,7 @@
 
 #include "lvicalib/lie.h"
 #include "lvicalib/status.h"
+#include "lvicalib/units.h"
 
 namespace lvicalib {
 
@@ -28,7 +29,7 @@ struct PoseError {
   double translation_m = 0;
 };
 inline PoseError ErrorOf(const Pose& estimate, const Pose& truth) {
-  return PoseError{AngleBetween(truth.q, estimate.q) * 180.0 / M_PI, (estimate.t - truth.t).norm()};
+  return PoseError{AngleBetween(truth.q, estimate.q) * kDegPerRad, (estimate.t - truth.t).norm()};
 }
 
 }  // namespace lvicalib

@@ -8,6 +8,7 @@
 #include <array>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "lvicalib/io/pointcloud_decoder.h"
 #include "lvicalib/lie.h"
@@ -20,6 +21,15 @@ namespace lvicalib {
 struct ExtrinsicPrior {
   Pose T_I_X;
   Vec6 sigma = Vec6::Constant(1.0);
+};
+
+/// One value of the rig YAML's `estimation:` block, as written: its key
+/// below `estimation` ("filter.gate_probability"), its scalar text, and
+/// where it is ("rig.yaml: key 'estimation.filter.gate_probability' (line
+/// 12)"). The keys and their units are calib/estimation_settings.h's, which
+/// checks them (an unknown key is an error there, naming `where`).
+struct RigSetting {
+  std::string key, value, where;
 };
 
 struct SolverConfig {
@@ -50,6 +60,9 @@ struct RigConfig {
   /// Kalibr's target yaml; needed for the camera-LiDAR residuals.
   std::optional<std::array<double, 4>> board_extent_m;
   SolverConfig solver;
+  /// The `estimation:` block: every estimation tunable can be set here
+  /// (calib/estimation_settings.h), in file order.
+  std::vector<RigSetting> estimation;
 };
 
 /// Loads and validates a rig YAML.

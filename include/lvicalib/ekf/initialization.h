@@ -9,6 +9,7 @@
 #include "lvicalib/pose_trajectory.h"
 #include "lvicalib/sensor_data.h"
 #include "lvicalib/status.h"
+#include "lvicalib/still_detection.h"
 
 namespace lvicalib {
 
@@ -20,27 +21,9 @@ struct StillStart {
   Quat q_W_I;
 };
 
-/// What "still" means for an IMU: the spread of its samples at rest.
-struct StillStartOptions {
-  /// Kalibr densities (rad/s/sqrt(Hz), m/s^2/sqrt(Hz)); at rest a sample's
-  /// 1-sigma per axis is density * sqrt(rate). 0: use the fixed spreads.
-  double gyroscope_noise_density = 0, accelerometer_noise_density = 0;
-  /// A 0.25 s window is still while its total spread (over the 3 axes) is
-  /// within spread_sigmas of the noise's: 3 (a window of 25+ samples at rest
-  /// stays far below it; motion exceeds it within a few samples).
-  double spread_sigmas = 3.0;
-  /// Without densities: rad/s and m/s^2 (a tactical IMU at 400 Hz).
-  double gyro_spread = 0.03, accel_spread = 0.15;
-  /// At rest |mean specific force| must be within this fraction of the rig's
-  /// gravity: 0.3 (2.9 m/s^2) admits a consumer MEMS zero-g offset of
-  /// +-150 mg on every axis (0.26 g in all), while an accelerometer that
-  /// reads zero, or reports g instead of m/s^2, is 90-100 % off.
-  double max_gravity_relative_error = 0.3;
-};
-
-/// Uses the samples before the first motion (a 0.25 s window whose gyro or
-/// specific-force spread exceeds StillStartOptions'); fails, saying so, with
-/// the spreads found, without at least 0.5 s of stillness.
+/// Uses the samples before the first motion (FindStillStart,
+/// still_detection.h); fails, saying so, with the spreads found, without at
+/// least 0.5 s of stillness.
 StatusOr<StillStart> EstimateStillStart(const std::vector<ImuSample>& samples, double gravity_m_s2,
                                         const StillStartOptions& options = StillStartOptions{});
 
@@ -64,7 +47,23 @@ struct HandEyeResult {
 /// Log(q_Ia_Ib) = R_I_X Log(q_Xa_Xb), solved by SVD (Kabsch) over the pairs
 /// with angle >= min_angle. Fails when fewer than 3 pairs qualify or the
 /// rotations span fewer than two axes (names the ratio).
+/// What the hand-eye rotation accepts.
+struct HandEyeOptions {
+  /// A pair is used when both its rotations turn at least this far, deg:
+  /// 2 degrees is 20-40 times a board pose's or a scan match's rotation
+  /// noise (0.05-0.1 degree), so each pair's axis is defined.
+  double min_angle_deg = 2.0;
+  /// The relative rotations must span two axes: the second singular value
+  /// of sum a b^T at least this fraction of the first. 1e-2 is a
+  /// judgement, not a measured bound: below it the motion about the second
+  /// axis is a hundredth of the first's, and the rotation about the normal
+  /// of the first axis rests on that hundredth.
+  double min_singular_ratio = 1e-2;
+  /// Pairs are made of frames or sweeps at least this far apart, s.
+  double min_gap_s = 0.3;
+};
+
 StatusOr<HandEyeResult> HandEyeRotation(const std::vector<RelativeRotationPair>& pairs,
-                                        double min_angle_deg = 2.0);
+                                        const HandEyeOptions& options = HandEyeOptions{});
 
 }  // namespace lvicalib

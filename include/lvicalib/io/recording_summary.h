@@ -11,6 +11,7 @@
 
 #include "lvicalib/io/sensor_source.h"
 #include "lvicalib/status.h"
+#include "lvicalib/still_detection.h"
 
 namespace lvicalib {
 
@@ -47,7 +48,7 @@ struct ImageTopicSummary {
 struct ImuTopicSummary {
   double mean_accel_norm = 0.0;       ///< m/s^2 over the first static window (or all)
   double static_start_s = 0.0;        ///< duration of the initial still period
-  double fraction_static = 0.0;       ///< of 1 s windows without motion
+  double fraction_static = 0.0;       ///< share of still windows (still_detection.h)
   double max_gyro_norm = 0.0;         ///< rad/s
 };
 
@@ -81,6 +82,8 @@ struct SummaryOptions {
   /// Expectations from the configs, checked when set (> 0).
   double expected_imu_rate_hz = 0.0;
   int expected_image_width = 0, expected_image_height = 0;
+  /// What counts as still (its noise densities from imu.yaml when given).
+  StillStartOptions still;
   bool show_progress = true;
 };
 

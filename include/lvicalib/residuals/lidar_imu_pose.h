@@ -18,6 +18,18 @@
 //   d r_R / d t_X     = 0                       d r_t / d t_X     =  R_X^T (R_M - I)
 // (each rotation perturbation moves R_h on the right by the matrix shown
 // times the perturbation; Log(R_z^T R_h Exp(e)) ~ r_R + Jr^-1(r_R) e).
+//
+// Noise model: the scan pose's covariance Sigma_z (6x6) is taken as the
+// covariance of the residual r itself, in both the EKF (R = Sigma_z) and the
+// factor (whitened by Sigma_z^-1/2). Mapping it exactly would multiply the
+// rotation rows by d r_R / d z = -Jr^-1(r_R), which depends on the state:
+// the factor's whitening would then move with the solve, and its Jacobian
+// would miss that dependence. The difference is of the order |r_R| / 2:
+// while the filter converges r_R carries the initial rotation's error (the
+// hand-eye's, a degree or two: 1-2 %), and at the solution only the match's
+// noise (about 1e-3 rad: 0.05 %), in both cases below the uncertainty of
+// Sigma_z itself (its scale is estimated from the data to a relative
+// 1-sigma near 0.25).
 #pragma once
 
 #include "lvicalib/lie.h"
@@ -29,6 +41,13 @@ struct LidarImuPoseJacobians {
   Mat6 d_r_d_T_W_Ik;
   Mat6 d_r_d_T_I_L;
 };
+
+/// The prediction h = T_I_L^-1 T_W_I1^-1 T_W_Ik T_I_L: the pose of the
+/// sweep at T_W_Ik in the LiDAR frame of the sweep at T_W_I1. The EKF's
+/// prediction, the batch's and the initialisation's odometry priors use it.
+inline Pose PredictedScanPose(const Pose& T_W_I1, const Pose& T_W_Ik, const Pose& T_I_L) {
+  return T_I_L.Inverse() * T_W_I1.Inverse() * T_W_Ik * T_I_L;
+}
 
 Vec6 LidarImuPoseResidual(const Pose& z_T_L1_Lk,
                           const Pose& T_W_I1,

@@ -6,6 +6,8 @@
 
 #include <Eigen/Eigenvalues>
 
+#include "lvicalib/units.h"
+
 namespace lvicalib {
 
 void FitPlane(const std::vector<Vec3>& pts, Vec3* n, double* d, double* rms) {
@@ -153,7 +155,7 @@ StatusOr<LidarBoardPlane> ExtractBoardPlane(const std::vector<Vec3>& pts,
   out.covariance = fit.covariance;
   // Checks against the prediction and the board's size.
   const Vec3 n_pred = pred.T_L_Bc.R().col(2);
-  const double angle = std::acos(std::min(1.0, std::abs(n_pred.dot(out.n_L)))) * 180 / M_PI;
+  const double angle = std::acos(std::min(1.0, std::abs(n_pred.dot(out.n_L)))) * kDegPerRad;
   if (angle > o.max_angle_deg) {
     return Status::Error("plane tilted " + std::to_string(angle) + " deg from the predicted board");
   }

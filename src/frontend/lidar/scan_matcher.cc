@@ -13,6 +13,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "lvicalib/logging.h"
+#include "lvicalib/units.h"
 
 namespace lvicalib {
 
@@ -404,7 +405,7 @@ ScanMatch ScanToMapMatcher::Add(int64_t stamp_ns, const PointsL& points,
     m.first_fitness_m2 = out.fitness_m2;
   }
   const Vec6 jump = Minus(out.T_L1_Lk, guess);
-  const double jump_deg = jump.head<3>().norm() * 180 / M_PI;
+  const double jump_deg = jump.head<3>().norm() * kDegPerRad;
   if (!out.converged) {
     out.reason = "did not converge";
   } else if (m.o.kind == MatcherKind::kPointToPlane &&
@@ -435,7 +436,7 @@ ScanMatch ScanToMapMatcher::Add(int64_t stamp_ns, const PointsL& points,
   m.last_stamp = stamp_ns;
   const Vec6 moved = Minus(out.T_L1_Lk, m.last_keyframe);
   if (moved.tail<3>().norm() > m.o.keyframe_distance_m ||
-      moved.head<3>().norm() * 180 / M_PI > m.o.keyframe_angle_deg) {
+      moved.head<3>().norm() * kDegPerRad > m.o.keyframe_angle_deg) {
     m.AddKeyframe(points, out.T_L1_Lk);
     out.keyframe = true;
   }

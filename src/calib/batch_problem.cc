@@ -1,0 +1,309 @@
+#include "batch_problem.h"
+
+#include <algorithm>
+#include <cmath>
+#include <thread>
+
+#include <ceres/normal_prior.h>
+
+#include "factors/bias_random_walk_factor.h"
+#include "factors/camera_imu_reprojection_factor.h"
+#include "factors/camera_lidar_plane_factor.h"
+#include "factors/extrinsic_prior_factor.h"
+#include "factors/imu_preintegration_factor.h"
+#include "factors/lidar_imu_pose_factor.h"
+#include "lvicalib/progress.h"
+#include "lvicalib/residuals/camera_imu_reprojection.h"
+#include "lvicalib/residuals/camera_lidar_plane.h"
+#include "lvicalib/residuals/lidar_imu_pose.h"
+#include "lvicalib/units.h"
+
+namespace lvicalib {
+namespace {
+
+ceres::LossFunction* MakeLoss(const std::string& kind, double scale) {
+  if (kind == "huber") return new ceres::HuberLoss(scale);
+  if (kind == "cauchy") return new ceres::CauchyLoss(scale);
+  return nullptr;
+}
+
+}  // namespace
+
+Status BatchProblem::Preintegrate(const std::vector<TrajectoryNode>& nodes, const State& s) {
+  pre_.clear();
+  const ImuNoiseDensities n{d_.noise.gyroscope_noise_density, d_.noise.accelerometer_noise_density,
+                            d_.noise.gyroscope_random_walk, d_.noise.accelerometer_random_walk};
+  for (size_t k = 0; k + 1 < nodes.size(); ++k) {
+    auto p = ImuPreintegration::Create(*d_.imu, nodes[k].t_ns, nodes[k + 1].t_ns, s.Bg(k), s.Ba(k), n);
+    if (!p.ok()) return p.status().WithContext("node " + std::to_string(k));
+    pre_.push_back(std::make_unique<ImuPreintegration>(std::move(p).value()));
+  }
+  return Status::Ok();
+}
+
+int BatchProblem::Reintegrate(const State& s) {
+  int count = 0;
+  for (size_t k = 0; k < pre_.size(); ++k) {
+    if ((s.Bg(k) - pre_[k]->b_g0()).norm() > o_.reintegrate_gyro_bias ||
+        (s.Ba(k) - pre_[k]->b_a0()).norm() > o_.reintegrate_accel_bias) {
+      pre_[k]->Reintegrate(s.Bg(k), s.Ba(k));
+      ++count;
+    }
+  }
+  return count;
+}
+
+Status BatchProblem::Build(State* s, const std::vector<TrajectoryNode>& nodes, const Observations& obs) {
+  ceres::Problem::Options po;
+  po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  po.loss_function_ownership = ceres::TAKE_OWNERSHIP;
+  problem_ = std::make_unique<ceres::Problem>(po);
+  data_blocks_.clear();
+  prior_blocks_.clear();
+  corner_blocks_.clear();
+  pose_blocks_.clear();
+  plane_blocks_.clear();
+  imu_blocks_.clear();
+  auto& P = *problem_;
+  for (size_t k = 0; k < nodes.size(); ++k) {
+    P.AddParameterBlock(s->pose[k].data(), 7, &pose_manifold_);
+    P.AddParameterBlock(s->vb[k].data(), 9);
+  }
+  P.AddParameterBlock(s->g.data(), 3, &sphere_);
+  const bool cam = UsesCamera(mode_), lidar = UsesLidar(mode_);
+  if (cam) P.AddParameterBlock(s->T_I_C.data(), 7, &pose_manifold_);
+  if (lidar) P.AddParameterBlock(s->T_I_L.data(), 7, &pose_manifold_);
+  // Clock offsets: free with a prior width, held at their values when it is 0.
+  // The nodes stay where the filter placed them, so an offset may move
+  // only as far as the first-order shift holds (BatchOptions).
+  auto offset_block = [&](double* dt, double sigma0, double placed) {
+    P.AddParameterBlock(dt, 1);
+    if (!(sigma0 > 0)) {
+      P.SetParameterBlockConstant(dt);
+      return;
+    }
+    P.SetParameterLowerBound(dt, 0, placed - o_.max_offset_change_s);
+    P.SetParameterUpperBound(dt, 0, placed + o_.max_offset_change_s);
+  };
+  if (cam) offset_block(&s->dt_I_C, d_.sigma_dt_I_C0, dt_I_C_placed_);
+  if (lidar) offset_block(&s->dt_I_L, d_.sigma_dt_I_L0, dt_I_L_placed_);
+  for (size_t k = 0; k + 1 < nodes.size(); ++k) {
+    auto imu = std::make_unique<ImuPreintegrationFactor>(pre_[k].get());
+    if (!imu->ok()) {
+      return Status::Error(imu->failure() + " between the nodes at " + std::to_string(nodes[k].t_ns) +
+                           " and " + std::to_string(nodes[k + 1].t_ns) + " ns (IMU stamps)");
+    }
+    data_blocks_.push_back(P.AddResidualBlock(imu.release(), nullptr,
+                                              s->pose[k].data(), s->vb[k].data(), s->pose[k + 1].data(),
+                                              s->vb[k + 1].data(), s->g.data()));
+    imu_blocks_.push_back(data_blocks_.back());
+    data_blocks_.push_back(P.AddResidualBlock(
+        new BiasRandomWalkFactor(pre_[k]->dt(), d_.noise.gyroscope_random_walk, d_.noise.accelerometer_random_walk),
+        nullptr, s->vb[k].data(), s->vb[k + 1].data()));
+  }
+  if (cam) {
+    for (size_t k = 0; k < nodes.size(); ++k) {
+      if (nodes[k].frame < 0) continue;
+      const CameraFrame& f = *d_.frames[nodes[k].frame];
+      const Pose T_W_I = FrameShift(d_, nodes[k]).At(s->NodePose(k), s->dt_I_C);
+      for (size_t i = 0; i < f.corners_px.size() && i < d_.corners_B.size(); ++i) {
+        // A corner the lens model cannot project at the initial state
+        // (behind the camera, or past a strong distortion's valid radius)
+        // would fail the whole solve at its start: it is left out.
+        Eigen::Vector2d r0;
+        if (!CameraImuReprojectionResidual(*d_.camera, d_.corners_B[i], f.corners_px[i], T_W_I, s->C(), &r0)) {
+          ++corners_left_out_;
+          continue;
+        }
+        data_blocks_.push_back(P.AddResidualBlock(
+            new CameraImuReprojectionFactor(d_.camera, d_.corners_B[i], f.corners_px[i], m_.pixel_sigma,
+                                            FrameShift(d_, nodes[k])),
+            MakeLoss(o_.loss, o_.loss_scale_px / m_.pixel_sigma), s->pose[k].data(), s->T_I_C.data(),
+            &s->dt_I_C));
+        corner_blocks_.push_back(data_blocks_.back());
+      }
+    }
+  }
+  if (lidar) {
+    for (const auto& m : obs.scans) {
+      if (m.reference_node == m.node) continue;  // one pose block twice (closer than a node gap)
+      auto f = std::make_unique<LidarImuPoseFactor>(m.T_Lref_Lk, pose_noise_scale_ * m.covariance,
+                                                    ScanShift(nodes[m.reference_node]), ScanShift(nodes[m.node]));
+      if (!f->ok()) {
+        if (numerically_dropped_++ == 0) first_drop_ = f->failure();
+        continue;
+      }
+      data_blocks_.push_back(P.AddResidualBlock(
+          f.release(),
+          MakeLoss(o_.loss, o_.loss_scale_sigma), s->pose[m.reference_node].data(), s->pose[m.node].data(),
+          s->T_I_L.data(), &s->dt_I_L));
+      pose_blocks_.push_back(data_blocks_.back());
+    }
+  }
+  if (mode_ == CalibrationMode::kJoint) {
+    for (const auto& pp : obs.planes) {
+      // A sweep and an image that share a node (closer than
+      // FilterRunOptions::min_node_gap_s) would pass one pose block twice.
+      if (pp.scan_node == pp.frame_node) continue;
+      const PlaneNoise n{plane_noise_scale_ * pp.covariance_L, plane_noise_scale_ * pp.covariance_C};
+      const ClockShift si = ScanShift(nodes[pp.scan_node]), sj = FrameShift(d_, nodes[pp.frame_node]);
+      auto f = std::make_unique<CameraLidarPlaneFactor>(
+          pp.plane_L, pp.plane_C, n, si.At(s->NodePose(pp.scan_node), s->dt_I_L),
+          sj.At(s->NodePose(pp.frame_node), s->dt_I_C), s->L(), s->C(), si, sj);
+      if (!f->ok()) {
+        if (numerically_dropped_++ == 0) first_drop_ = f->failure();
+        continue;
+      }
+      data_blocks_.push_back(P.AddResidualBlock(
+          f.release(),
+          MakeLoss(o_.loss, o_.loss_scale_sigma), s->pose[pp.scan_node].data(), s->pose[pp.frame_node].data(),
+          s->T_I_L.data(), s->T_I_C.data(), &s->dt_I_L, &s->dt_I_C));
+      plane_blocks_.push_back(data_blocks_.back());
+    }
+  }
+  if (cam && o_.prior_T_I_C) {
+    prior_blocks_.push_back(
+        P.AddResidualBlock(new ExtrinsicPriorFactor(*o_.prior_T_I_C, o_.prior_sigma_I_C), nullptr, s->T_I_C.data()));
+  }
+  if (lidar && o_.prior_T_I_L) {
+    prior_blocks_.push_back(
+        P.AddResidualBlock(new ExtrinsicPriorFactor(*o_.prior_T_I_L, o_.prior_sigma_I_L), nullptr, s->T_I_L.data()));
+  }
+  if (cam && d_.prior_dt_I_C && d_.sigma_dt_I_C0 > 0) {
+    // The camchain's timeshift_cam_imu, with the initial width.
+    prior_blocks_.push_back(
+        P.AddResidualBlock(new ceres::NormalPrior(ceres::Matrix::Constant(1, 1, 1.0 / d_.sigma_dt_I_C0),
+                                                  ceres::Vector::Constant(1, *d_.prior_dt_I_C)),
+                           nullptr, &s->dt_I_C));
+  }
+  // Gauge: the board fixes W with the camera; without it, the first node.
+  if (!cam) P.SetParameterBlockConstant(s->pose[0].data());
+  return Status::Ok();
+}
+
+ceres::Solver::Summary BatchProblem::Solve() {
+  ceres::Solver::Options so;
+  so.linear_solver_type =
+      o_.linear_solver == "sparse_schur" ? ceres::SPARSE_SCHUR : ceres::SPARSE_NORMAL_CHOLESKY;
+  so.num_threads = Threads();
+  so.max_num_iterations = o_.max_iterations;
+  so.function_tolerance = o_.function_tolerance;
+  so.parameter_tolerance = o_.parameter_tolerance;
+  so.minimizer_progress_to_stdout = false;
+  so.logging_type = ceres::SILENT;
+  // Progress: Ceres iterations against the iteration limit.
+  struct Callback : public ceres::IterationCallback {
+    explicit Callback(Progress* p) : progress(p) {}
+    ceres::CallbackReturnType operator()(const ceres::IterationSummary& it) override {
+      progress->Update(it.iteration);
+      return ceres::SOLVER_CONTINUE;
+    }
+    Progress* progress;
+  };
+  Progress progress("batch solve (" + CalibrationModeName(mode_) + ")", o_.max_iterations,
+                    o_.progress && Progress::DefaultEnabled());
+  Callback callback(&progress);
+  so.callbacks.push_back(&callback);
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, problem_.get(), &summary);
+  progress.Finish();
+  return summary;
+}
+
+int BatchProblem::Threads() const {
+  return o_.threads > 0 ? o_.threads : std::max(1u, std::thread::hardware_concurrency());
+}
+
+ResidualRms BatchProblem::Rms(const State& s, const std::vector<TrajectoryNode>& nodes, const Observations& obs) const {
+  ResidualRms r;
+  double px = 0, rot = 0, tr = 0, ang = 0, dist = 0;
+  int npx = 0;
+  if (UsesCamera(mode_)) {
+    for (size_t k = 0; k < nodes.size(); ++k) {
+      if (nodes[k].frame < 0) continue;
+      const CameraFrame& f = *d_.frames[nodes[k].frame];
+      const Pose T_W_I = FrameShift(d_, nodes[k]).At(s.NodePose(k), s.dt_I_C);
+      for (size_t i = 0; i < f.corners_px.size() && i < d_.corners_B.size(); ++i) {
+        Eigen::Vector2d e;
+        if (CameraImuReprojectionResidual(*d_.camera, d_.corners_B[i], f.corners_px[i], T_W_I, s.C(), &e)) {
+          px += e.squaredNorm();
+          ++npx;
+        }
+      }
+    }
+    r.pixels = npx ? std::sqrt(px / npx) : 0;
+  }
+  if (UsesLidar(mode_) && !obs.scans.empty()) {
+    for (const auto& m : obs.scans) {
+      const Vec6 e = LidarImuPoseResidual(
+          m.T_Lref_Lk, ScanShift(nodes[m.reference_node]).At(s.NodePose(m.reference_node), s.dt_I_L),
+          ScanShift(nodes[m.node]).At(s.NodePose(m.node), s.dt_I_L), s.L());
+      rot += e.head<3>().squaredNorm();
+      tr += e.tail<3>().squaredNorm();
+    }
+    r.pose_rotation_deg = std::sqrt(rot / obs.scans.size()) * kDegPerRad;
+    r.pose_translation_m = std::sqrt(tr / obs.scans.size());
+  }
+  if (mode_ == CalibrationMode::kJoint && !obs.planes.empty()) {
+    for (const auto& pp : obs.planes) {
+      const Vec4 e = CameraLidarPlaneResidual(
+          pp.plane_L, pp.plane_C, ScanShift(nodes[pp.scan_node]).At(s.NodePose(pp.scan_node), s.dt_I_L),
+          FrameShift(d_, nodes[pp.frame_node]).At(s.NodePose(pp.frame_node), s.dt_I_C), s.L(), s.C());
+      ang += e.head<3>().squaredNorm();
+      dist += e(3) * e(3);
+    }
+    r.plane_angle_deg = std::sqrt(ang / obs.planes.size()) * kDegPerRad;
+    r.plane_distance_m = std::sqrt(dist / obs.planes.size());
+  }
+  return r;
+}
+
+double BatchProblem::WhitenedRms(const std::vector<ceres::ResidualBlockId>& blocks) const {
+  if (blocks.empty()) return 0;
+  ceres::Problem::EvaluateOptions eo;
+  eo.residual_blocks = blocks;
+  eo.apply_loss_function = false;
+  eo.num_threads = Threads();
+  std::vector<double> r;
+  if (!problem_->Evaluate(eo, nullptr, &r, nullptr, nullptr) || r.empty()) return 0;
+  double sum = 0;
+  for (double v : r) sum += v * v;
+  return std::sqrt(sum / r.size());
+}
+
+double BatchProblem::CorrelationInflation(const std::vector<ceres::ResidualBlockId>& blocks, int rows, int max_lag) const {
+  if (blocks.size() < 10) return 1.0;
+  ceres::Problem::EvaluateOptions eo;
+  eo.residual_blocks = blocks;
+  eo.apply_loss_function = false;
+  eo.num_threads = Threads();
+  std::vector<double> r;
+  if (!problem_->Evaluate(eo, nullptr, &r, nullptr, nullptr) || r.size() != blocks.size() * rows) return 1.0;
+  const int n = static_cast<int>(blocks.size());
+  std::vector<double> mean(rows, 0.0), var(rows, 0.0);
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < rows; ++j) mean[j] += r[i * rows + j] / n;
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < rows; ++j) var[j] += std::pow(r[i * rows + j] - mean[j], 2) / n;
+  double inflation = 1.0;
+  for (int k = 1; k <= std::min(max_lag, n / 4); ++k) {
+    double rho = 0;
+    for (int j = 0; j < rows; ++j) {
+      if (!(var[j] > 0)) continue;
+      double c = 0;
+      for (int i = 0; i + k < n; ++i) c += (r[i * rows + j] - mean[j]) * (r[(i + k) * rows + j] - mean[j]);
+      rho += c / ((n - k) * var[j]) / rows;
+    }
+    if (rho <= 0) break;
+    inflation += 2 * rho;
+  }
+  return inflation;
+}
+
+void BatchProblem::Whitened(ResidualRms* r) const {
+  r->whitened_corner = WhitenedRms(corner_blocks_);
+  r->whitened_pose = WhitenedRms(pose_blocks_);
+  r->whitened_plane = WhitenedRms(plane_blocks_);
+}
+
+}  // namespace lvicalib

@@ -1,0 +1,136 @@
+// The batch problem (internal to lvicalib_calib): the Ceres problem over the
+// filter's nodes with the IMU preintegration, corner, scan-pose, plane and
+// prior factors (batch_problem.cc), its solve, its residual statistics, and
+// the extrinsics' marginal covariance and weak directions
+// (batch_marginals.cc).
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Sparse>
+#include <ceres/ceres.h>
+#include <ceres/sphere_manifold.h>
+
+#include "batch_state.h"
+#include "factors/imu_preintegration.h"
+#include "lvicalib/calib/batch_refinement.h"
+#include "lvicalib/calib/measurement_models.h"
+
+namespace lvicalib {
+
+class BatchProblem {
+ public:
+  BatchProblem(const CalibrationData& d, CalibrationMode mode, const BatchOptions& o,
+               const MeasurementModelOptions& m)
+      : d_(d), mode_(mode), o_(o), m_(m) {}
+
+  Status Preintegrate(const std::vector<TrajectoryNode>& nodes, const State& s);
+
+  int Reintegrate(const State& s);
+
+  // Builds the problem over `s` (which must outlive it).
+  Status Build(State* s, const std::vector<TrajectoryNode>& nodes, const Observations& obs);
+
+  ceres::Solver::Summary Solve();
+
+  int Threads() const;
+
+  // The problem's parameter blocks other than the extrinsics, in the State's
+  // order: nodes (pose, then velocity and biases), gravity, clock offsets.
+  // Never Problem::GetParameterBlocks, which lists them by memory address:
+  // the columns' order, and so the factorisation's ordering and rounding,
+  // would change from run to run with where the allocator put the blocks.
+  std::vector<double*> NuisanceBlocks(State* s) const;
+
+  // The Jacobian of `residual_blocks` (all when empty) in the columns of
+  // `order` (manifold tangents), robust losses applied, as Eigen's sparse.
+  bool SparseJacobian(const std::vector<double*>& order, const std::vector<ceres::ResidualBlockId>& residual_blocks,
+                      Eigen::SparseMatrix<double>* J) const;
+
+  // The covariance's blocks in the 14-vector's order [dT_I_C; dT_I_L;
+  // d dt_I_C; d dt_I_L], with their offsets and sizes: those of the mode, a
+  // constant offset left out.
+  struct Slot {
+    double* block;
+    int offset, size;
+  };
+  std::vector<Slot> Slots(State* s) const;
+  // The slots' covariance M (in slot order) placed into the 14x14.
+  static void ScatterSlots(const std::vector<Slot>& slots, const Eigen::MatrixXd& M, Mat14* out);
+
+  // The extrinsic and clock-offset blocks of the covariance, and the
+  // extrinsics' weak directions, from one Jacobian of the data.
+  //
+  // The data's information J^T J (robust losses applied) is reduced by its
+  // Schur complement onto the slots [dT_I_C; dT_I_L; d dt_I_C; d dt_I_L]
+  // (those of the mode; a constant block has none): S = H_ss - H_sn H_nn^-1
+  // H_ns, with Eigen's simplicial LDLT of the trajectory block (nodes,
+  // gravity), both factorisations checked. The priors touch only the slots,
+  // so the whole problem's marginal information is S + H_prior, and the
+  // covariance its inverse: what ceres::Covariance computes, which this
+  // replaces because it orders the blocks by memory address and its result
+  // changed in the last digits from run to run (--check-covariance compares
+  // the two: 3.9e-8 sigma_i sigma_j on the short suite, 1.1e-9 on the
+  // default suite). The weak directions come from the data alone: S reduced
+  // onto the extrinsics (the offsets marginalised), in units of the
+  // thresholds.
+  struct Marginals {
+    bool covariance_ok = false;
+    std::string failure;  ///< why covariance_ok is false
+    Mat14 covariance = Mat14::Zero();
+    std::vector<std::string> weak_directions;
+  };
+  Marginals ComputeMarginals(State* s) const;
+
+  // ceres::Covariance with SuiteSparseQR, for BatchOptions::check_covariance.
+  bool CeresCovariance(State* s, Mat14* out);
+
+  // The directions of the extrinsics whose 1-sigma from the data's
+  // information S (radians, metres) exceeds the thresholds.
+  std::vector<std::string> WeakDirectionsOf(const Eigen::MatrixXd& S, bool cam) const;
+
+  ResidualRms Rms(const State& s, const std::vector<TrajectoryNode>& nodes, const Observations& obs) const;
+
+  // Whitened residual RMS of a family's blocks, without the robust loss.
+  double WhitenedRms(const std::vector<ceres::ResidualBlockId>& blocks) const;
+  double ImuWhitenedRms() const { return WhitenedRms(imu_blocks_); }
+  /// The variance inflation 1 + 2 sum_k rho_k of a family's whitened
+  /// residuals in time order (`rows` per block), rho_k the lag-k
+  /// autocorrelation averaged over the rows, summed while positive (at most
+  /// max_lag): N correlated residuals carry the information of N / that
+  /// many independent ones. 1 when they are white.
+  double CorrelationInflation(const std::vector<ceres::ResidualBlockId>& blocks, int rows, int max_lag) const;
+  void Whitened(ResidualRms* r) const;
+
+  int residual_blocks() const { return problem_->NumResidualBlocks(); }
+  int parameters() const { return problem_->NumParameters(); }
+
+ private:
+  const CalibrationData& d_;
+  CalibrationMode mode_;
+  const BatchOptions& o_;
+  const MeasurementModelOptions& m_;
+  PoseManifold pose_manifold_;
+  ceres::SphereManifold<3> sphere_;
+  std::vector<std::unique_ptr<ImuPreintegration>> pre_;
+  std::unique_ptr<ceres::Problem> problem_;
+  std::vector<ceres::ResidualBlockId> data_blocks_;
+  std::vector<ceres::ResidualBlockId> prior_blocks_;  ///< extrinsic and clock-offset priors (slots only)
+  std::vector<ceres::ResidualBlockId> corner_blocks_, pose_blocks_, plane_blocks_, imu_blocks_;
+ public:
+  int corners_left_out_ = 0;
+  /// Scan-pose and plane factors left out because their covariance could not
+  /// be factorised (SqrtInformation), and the first reason.
+  int numerically_dropped_ = 0;
+  std::string first_drop_;
+  /// Variance scales on the scan poses (on top of the filter's) and the
+  /// planes (BatchOptions::estimate_family_noise).
+  double pose_noise_scale_ = 1.0, plane_noise_scale_ = 1.0;
+  const std::vector<ceres::ResidualBlockId>& pose_blocks() const { return pose_blocks_; }
+  double dt_I_C_placed_ = 0, dt_I_L_placed_ = 0;  // the filter's final offsets
+};
+
+
+}  // namespace lvicalib

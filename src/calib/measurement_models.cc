@@ -1,0 +1,67 @@
+#include "lvicalib/calib/measurement_models.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <Eigen/Dense>
+
+#include "lvicalib/units.h"
+
+namespace lvicalib {
+
+PlaneCovariance CameraPlaneNoise(const CameraFrame& f, const BoardExtent* e, const MeasurementModelOptions& o) {
+  const Vec3 centre_B =
+      e ? Vec3(0.5 * (e->x_min + e->x_max), 0.5 * (e->y_min + e->y_max), 0.0) : Vec3::Zero();
+  if (o.plane_noise_model == MeasurementModelOptions::PlaneNoiseModel::kCoupled) {
+    return BoardPlaneCovarianceInCamera(f.board.T_C_B, f.board.covariance) +
+           IsotropicPlaneCovariance(f.n_C, f.board.T_C_B * centre_B, o.camera_plane_angle_deg * kRadPerDeg,
+                                    o.camera_plane_distance_m);
+  }
+  const Mat6& C = f.board.covariance;
+  const Mat3 R = f.board.T_C_B.R();
+  const double var_a = std::max({(R.col(0).transpose() * C.block<3, 3>(0, 0) * R.col(0))(0),
+                                 (R.col(1).transpose() * C.block<3, 3>(0, 0) * R.col(1))(0), 0.0});
+  const double var_d = std::max(0.0, (f.n_C.transpose() * C.block<3, 3>(3, 3) * f.n_C)(0));
+  // About the foot of the perpendicular: no tilt-distance correlation.
+  return IsotropicPlaneCovariance(f.n_C, -f.d_C * f.n_C, std::max(o.camera_plane_angle_deg * kRadPerDeg, std::sqrt(var_a)),
+                                  std::max(o.camera_plane_distance_m, std::sqrt(var_d)));
+}
+
+bool FindSweepBoardPlane(const CalibrationData& d, const MeasurementModelOptions& o, const LidarScan& scan,
+                         const Pose& T_W_Ik, const Pose& T_I_L, int64_t dt_I_C_ns, PlanePairObservation* out) {
+  if (!d.board_extent ||
+      NearestFrame(d.frames, scan.stamp_ns - dt_I_C_ns, SecondsToNs(o.plane_image_window_s)) == nullptr) {
+    return false;
+  }
+  const Pose T_Lk_B = T_I_L.Inverse() * T_W_Ik.Inverse();
+  BoardPlaneOptions bo = o.board_plane;
+  bo.point_noise_m = d.lidar_point_noise_m;
+  auto plane = ExtractBoardPlane(ScanPointsL(scan), PredictBoard(T_Lk_B, Pose(), *d.board_extent), bo);
+  if (!plane.ok()) return false;
+  out->plane_L = {plane->n_L, plane->d_L};
+  out->covariance_L = LidarPlaneNoise(*plane, *d.board_extent, o);
+  return true;
+}
+
+PlaneCovariance LidarPlaneNoise(const LidarBoardPlane& plane, const BoardExtent& e, const MeasurementModelOptions& o) {
+  if (o.plane_noise_model == MeasurementModelOptions::PlaneNoiseModel::kCoupled) {
+    return plane.covariance + IsotropicPlaneCovariance(plane.n_L, plane.centroid_L, o.lidar_plane_angle_deg * kRadPerDeg,
+                                                       o.lidar_plane_distance_m);
+  }
+  const double n = static_cast<double>(std::max<size_t>(1, plane.inliers.size()));
+  const double half = 0.25 * (e.width() + e.height());
+  return IsotropicPlaneCovariance(plane.n_L, -plane.d_L * plane.n_L,
+                                  std::max(o.lidar_plane_angle_deg * kRadPerDeg, plane.rms_m / (half * std::sqrt(n))),
+                                  std::max(o.lidar_plane_distance_m, plane.rms_m / std::sqrt(n)));
+}
+
+Mat6 ScanCovariance(const Mat6& information, const MeasurementModelOptions& o) {
+  Mat6 info = information;
+  info.diagonal().array() += 1e-6;
+  Mat6 cov = o.scan_covariance_scale * info.inverse();
+  cov.diagonal().head<3>().array() += std::pow(o.scan_rotation_floor_deg * kRadPerDeg, 2);
+  cov.diagonal().tail<3>().array() += std::pow(o.scan_translation_floor_m, 2);
+  return 0.5 * (cov + cov.transpose());
+}
+
+}  // namespace lvicalib

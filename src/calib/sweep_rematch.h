@@ -1,0 +1,34 @@
+// Re-matching the sweeps with the batch's smoothed trajectory (internal to
+// lvicalib_calib): the trajectory at IMU rate from the nodes, the sweeps
+// deskewed, matched and their board planes found again, and the scan poses
+// referred to the previous sweep when the batch asks for it.
+#pragma once
+
+#include <vector>
+
+#include "batch_state.h"
+#include "lvicalib/calib/measurement_models.h"
+#include "lvicalib/pose_trajectory.h"
+
+namespace lvicalib {
+
+/// The smoothed trajectory at IMU rate: from each node, its state
+/// integrated to the next node with its biases.
+StatusOr<PoseTrajectory> SmoothedTrajectory(const State& s, const std::vector<TrajectoryNode>& nodes,
+                                            const std::vector<ImuSample>& imu);
+
+/// Rewrites scan poses against the first sweep (z = T_L1_Lk, in time order)
+/// as poses against the previous one (BatchOptions::scan_pose_reference).
+void ReferToPreviousSweep(Observations* obs);
+
+/// Re-deskews and re-matches every sweep with the smoothed trajectory and
+/// T_I_L, and re-extracts the board planes, onto the existing nodes; the
+/// scan poses get the filter's final noise factor `scan_noise_scale`.
+/// Each sweep's deskew, filter and plane run on `threads` threads, the
+/// matches in time order: the result does not depend on the thread count.
+StatusOr<Observations> Rematch(const CalibrationData& d, CalibrationMode mode, const State& s,
+                               const std::vector<TrajectoryNode>& nodes, int first_scan_node,
+                               const MeasurementModelOptions& mm, double scan_noise_scale, int threads,
+                               bool progress_on);
+
+}  // namespace lvicalib
