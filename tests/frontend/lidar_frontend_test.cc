@@ -4,6 +4,7 @@
 #include <cmath>
 #include <set>
 #include <cstring>
+#include <map>
 #include <optional>
 #include <random>
 
@@ -154,6 +155,39 @@ TEST(ScanFilter, IsolatedPointsAgainstTheirDefinition) {
   const PointsL kept = RemoveIsolatedPoints(down, 0.05, 2);
   EXPECT_LT(kept.size(), down.size());
   EXPECT_EQ(kept, expected);
+}
+
+// The voxel filter against its plain definition: one point per voxel with
+// at least min_points points, their mean (summed in point order), the
+// voxels in first-seen order; over negative coordinates and more voxels
+// than the index first holds.
+TEST(ScanFilter, VoxelDownsampleAgainstItsDefinition) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> u(-30.0f, 30.0f);
+  PointsL points;
+  for (int i = 0; i < 200000; ++i) points.emplace_back(u(rng), u(rng), 0.1f * u(rng));
+  for (int i = 0; i < 5000; ++i) points.push_back(points[i] + Eigen::Vector3f(0.001f, 0, 0));  // shared voxels
+  for (int min_points : {1, 2}) {
+    const float inv = static_cast<float>(1.0 / 0.1);
+    std::map<std::array<int, 3>, std::pair<Eigen::Vector3f, int>> sums;
+    std::vector<std::array<int, 3>> order;
+    for (const auto& p : points) {
+      const std::array<int, 3> k{static_cast<int>(std::floor(p.x() * inv)), static_cast<int>(std::floor(p.y() * inv)),
+                                 static_cast<int>(std::floor(p.z() * inv))};
+      auto [it, inserted] = sums.try_emplace(k, Eigen::Vector3f::Zero(), 0);
+      if (inserted) order.push_back(k);
+      it->second.first += p;
+      ++it->second.second;
+    }
+    PointsL expected;
+    for (const auto& k : order) {
+      const auto& v = sums[k];
+      if (v.second >= min_points) expected.push_back(v.first / static_cast<float>(v.second));
+    }
+    const PointsL down = VoxelDownsample(points, 0.1, min_points);
+    ASSERT_GT(down.size(), 1000u);
+    EXPECT_EQ(down, expected) << "min_points " << min_points;
+  }
 }
 
 TEST(ScanMatching, TrueTrajectoryBothMatchersAndTheEffectOfDeskewing) {

@@ -1,7 +1,9 @@
 #include "lvicalib/frontend/scan_preprocess.h"
 
 #include <cmath>
+#include <cstdint>
 #include <unordered_map>
+#include <vector>
 
 namespace lvicalib {
 
@@ -49,11 +51,78 @@ struct VoxelKey {
   int32_t x, y, z;
   bool operator==(const VoxelKey& o) const { return x == o.x && y == o.y && z == o.z; }
 };
-struct VoxelHash {
-  size_t operator()(const VoxelKey& k) const {
-    return (static_cast<size_t>(k.x) * 73856093u) ^ (static_cast<size_t>(k.y) * 19349663u) ^
-           (static_cast<size_t>(k.z) * 83492791u);
+
+VoxelKey KeyOf(const Eigen::Vector3f& p, float inv) {
+  return VoxelKey{static_cast<int32_t>(std::floor(p.x() * inv)), static_cast<int32_t>(std::floor(p.y() * inv)),
+                  static_cast<int32_t>(std::floor(p.z() * inv))};
+}
+
+// Voxel -> int, open addressing with linear probing in a power-of-two
+// table at most half full. The two voxel filters took 18 % of a LiDAR
+// pass in a profile (perf, the 60 s default suite), most of it in
+// std::unordered_map's per-entry nodes. The table only indexes: what the
+// filters compute, and in which order, is unchanged.
+class VoxelTable {
+ public:
+  explicit VoxelTable(size_t expected) {
+    size_t capacity = 16;
+    while (capacity < 2 * expected + 2) capacity <<= 1;
+    slots_.resize(capacity);
+    mask_ = capacity - 1;
+    shift_ = 64;
+    for (size_t c = capacity; c > 1; c >>= 1) --shift_;
   }
+  /// The value of `k`, inserted as `fresh` when absent (`*inserted` says which).
+  int32_t& FindOrInsert(const VoxelKey& k, int32_t fresh, bool* inserted) {
+    if (2 * (size_ + 1) > slots_.size()) Grow();
+    for (size_t i = Home(k);; i = (i + 1) & mask_) {
+      Slot& s = slots_[i];
+      if (!s.used) {
+        s = Slot{k, fresh, true};
+        ++size_;
+        *inserted = true;
+        return s.value;
+      }
+      if (s.key == k) {
+        *inserted = false;
+        return s.value;
+      }
+    }
+  }
+  bool Contains(const VoxelKey& k) const {
+    for (size_t i = Home(k);; i = (i + 1) & mask_) {
+      const Slot& s = slots_[i];
+      if (!s.used) return false;
+      if (s.key == k) return true;
+    }
+  }
+
+ private:
+  struct Slot {
+    VoxelKey key{0, 0, 0};
+    int32_t value = 0;
+    bool used = false;
+  };
+  size_t Home(const VoxelKey& k) const {
+    const uint64_t h = (static_cast<uint64_t>(static_cast<uint32_t>(k.x)) * 73856093u) ^
+                       (static_cast<uint64_t>(static_cast<uint32_t>(k.y)) * 19349663u) ^
+                       (static_cast<uint64_t>(static_cast<uint32_t>(k.z)) * 83492791u);
+    return static_cast<size_t>((h * 0x9E3779B97F4A7C15ull) >> shift_);  // Fibonacci hashing: the high bits
+  }
+  void Grow() {
+    std::vector<Slot> old = std::move(slots_);
+    slots_.assign(old.size() * 2, Slot{});
+    mask_ = slots_.size() - 1;
+    --shift_;
+    size_ = 0;
+    bool inserted;
+    for (const Slot& s : old) {
+      if (s.used) FindOrInsert(s.key, s.value, &inserted);
+    }
+  }
+  std::vector<Slot> slots_;
+  size_t mask_ = 0, size_ = 0;
+  int shift_ = 64;
 };
 
 }  // namespace
@@ -61,23 +130,20 @@ struct VoxelHash {
 PointsL VoxelDownsample(const PointsL& points, double voxel_m, int min_points) {
   if (voxel_m <= 0) return points;
   const float inv = static_cast<float>(1.0 / voxel_m);
-  std::unordered_map<VoxelKey, std::pair<Eigen::Vector3f, int>, VoxelHash> voxels;
+  VoxelTable index(points.size() / 2 + 16);
+  // The voxels in first-seen order (deterministic output): sum and count.
+  std::vector<std::pair<Eigen::Vector3f, int>> voxels;
   voxels.reserve(points.size() / 2 + 16);
-  std::vector<VoxelKey> order;  // first-seen order keeps the output deterministic
-  order.reserve(points.size() / 2 + 16);
   for (const auto& p : points) {
-    const VoxelKey k{static_cast<int32_t>(std::floor(p.x() * inv)),
-                     static_cast<int32_t>(std::floor(p.y() * inv)),
-                     static_cast<int32_t>(std::floor(p.z() * inv))};
-    auto [it, inserted] = voxels.try_emplace(k, Eigen::Vector3f::Zero(), 0);
-    if (inserted) order.push_back(k);
-    it->second.first += p;
-    ++it->second.second;
+    bool inserted = false;
+    const int32_t at = index.FindOrInsert(KeyOf(p, inv), static_cast<int32_t>(voxels.size()), &inserted);
+    if (inserted) voxels.emplace_back(Eigen::Vector3f::Zero(), 0);
+    voxels[at].first += p;
+    ++voxels[at].second;
   }
   PointsL out;
-  out.reserve(order.size());
-  for (const auto& k : order) {
-    const auto& v = voxels[k];
+  out.reserve(voxels.size());
+  for (const auto& v : voxels) {
     if (v.second >= min_points) out.push_back(v.first / static_cast<float>(v.second));
   }
   return out;
@@ -86,23 +152,21 @@ PointsL VoxelDownsample(const PointsL& points, double voxel_m, int min_points) {
 PointsL RemoveIsolatedPoints(const PointsL& points, double voxel_m, int min_neighbours) {
   if (voxel_m <= 0 || min_neighbours <= 0) return points;
   const float inv = static_cast<float>(1.0 / voxel_m);
-  auto key = [&](const Eigen::Vector3f& p) {
-    return VoxelKey{static_cast<int32_t>(std::floor(p.x() * inv)), static_cast<int32_t>(std::floor(p.y() * inv)),
-                    static_cast<int32_t>(std::floor(p.z() * inv))};
-  };
-  std::unordered_map<VoxelKey, int, VoxelHash> occupied;
-  occupied.reserve(points.size() * 2);
-  for (const auto& p : points) ++occupied[key(p)];
+  VoxelTable occupied(points.size());
+  for (const auto& p : points) {
+    bool inserted = false;
+    ++occupied.FindOrInsert(KeyOf(p, inv), 0, &inserted);
+  }
   PointsL out;
   out.reserve(points.size());
   for (const auto& p : points) {
-    const VoxelKey k = key(p);
+    const VoxelKey k = KeyOf(p, inv);
     int n = 0;
     for (int dx = -1; dx <= 1 && n < min_neighbours; ++dx)
       for (int dy = -1; dy <= 1 && n < min_neighbours; ++dy)
         for (int dz = -1; dz <= 1 && n < min_neighbours; ++dz) {
           if (dx == 0 && dy == 0 && dz == 0) continue;
-          n += occupied.count(VoxelKey{k.x + dx, k.y + dy, k.z + dz}) > 0;
+          n += occupied.Contains(VoxelKey{k.x + dx, k.y + dy, k.z + dz});
         }
     if (n >= min_neighbours) out.push_back(p);
   }
