@@ -10,18 +10,6 @@
 namespace lvicalib {
 namespace {
 
-
-Vec6 RpyXyz(const Pose& T) {
-  Vec6 v;
-  v << RpyFromRotation(T.R()) * kDegPerRad, T.t;
-  return v;
-}
-Vec6 SigmaUnits(const Mat6& P) {
-  Vec6 s = P.diagonal().cwiseMax(0.0).cwiseSqrt();
-  s.head<3>() *= kDegPerRad;
-  return s;
-}
-
 struct Extrinsic {
   const char* name;  // "I_C"
   Pose T;
@@ -62,8 +50,8 @@ void WriteSolution(std::ostream& y, const std::string& indent, const ReportedSol
     }
   }
   for (const Extrinsic& e : ExtrinsicsOf(s)) {
-    Vector(y, indent, std::string("rpy_xyz_") + e.name, RpyXyz(e.T));
-    Vector(y, indent, std::string("sigma_") + e.name, SigmaUnits(e.P));
+    Vector(y, indent, std::string("rpy_xyz_") + e.name, RpyXyzDegM(e.T));
+    Vector(y, indent, std::string("sigma_") + e.name, SigmaDegM(e.P));
   }
   y << indent << "# clock offsets, s: a sample stamped t_S was taken at IMU time t_S + dt_I_S\n";
   if (s.has_I_C) {
@@ -237,8 +225,8 @@ Status WriteResultsYaml(const std::string& path, const CalibrationReport& report
     for (int r = 0; r < 4; ++r) {
       y << "      - [" << M(r, 0) << ", " << M(r, 1) << ", " << M(r, 2) << ", " << M(r, 3) << "]\n";
     }
-    Vector(y, "    ", "rpy_xyz_C_L", RpyXyz(c.T_C_L));
-    Vector(y, "    ", "sigma_C_L", SigmaUnits(c.covariance));
+    Vector(y, "    ", "rpy_xyz_C_L", RpyXyzDegM(c.T_C_L));
+    Vector(y, "    ", "sigma_C_L", SigmaDegM(c.covariance));
     if (report.truth) {
       const PoseError e = ErrorOf(c.T_C_L, report.truth->T_C_L);
       y << "    error_vs_truth:\n      C_L: [" << e.rotation_deg << ", " << e.translation_m << "]\n";
@@ -357,7 +345,7 @@ std::string FormatCalibrationTable(const CalibrationReport& report) {
       if (s.label.rfind("chained", 0) == 0 && std::string(name) != "C_L") return;
       for (const Extrinsic& e : ExtrinsicsOf(s)) {
         if (std::string(e.name) != name) continue;
-        block += Row(s.label, RpyXyz(e.T)) + "\n" + Row("  1-sigma", SigmaUnits(e.P)) + "\n";
+        block += Row(s.label, RpyXyzDegM(e.T)) + "\n" + Row("  1-sigma", SigmaDegM(e.P)) + "\n";
         if (report.truth) {
           const PoseError err = ErrorOf(e.T, TruthOf(*report.truth, name));
           char buf[160];
@@ -371,7 +359,7 @@ std::string FormatCalibrationTable(const CalibrationReport& report) {
     if (block.empty()) continue;
     out << head << block;
     if (report.truth) {
-      out << Row("truth", RpyXyz(TruthOf(*report.truth, name))) << "\n";
+      out << Row("truth", RpyXyzDegM(TruthOf(*report.truth, name))) << "\n";
     }
   }
   // Clock offsets, ms (t_I = t_S + dt_I_S).

@@ -7,24 +7,9 @@
 #include "lvicalib/units.h"
 
 namespace lvicalib {
-namespace {
 
-Vec6 RpyXyz(const Pose& T) {
-  Vec6 v;
-  v << RpyFromRotation(T.R()) * kDegPerRad, T.t;
-  return v;
-}
-
-Vec6 ThreeSigma(const Mat6& P) {
-  Vec6 s = 3.0 * P.diagonal().cwiseMax(0.0).cwiseSqrt();
-  s.head<3>() *= kDegPerRad;
-  return s;
-}
-
-}  // namespace
-
-FilterDriver::FilterDriver(const CalibrationData& d, CalibrationMode mode, const FilterRunOptions& o, ExtrinsicEkf* ekf,
-             size_t k, const ImuSample& start)
+FilterDriver::FilterDriver(const CalibrationData& d, CalibrationMode mode, const FilterRunOptions& o,
+                           ExtrinsicEkf* ekf, size_t k, const ImuSample& start)
     : d_(d), mode_(mode), o_(o), ekf_(*ekf), imu_(*d.imu), k_(k), last_(start), t0_(start.t_ns) {
   recent_.push_back({start.t_ns, ekf_.imu().nav.T_W_I});
   scan_noise = InnovationScale(6, o.scan_noise_block);
@@ -184,9 +169,9 @@ void FilterDriver::Record(bool force) {
   const double t = NsToSeconds(last_.t_ns - t0_);
   if (!force && !history.empty() && t - history.back().t_s < o_.history_period_s) return;
   const auto& P = ekf_.P();
-  history.push_back({t, RpyXyz(ekf_.T_I_C()), RpyXyz(ekf_.T_I_L()),
-                     ThreeSigma(P.block<6, 6>(ExtrinsicEkf::kC, ExtrinsicEkf::kC)),
-                     ThreeSigma(P.block<6, 6>(ExtrinsicEkf::kL, ExtrinsicEkf::kL)), ekf_.dt_I_C(), ekf_.dt_I_L(),
+  history.push_back({t, RpyXyzDegM(ekf_.T_I_C()), RpyXyzDegM(ekf_.T_I_L()),
+                     3.0 * SigmaDegM(P.block<6, 6>(ExtrinsicEkf::kC, ExtrinsicEkf::kC)),
+                     3.0 * SigmaDegM(P.block<6, 6>(ExtrinsicEkf::kL, ExtrinsicEkf::kL)), ekf_.dt_I_C(), ekf_.dt_I_L(),
                      3 * std::sqrt(std::max(0.0, P(ExtrinsicEkf::kDtC, ExtrinsicEkf::kDtC))),
                      3 * std::sqrt(std::max(0.0, P(ExtrinsicEkf::kDtL, ExtrinsicEkf::kDtL)))});
 }
