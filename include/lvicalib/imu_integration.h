@@ -53,8 +53,7 @@ namespace lvicalib {
 StatusOr<PoseTrajectory> IntegrateGyro(const std::vector<ImuSample>& samples, const Vec3& b_g);
 
 /// Mean gyro rate over the still start (FindStillStart, still_detection.h),
-/// as a gyro bias estimate; zero without at least `min_still_s` of it.
-Vec3 GyroBiasFromStillStart(const std::vector<ImuSample>& samples, const StillStartOptions& options,
-                            double min_still_s = 0.5);
+/// as a gyro bias estimate; zero without at least options.min_duration_s of it.
+Vec3 GyroBiasFromStillStart(const std::vector<ImuSample>& samples, const StillStartOptions& options);
 
 }  // namespace lvicalib

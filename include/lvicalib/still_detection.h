@@ -27,6 +27,9 @@ struct StillStartOptions {
   /// The window, s: 0.25 s holds 25+ samples at 100 Hz and ends the still
   /// start within a quarter second of the first motion.
   double window_s = 0.25;
+  /// A still start shorter than this, s, is none: 0.5 s averages the gyro
+  /// bias and gravity over 50+ samples at 100 Hz.
+  double min_duration_s = 0.5;
   /// At rest |mean specific force| must be within this fraction of the rig's
   /// gravity: 0.3 (2.9 m/s^2) admits a consumer MEMS zero-g offset of
   /// +-150 mg on every axis (0.26 g in all), while an accelerometer that
@@ -43,16 +46,20 @@ StillThresholds StillThresholdsFor(const StillStartOptions& options, double rate
 
 /// Running sums of one window of samples.
 struct ImuWindowSpread {
+  /// A window of fewer samples is never judged still (its spread says nothing).
+  static constexpr int64_t kMinSamples = 5;
   int64_t n = 0;
   Vec3 sum_w = Vec3::Zero(), sum_w2 = Vec3::Zero(), sum_a = Vec3::Zero(), sum_a2 = Vec3::Zero();
   void Add(const ImuSample& s);
   double GyroSpread() const;   ///< rad/s, total over the axes
   double AccelSpread() const;  ///< m/s^2
-  bool IsStill(const StillThresholds& t) const { return GyroSpread() <= t.gyro_radps && AccelSpread() <= t.accel_mps2; }
+  bool IsStill(const StillThresholds& t) const {
+    return n >= kMinSamples && GyroSpread() <= t.gyro_radps && AccelSpread() <= t.accel_mps2;
+  }
 };
 
 /// The still start: consecutive windows from the first sample while each is
-/// still (a window of fewer than 5 samples, or the stream's end, stops it).
+/// still (a window of fewer than kMinSamples, or the stream's end, stops it).
 struct StillSpan {
   size_t end = 0;          ///< samples [0, end) are still
   double duration_s = 0;   ///< from the first sample to the last still one

@@ -136,9 +136,10 @@ StatusOr<CalibrationResult> Calibrate(const CalibrationInputs& in, const Calibra
 
   // The LiDAR topic decoded once (io/sweep_store.h). With background_lidar_read
   // a second reader of the recording does it while the IMU and the images
-  // are read and detected, so the two cores share the two streams; its
-  // result is taken where the foreground read would have run, so errors and
-  // the output do not depend on which finished first.
+  // are read and detected (no gain measured on the simulated suites, whose
+  // images are cheap to decode; meant for costly ones); its result is taken
+  // where the foreground read would have run, so errors and the output do
+  // not depend on which finished first.
   SweepStoreOptions store;
   store.max_bytes = std::max<int64_t>(0, o.sweep_store_bytes);
   store.progress = o.progress;
@@ -195,6 +196,11 @@ StatusOr<CalibrationResult> Calibrate(const CalibrationInputs& in, const Calibra
   auto gyro = IntegrateGyro(imu, still->b_g);
   clock.Lap("still_start");
   if (!gyro.ok()) return gyro.status().WithContext(imu_where);
+
+  // The clock-offset search by rate correlation, for the camera and the LiDAR.
+  TimeOffsetSearchOptions search;
+  search.max_abs_s = o.max_time_offset_s;
+  search.step_s = o.time_offset_step_s;
 
   CalibrationData data;
   data.imu = &imu;
@@ -258,10 +264,7 @@ StatusOr<CalibrationResult> Calibrate(const CalibrationInputs& in, const Calibra
       data.sigma_dt_I_C0 = 0;
       note("camera clock offset held at %+.3f ms (--fixed-time-offsets)", 1e3 * data.dt_I_C0);
     } else {
-      TimeOffsetSearchOptions so;
-      so.max_abs_s = o.max_time_offset_s;
-      so.step_s = o.time_offset_step_s;
-      auto est = EstimateTimeOffset(CameraRotationIntervals(data.frames), *gyro, so);
+      auto est = EstimateTimeOffset(CameraRotationIntervals(data.frames), *gyro, search);
       if (!est.ok() && !has_shift) return est.status().WithContext(cam_where + ": camera clock offset");
       if (est.ok()) note("camera clock offset by rate correlation: %s", est->Describe().c_str());
       data.sigma_dt_I_C0 = o.time_offset_sigma_s;
@@ -321,10 +324,7 @@ StatusOr<CalibrationResult> Calibrate(const CalibrationInputs& in, const Calibra
     lo.matcher = o.matcher;
     lo.end_ns = imu.front().t_ns + SecondsToNs(still->duration_s + o.init_window_s);
     if (in.rig.lidar_range_noise_m) lo.matcher.point_noise_m = *in.rig.lidar_range_noise_m;
-    TimeOffsetSearchOptions so;
-    so.max_abs_s = o.max_time_offset_s;
-    so.step_s = o.time_offset_step_s;
-    auto init = InitializeLidarRotation(*sweeps, in.lidar_topic, in.rig.lidar_time, *gyro, lo, so,
+    auto init = InitializeLidarRotation(*sweeps, in.lidar_topic, in.rig.lidar_time, *gyro, lo, search,
                                         o.fixed_time_offsets ? std::optional<double>(0.0) : std::nullopt,
                                         o.hand_eye);
     StatusOr<HandEyeResult> he = init.ok() ? StatusOr<HandEyeResult>(init->rotation) : init.status();

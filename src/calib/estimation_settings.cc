@@ -313,6 +313,8 @@ const std::vector<Tunable>& Tunables() {
              LVICALIB_FIELD(still.gyro_spread)),
       Number("still.accel_spread", "m/s^2", "still-start accelerometer spread allowance", kPositive,
              LVICALIB_FIELD(still.accel_spread)),
+      Number("still.min_duration_s", "s", "a shorter still start is none", kPositive,
+             LVICALIB_FIELD(still.min_duration_s)),
       Number("still.max_gravity_relative_error", "", "the still start's |a| may differ from gravity by this fraction",
              kPositive, LVICALIB_FIELD(still.max_gravity_relative_error)),
       // quality.*

@@ -43,9 +43,9 @@ StatusOr<PoseTrajectory> IntegrateGyro(const std::vector<ImuSample>& s, const Ve
   return PoseTrajectory::Create(std::move(poses));
 }
 
-Vec3 GyroBiasFromStillStart(const std::vector<ImuSample>& s, const StillStartOptions& options, double min_still_s) {
+Vec3 GyroBiasFromStillStart(const std::vector<ImuSample>& s, const StillStartOptions& options) {
   const StillSpan span = FindStillStart(s, options);
-  if (span.end == 0 || span.duration_s < min_still_s) return Vec3::Zero();
+  if (span.end == 0 || span.duration_s < options.min_duration_s) return Vec3::Zero();
   Vec3 sum = Vec3::Zero();
   for (size_t k = 0; k < span.end; ++k) sum += s[k].omega_I;
   return sum / static_cast<double>(span.end);  // still: the mean is the bias

@@ -47,7 +47,7 @@ StillSpan FindStillStart(const std::vector<ImuSample>& s, const StillStartOption
     ImuWindowSpread w;
     size_t j = i;
     for (; j < s.size() && s[j].t_ns - w0 < window_ns; ++j) w.Add(s[j]);
-    if (w.n < 5 || j == s.size()) break;
+    if (w.n < ImuWindowSpread::kMinSamples || j == s.size()) break;
     if (i == 0) {
       out.first_gyro_spread = w.GyroSpread();
       out.first_accel_spread = w.AccelSpread();

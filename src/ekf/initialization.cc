@@ -19,10 +19,12 @@ StatusOr<StillStart> EstimateStillStart(const std::vector<ImuSample>& s, double 
   const double first_gyro = span.first_gyro_spread, first_accel = span.first_accel_spread;
   StillStart out;
   out.duration_s = span.duration_s;
-  if (out.duration_s < 0.5) {
+  if (out.duration_s < o.min_duration_s) {
     char window[32];
     std::snprintf(window, sizeof(window), "%g", o.window_s);
-    return Status::Error("no still start of at least 0.5 s (found " + std::to_string(out.duration_s) +
+    char least[32];
+    std::snprintf(least, sizeof(least), "%g", o.min_duration_s);
+    return Status::Error("no still start of at least " + std::string(least) + " s (found " + std::to_string(out.duration_s) +
                          " s; the first " + std::string(window) + " s spread " + std::to_string(first_gyro) + " rad/s and " +
                          std::to_string(first_accel) + " m/s^2 against " + std::to_string(gyro_max) + " and " +
                          std::to_string(accel_max) + " for still): gravity cannot be initialised from the IMU alone");

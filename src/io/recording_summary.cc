@@ -77,7 +77,7 @@ struct ImuAccumulator {
     for (const ImuWindowSpread& w : windows) {
       if (w.n == 0) continue;
       ++filled;
-      const bool still = w.n >= 5 && w.IsStill(thresholds);
+      const bool still = w.IsStill(thresholds);
       static_windows += still;
       if (in_start && still) {
         out.static_start_s += still_.window_s;

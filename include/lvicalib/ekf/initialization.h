@@ -23,7 +23,7 @@ struct StillStart {
 
 /// Uses the samples before the first motion (FindStillStart,
 /// still_detection.h); fails, saying so, with the spreads found, without at
-/// least 0.5 s of stillness.
+/// least options.min_duration_s of stillness.
 StatusOr<StillStart> EstimateStillStart(const std::vector<ImuSample>& samples, double gravity_m_s2,
                                         const StillStartOptions& options = StillStartOptions{});
 

@@ -152,15 +152,18 @@ PointsL VoxelDownsample(const PointsL& points, double voxel_m, int min_points) {
 PointsL RemoveIsolatedPoints(const PointsL& points, double voxel_m, int min_neighbours) {
   if (voxel_m <= 0 || min_neighbours <= 0) return points;
   const float inv = static_cast<float>(1.0 / voxel_m);
+  std::vector<VoxelKey> keys;
+  keys.reserve(points.size());
   VoxelTable occupied(points.size());
   for (const auto& p : points) {
+    keys.push_back(KeyOf(p, inv));
     bool inserted = false;
-    ++occupied.FindOrInsert(KeyOf(p, inv), 0, &inserted);
+    ++occupied.FindOrInsert(keys.back(), 0, &inserted);
   }
   PointsL out;
   out.reserve(points.size());
-  for (const auto& p : points) {
-    const VoxelKey k = KeyOf(p, inv);
+  for (size_t i = 0; i < points.size(); ++i) {
+    const VoxelKey& k = keys[i];
     int n = 0;
     for (int dx = -1; dx <= 1 && n < min_neighbours; ++dx)
       for (int dy = -1; dy <= 1 && n < min_neighbours; ++dy)
@@ -168,7 +171,7 @@ PointsL RemoveIsolatedPoints(const PointsL& points, double voxel_m, int min_neig
           if (dx == 0 && dy == 0 && dz == 0) continue;
           n += occupied.Contains(VoxelKey{k.x + dx, k.y + dy, k.z + dz});
         }
-    if (n >= min_neighbours) out.push_back(p);
+    if (n >= min_neighbours) out.push_back(points[i]);
   }
   return out;
 }
