@@ -34,7 +34,11 @@ if(LVICALIB_SANITIZE)
   # is 16-byte aligned on x86-64, all that SSE2 Eigen needs (no -march=native,
   # STYLE.md section 5), so both sides use it.
   add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
-  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  # -g1 (after RelWithDebInfo's -g, so it wins): the function names and line
+  # tables a sanitizer report needs. Full -g made build-sanitize/ 4.5 GB, a
+  # third of what a CI machine with little free disk could hold (CI stop 20
+  # failed with "No space left on device").
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g1)
   add_link_options(-fsanitize=address,undefined)
 endif()
 

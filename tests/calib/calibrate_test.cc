@@ -33,7 +33,7 @@ struct Suite {
 Suite* TheSuite() {
   static Suite* suite = [] {
     auto* s = new Suite;
-    s->dir = testing::TempDir("calibrate_lib");
+    s->dir = testing::SharedTempDir("calibrate_lib");
     const auto run = testing::RunCli("simulate --scenario " + kShort + " --out " + s->dir + " --quiet");
     EXPECT_EQ(run.exit_code, 0) << run.output;
     auto source = OpenRecording(s->dir + "/data.bag");

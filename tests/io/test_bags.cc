@@ -4,6 +4,10 @@
 #include <unistd.h>
 
 #include <cstdlib>
+#include <filesystem>
+#include <iostream>
+#include <system_error>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -11,17 +15,88 @@
 
 namespace lvicalib::testing {
 
-std::string TempDir(const std::string& name) {
-  const char* base = std::getenv("TEST_TMPDIR");
-  std::string root = base ? base : "/tmp";
+namespace {
+
+namespace fs = std::filesystem;
+
+// The folders TempDir made, removed when their test passes (the test's own)
+// or when the program ends with every test passed (the shared ones). A
+// failed test's folders stay, for a look, and are named in the log; set
+// LVICALIB_KEEP_TEST_DIRS=1 to keep every folder.
+struct TempDirRegistry {
+  fs::path root;                       // <TEST_TMPDIR or /tmp>/lvicalib_test_<pid>
+  std::vector<fs::path> of_this_test;  // removed at the end of the test
+  bool any_failed = false;
+};
+
+TempDirRegistry& Registry() {
+  static TempDirRegistry* registry = new TempDirRegistry;
+  return *registry;
+}
+
+bool KeepTestDirs() {
+  const char* keep = std::getenv("LVICALIB_KEEP_TEST_DIRS");
+  return keep != nullptr && std::string(keep) != "0" && std::string(keep) != "";
+}
+
+void RemoveQuietly(const fs::path& p) {
+  std::error_code ec;
+  fs::remove_all(p, ec);
+  if (ec) std::cerr << "could not remove test folder " << p << ": " << ec.message() << "\n";
+}
+
+class TempDirCleaner : public ::testing::EmptyTestEventListener {
+ public:
+  void OnTestEnd(const ::testing::TestInfo& info) override {
+    TempDirRegistry& r = Registry();
+    if (info.result()->Failed()) {
+      r.any_failed = true;
+      for (const auto& d : r.of_this_test) std::cerr << "test folder kept: " << d.string() << "\n";
+    } else if (!KeepTestDirs()) {
+      for (const auto& d : r.of_this_test) RemoveQuietly(d);
+    }
+    r.of_this_test.clear();
+  }
+  void OnTestProgramEnd(const ::testing::UnitTest& unit) override {
+    TempDirRegistry& r = Registry();
+    if (r.root.empty()) return;
+    if (r.any_failed || !unit.Passed() || KeepTestDirs()) {
+      std::cerr << "test folders kept under " << r.root.string() << "\n";
+      return;
+    }
+    RemoveQuietly(r.root);
+  }
+};
+
+// Installed before main: gtest_main's RUN_ALL_TESTS sees the listener.
+const bool kCleanerInstalled = [] {
+  ::testing::UnitTest::GetInstance()->listeners().Append(new TempDirCleaner);
+  return true;
+}();
+
+fs::path MakeFolder(const std::string& name, bool shared) {
+  TempDirRegistry& r = Registry();
+  if (r.root.empty()) {
+    const char* base = std::getenv("TEST_TMPDIR");
+    r.root = fs::path(base ? base : "/tmp") / ("lvicalib_test_" + std::to_string(getpid()));
+  }
   const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  std::string dir = root + "/lvicalib_" + std::to_string(getpid()) + "_" +
-                    (info ? std::string(info->test_suite_name()) + "_" + info->name() : "x") + "_" +
-                    name;
-  std::string cmd = "rm -rf '" + dir + "' && mkdir -p '" + dir + "'";
-  EXPECT_EQ(std::system(cmd.c_str()), 0);
+  std::string leaf = shared || info == nullptr ? "shared"
+                                               : std::string(info->test_suite_name()) + "_" + info->name();
+  const fs::path dir = r.root / (leaf + "_" + name);
+  std::error_code ec;
+  fs::remove_all(dir, ec);
+  fs::create_directories(dir, ec);
+  EXPECT_FALSE(ec) << "cannot make " << dir << ": " << ec.message();
+  if (!shared && info != nullptr) r.of_this_test.push_back(dir);
   return dir;
 }
+
+}  // namespace
+
+std::string TempDir(const std::string& name) { return MakeFolder(name, /*shared=*/false).string(); }
+
+std::string SharedTempDir(const std::string& name) { return MakeFolder(name, /*shared=*/true).string(); }
 
 ImuSample TestImu(int i) {
   ImuSample s;

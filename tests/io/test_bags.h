@@ -12,8 +12,13 @@ namespace lvicalib::testing {
 
 constexpr int64_t kT0 = 1600000000000000000;  // 2020-09-13, ns
 
-/// A fresh directory under the test's temp dir.
+/// A fresh folder for the running test, under $TEST_TMPDIR (or /tmp)
+/// /lvicalib_test_<pid>/. It is removed when the test passes; a failed test's
+/// folders are kept and named on stderr (LVICALIB_KEEP_TEST_DIRS=1 keeps all).
 std::string TempDir(const std::string& name);
+/// A fresh folder shared by several tests of the program (a suite simulated
+/// once); removed when the program ends with every test passed.
+std::string SharedTempDir(const std::string& name);
 
 /// IMU sample i of a deterministic stream at 400 Hz starting at kT0.
 ImuSample TestImu(int i);
