@@ -162,6 +162,10 @@ add_library(lvicalib_frontend
 target_link_libraries(lvicalib_frontend
   PUBLIC lvicalib_core lvicalib_residuals lvicalib_io lvicalib_config
   PRIVATE opencv_core opencv_imgproc opencv_imgcodecs opencv_calib3d ${PCL_LIBRARIES} Threads::Threads)
+if(OpenMP_CXX_FOUND)
+  # The point-to-plane solve's point loop (ScanMatcherOptions::threads).
+  target_link_libraries(lvicalib_frontend PRIVATE OpenMP::OpenMP_CXX)
+endif()
 target_include_directories(lvicalib_frontend SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(lvicalib_frontend PRIVATE ${PCL_DEFINITIONS})
 

@@ -94,6 +94,9 @@ struct ScanMatcherOptions {
   double max_point_fitness_m2 = 0.05;  ///< GICP / NDT (sparse rings inflate it)
   double max_jump_m = 0.3;             ///< from the prediction
   double max_jump_deg = 10.0;
+  /// Point-to-plane: threads over a sweep's points (0: every core). The sums
+  /// go through a fixed number of shares, so the match does not depend on it.
+  int threads = 0;
 };
 
 /// Options for a LiDAR of this scan's density: with fewer than 24 rings

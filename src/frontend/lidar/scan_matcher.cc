@@ -1,7 +1,9 @@
 #include "lvicalib/frontend/scan_matcher.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <thread>
 #include <unordered_map>
 
 #include <pcl/kdtree/kdtree_flann.h>
@@ -232,44 +234,70 @@ struct ScanToMapMatcher::Impl {
   /// Gauss-Newton on point-to-plane residuals against the voxel planes, with
   /// a shrinking gate and Huber weights. Returns the pose; fills fitness
   /// (mean squared residual of the inliers), information and RMS.
+  /// One Gauss-Newton step's sums over a share of the sweep's points.
+  struct PlaneSums {
+    Mat6 H = Mat6::Zero();
+    Vec6 b = Vec6::Zero();
+    double sum_r2 = 0;
+    int inliers = 0, with_plane = 0;
+  };
+
+  /// The sums over pts[begin, end) at T, with the residual gate and Huber's
+  /// scale, m.
+  PlaneSums PointToPlaneSums(const PointsL& pts, size_t begin, size_t end, const Pose& T, double gate,
+                             double huber) const {
+    PlaneSums s;
+    const Mat3 R = T.R();
+    for (size_t i = begin; i < end; ++i) {
+      const Vec3 p = pts[i].cast<double>();
+      const Vec3 q = R * p + T.t;
+      const PlaneVoxelMap::Plane* pl = planes->Find(q);
+      if (pl == nullptr) continue;
+      ++s.with_plane;
+      const double r = pl->normal.dot(q - pl->mean);
+      if (std::abs(r) > gate) continue;
+      const double w = std::abs(r) <= huber ? 1.0 : huber / std::abs(r);
+      Eigen::Matrix<double, 1, 6> J;
+      J.leftCols<3>() = -pl->normal.transpose() * R * Skew(p);
+      J.rightCols<3>() = pl->normal.transpose();
+      s.H += w * J.transpose() * J;
+      s.b += w * J.transpose() * r;
+      s.sum_r2 += r * r;
+      ++s.inliers;
+    }
+    return s;
+  }
+
   Pose AlignPointToPlane(const PointsL& pts, const Pose& guess, ScanMatch* out) const {
     Pose T = guess;
     const double gates[] = {0.5, 0.3, 0.2, 0.1, 0.1, 0.1, 0.1, 0.1};  // the prediction's error, m
     const double gate_floor = o.gate_sigmas * noise_m, huber = o.huber_sigmas * noise_m;
-    Mat6 H = Mat6::Zero();
-    double sum_r2 = 0;
-    int inliers = 0, with_plane = 0;
+    // The points in a fixed number of shares, summed in order: the result is
+    // the same for any number of threads.
+    constexpr int kShares = 16;
+    const int threads = o.threads > 0 ? o.threads : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+    std::array<PlaneSums, kShares> shares;
+    PlaneSums sum;
     out->converged = false;
     for (int it = 0; it < o.max_iterations; ++it) {
       const double gate = std::max(gates[std::min<int>(it, 7)], gate_floor);
-      const Mat3 R = T.R();
-      H.setZero();
-      Vec6 b = Vec6::Zero();
-      sum_r2 = 0;
-      inliers = with_plane = 0;
-      for (const auto& pf : pts) {
-        const Vec3 p = pf.cast<double>();
-        const Vec3 q = R * p + T.t;
-        const PlaneVoxelMap::Plane* pl = planes->Find(q);
-        if (pl == nullptr) continue;
-        ++with_plane;
-        const double r = pl->normal.dot(q - pl->mean);
-        if (std::abs(r) > gate) continue;
-        const double w = std::abs(r) <= huber ? 1.0 : huber / std::abs(r);
-        Eigen::Matrix<double, 1, 6> J;
-        J.leftCols<3>() = -pl->normal.transpose() * R * Skew(p);
-        J.rightCols<3>() = pl->normal.transpose();
-        H += w * J.transpose() * J;
-        b += w * J.transpose() * r;
-        sum_r2 += r * r;
-        ++inliers;
+      const size_t n = pts.size();
+#pragma omp parallel for schedule(static) num_threads(threads)
+      for (int c = 0; c < kShares; ++c) shares[c] = PointToPlaneSums(pts, n * c / kShares, n * (c + 1) / kShares, T, gate, huber);
+      sum = PlaneSums{};
+      for (const PlaneSums& c : shares) {
+        sum.H += c.H;
+        sum.b += c.b;
+        sum.sum_r2 += c.sum_r2;
+        sum.inliers += c.inliers;
+        sum.with_plane += c.with_plane;
       }
-      if (inliers < o.min_inliers) break;
+      if (sum.inliers < o.min_inliers) break;
       // H is a sum of J^T J: positive semi-definite unless a point was not
       // finite. A failed factorisation ends the match (not converged).
-      const Eigen::LDLT<Mat6> ldlt(H);
+      const Eigen::LDLT<Mat6> ldlt(sum.H);
       if (ldlt.info() != Eigen::Success) break;
-      const Vec6 delta = -ldlt.solve(b);
+      const Vec6 delta = -ldlt.solve(sum.b);
       if (!delta.allFinite()) break;
       T = Plus(T, delta);
       if (it >= 3 && delta.head<3>().norm() < 1e-7 && delta.tail<3>().norm() < 1e-6) {
@@ -277,11 +305,12 @@ struct ScanToMapMatcher::Impl {
         break;
       }
     }
+    const int inliers = sum.inliers;
     if (inliers >= o.min_inliers && !out->converged) out->converged = true;  // ran out of iterations while improving
-    out->fitness_m2 = inliers > 0 ? sum_r2 / inliers : 1e9;
+    out->fitness_m2 = inliers > 0 ? sum.sum_r2 / inliers : 1e9;
     out->residual_rms_m = std::sqrt(out->fitness_m2);
     out->inlier_fraction = pts.empty() ? 0.0 : static_cast<double>(inliers) / pts.size();
-    out->information = H / std::max(out->fitness_m2, noise_m * noise_m);
+    out->information = sum.H / std::max(out->fitness_m2, noise_m * noise_m);
     return T;
   }
 

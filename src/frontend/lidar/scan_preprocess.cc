@@ -67,19 +67,37 @@ class VoxelTable {
   explicit VoxelTable(size_t expected) {
     size_t capacity = 16;
     while (capacity < 2 * expected + 2) capacity <<= 1;
-    slots_.resize(capacity);
-    mask_ = capacity - 1;
-    shift_ = 64;
-    for (size_t c = capacity; c > 1; c >>= 1) --shift_;
+    // The thread's table from the last call, when free: zeroing a fresh
+    // table of a 128-ring sweep (about 10 MB) took 6 % of a calibration in a
+    // profile (perf, memset). A reused table was left empty by its last user.
+    Reusable& r = ThreadTable();
+    if (!r.in_use) {
+      r.in_use = true;
+      reusable_ = &r;
+      slots_ = &r.slots;
+    } else {
+      slots_ = &own_;
+    }
+    if (slots_->size() < capacity) slots_->assign(capacity, Slot{});
+    SetMask();
+    used_.reserve(expected);
   }
+  ~VoxelTable() {
+    for (size_t i : used_) (*slots_)[i].used = false;
+    if (reusable_ != nullptr) reusable_->in_use = false;
+  }
+  VoxelTable(const VoxelTable&) = delete;
+  VoxelTable& operator=(const VoxelTable&) = delete;
+
   /// The value of `k`, inserted as `fresh` when absent (`*inserted` says which).
   int32_t& FindOrInsert(const VoxelKey& k, int32_t fresh, bool* inserted) {
-    if (2 * (size_ + 1) > slots_.size()) Grow();
+    if (2 * (used_.size() + 1) > slots_->size()) Grow();
+    std::vector<Slot>& slots = *slots_;
     for (size_t i = Home(k);; i = (i + 1) & mask_) {
-      Slot& s = slots_[i];
+      Slot& s = slots[i];
       if (!s.used) {
         s = Slot{k, fresh, true};
-        ++size_;
+        used_.push_back(i);
         *inserted = true;
         return s.value;
       }
@@ -90,8 +108,9 @@ class VoxelTable {
     }
   }
   bool Contains(const VoxelKey& k) const {
+    const std::vector<Slot>& slots = *slots_;
     for (size_t i = Home(k);; i = (i + 1) & mask_) {
-      const Slot& s = slots_[i];
+      const Slot& s = slots[i];
       if (!s.used) return false;
       if (s.key == k) return true;
     }
@@ -103,6 +122,19 @@ class VoxelTable {
     int32_t value = 0;
     bool used = false;
   };
+  struct Reusable {
+    std::vector<Slot> slots;  // every slot unused between calls
+    bool in_use = false;
+  };
+  static Reusable& ThreadTable() {
+    thread_local Reusable table;
+    return table;
+  }
+  void SetMask() {
+    mask_ = slots_->size() - 1;
+    shift_ = 64;
+    for (size_t c = slots_->size(); c > 1; c >>= 1) --shift_;
+  }
   size_t Home(const VoxelKey& k) const {
     const uint64_t h = (static_cast<uint64_t>(static_cast<uint32_t>(k.x)) * 73856093u) ^
                        (static_cast<uint64_t>(static_cast<uint32_t>(k.y)) * 19349663u) ^
@@ -110,18 +142,19 @@ class VoxelTable {
     return static_cast<size_t>((h * 0x9E3779B97F4A7C15ull) >> shift_);  // Fibonacci hashing: the high bits
   }
   void Grow() {
-    std::vector<Slot> old = std::move(slots_);
-    slots_.assign(old.size() * 2, Slot{});
-    mask_ = slots_.size() - 1;
-    --shift_;
-    size_ = 0;
+    std::vector<Slot> old(slots_->size() * 2);
+    old.swap(*slots_);  // *slots_ is the empty, larger table
+    SetMask();
+    const std::vector<size_t> was = std::move(used_);
+    used_.clear();
     bool inserted;
-    for (const Slot& s : old) {
-      if (s.used) FindOrInsert(s.key, s.value, &inserted);
-    }
+    for (size_t i : was) FindOrInsert(old[i].key, old[i].value, &inserted);
   }
-  std::vector<Slot> slots_;
-  size_t mask_ = 0, size_ = 0;
+  std::vector<Slot>* slots_ = nullptr;
+  std::vector<Slot> own_;          // when the thread's table is taken
+  Reusable* reusable_ = nullptr;   // the thread's table, when this holds it
+  std::vector<size_t> used_;       // the slots in use, to leave the table empty
+  size_t mask_ = 0;
   int shift_ = 64;
 };
 
