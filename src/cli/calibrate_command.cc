@@ -211,6 +211,7 @@ int RunCalibrate() {
   bo.loss_scale_px = in.rig.solver.loss_scale_px;
   bo.max_iterations = in.rig.solver.max_iterations;
   bo.threads = FLAGS_threads > 0 ? FLAGS_threads : in.rig.solver.threads;
+  options->matcher.threads = bo.threads;  // the point-to-plane solves, on the same cores
   if (in.rig.prior_T_I_C) {
     bo.prior_T_I_C = in.rig.prior_T_I_C->T_I_X;
     bo.prior_sigma_I_C = in.rig.prior_T_I_C->sigma;

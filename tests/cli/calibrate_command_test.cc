@@ -1,10 +1,12 @@
 // End-to-end: simulate the short suite, calibrate it from no guess through
 // the real detector, LiDAR odometry, board planes and the EKF, compare with
 // the truth; and the degenerate recordings a user can hand the tool.
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <map>
 #include <regex>
 #include <sstream>
 
@@ -370,14 +372,41 @@ std::string ReadFile(const std::string& path) {
   return ss.str();
 }
 
-TEST(CalibrateCommand, ResultsAreByteIdenticalAcrossRunsAndThreadCounts) {
+// "" when a and b are the same text with the same numbers to `rel`
+// (relative), else the first difference.
+std::string DifferenceBeyond(const std::string& a, const std::string& b, double rel) {
+  static const std::regex number(R"([-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?)");
+  auto split = [](const std::string& s, std::vector<double>* values) {
+    std::string text;
+    size_t last = 0;
+    for (auto it = std::sregex_iterator(s.begin(), s.end(), number); it != std::sregex_iterator(); ++it) {
+      text += s.substr(last, it->position() - last) + "#";
+      values->push_back(std::stod(it->str()));
+      last = it->position() + it->length();
+    }
+    return text + s.substr(last);
+  };
+  std::vector<double> va, vb;
+  if (split(a, &va) != split(b, &vb)) return "the text differs, not only its numbers";
+  for (size_t i = 0; i < va.size(); ++i) {
+    if (std::abs(va[i] - vb[i]) > rel * std::max({std::abs(va[i]), std::abs(vb[i]), 1e-300})) {
+      return "number " + std::to_string(i) + ": " + std::to_string(va[i]) + " against " + std::to_string(vb[i]);
+    }
+  }
+  return "";
+}
+
+TEST(CalibrateCommand, ResultsDoNotDependOnTheThreadCount) {
   // results.yaml holds no timings (they go to timings.yaml), and nothing in
   // the pipeline depends on thread scheduling or on memory addresses: the
-  // same inputs give the same bytes on 1, 2 and 4 threads, with the LiDAR
-  // sweeps held in memory or read from the bag at every pass.
+  // same inputs on the same thread count give the same bytes, and on 1, 2
+  // and 4 threads the same numbers to 1e-9 (Ceres sums a cost over its
+  // threads' shares, so a final cost's last digits follow the count), with
+  // the LiDAR sweeps held in memory or read from the bag at every pass.
   const std::string dir = testing::TempDir("calibrate_determinism");
   const std::string args = Simulate(dir + "/sim", kShort);
   std::string first;
+  std::map<std::string, std::string> by_count;
   for (const char* threads : {"1", "4", "2", "2"}) {
     const std::string out = dir + "/out_" + threads;
     CliRun c = RunCli("calibrate " + args + " --threads " + threads + " --out " + out + " --force");
@@ -385,10 +414,15 @@ TEST(CalibrateCommand, ResultsAreByteIdenticalAcrossRunsAndThreadCounts) {
     const std::string yaml = ReadFile(out + "/results.yaml");
     ASSERT_FALSE(yaml.empty());
     EXPECT_EQ(yaml.find("wall_s"), std::string::npos) << "timings belong in timings.yaml";
+    if (by_count.count(threads)) {
+      EXPECT_TRUE(yaml == by_count[threads]) << "two runs on " << threads << " threads differ";
+    }
+    by_count[threads] = yaml;
     if (first.empty()) {
       first = yaml;
     } else {
-      EXPECT_TRUE(yaml == first) << "results.yaml with --threads " << threads << " differs from --threads 1";
+      EXPECT_EQ(DifferenceBeyond(yaml, first, 1e-9), "") << "results.yaml with --threads " << threads
+                                                          << " differs from --threads 1";
     }
     const std::string timings = ReadFile(out + "/timings.yaml");
     EXPECT_NE(timings.find("wall_s: "), std::string::npos);
@@ -405,7 +439,8 @@ TEST(CalibrateCommand, ResultsAreByteIdenticalAcrossRunsAndThreadCounts) {
                       dir + "/no_store --force");
     ASSERT_EQ(c.exit_code, 0) << c.output;
     EXPECT_NE(c.output.find("read from the recording at every pass"), std::string::npos) << c.output;
-    EXPECT_TRUE(ReadFile(dir + "/no_store/results.yaml") == first) << "results.yaml without the sweep store differs";
+    EXPECT_TRUE(ReadFile(dir + "/no_store/results.yaml") == by_count["2"])
+        << "results.yaml without the sweep store differs";
   }
   // The batch's covariance (Schur complement of the whole problem's
   // information) against ceres::Covariance with SuiteSparseQR.
