@@ -1,5 +1,5 @@
 // LiDAR passes from memory: one scan-to-map odometry pass (filter and match
-// every sweep) over the first seconds of a recording; and reading the same
+// every sweep) over the first seconds of a recording, on 1 and 2 threads; and reading the same
 // sweeps from memory against reading and decoding them from the bag. Needs
 // a recording:
 //   LVICALIB_BENCH_BAG=out/paper_suite/data.bag LVICALIB_BENCH_TOPIC=/os_cloud_node/points \
@@ -71,6 +71,7 @@ void BM_OdometryPassFromMemory(benchmark::State& state) {
   LidarOdometryOptions o;
   o.end_ns = r.end_ns;
   o.progress = false;
+  o.matcher.threads = o.filter.threads = static_cast<int>(state.range(0));
   int64_t scans = 0;
   for (auto _ : state) {
     auto odo = RunLidarOdometry(*r.store, r.topic, TimeFieldSpec{}, nullptr, nullptr, o);
@@ -80,6 +81,8 @@ void BM_OdometryPassFromMemory(benchmark::State& state) {
   state.SetItemsProcessed(scans);  // sweeps per second
 }
 BENCHMARK(BM_OdometryPassFromMemory)
+    ->Arg(1)
+    ->Arg(2)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 

@@ -318,6 +318,7 @@ StatusOr<CalibrationResult> Calibrate(const CalibrationInputs& in, const Calibra
     data.lidar_time = in.rig.lidar_time;
     data.scan_filter.min_range_m = in.rig.lidar_min_range_m;
     data.scan_filter.max_range_m = in.rig.lidar_max_range_m;
+    data.scan_filter.threads = o.matcher.threads;
     data.matcher = o.matcher;
     LidarOdometryOptions lo;
     lo.filter = data.scan_filter;

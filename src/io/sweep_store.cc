@@ -73,23 +73,24 @@ void SweepStoreSource::Hold(LidarScan&& scan) {
   w.height = scan.height;
   w.dropped = scan.dropped;
   const size_t n = scan.points.size();
-  w.xyz.resize(3 * n);
-  w.dt_ns.resize(n);
+  // Reserved and appended, not resized and overwritten: a resize zeroes the
+  // arrays first (memset was 8 % of reading a 60 s Ouster-128 topic, perf).
+  w.xyz.reserve(3 * n);
+  w.dt_ns.reserve(n);
   uint16_t max_ring = 0;
-  for (size_t i = 0; i < n; ++i) {
-    const LidarPoint& p = scan.points[i];
-    w.xyz[3 * i] = p.p_L.x();
-    w.xyz[3 * i + 1] = p.p_L.y();
-    w.xyz[3 * i + 2] = p.p_L.z();
-    w.dt_ns[i] = p.dt_ns;
+  for (const LidarPoint& p : scan.points) {
+    w.xyz.push_back(p.p_L.x());
+    w.xyz.push_back(p.p_L.y());
+    w.xyz.push_back(p.p_L.z());
+    w.dt_ns.push_back(p.dt_ns);
     max_ring = std::max(max_ring, p.ring);
   }
   if (max_ring < 256) {
-    w.ring8.resize(n);
-    for (size_t i = 0; i < n; ++i) w.ring8[i] = static_cast<uint8_t>(scan.points[i].ring);
+    w.ring8.reserve(n);
+    for (const LidarPoint& p : scan.points) w.ring8.push_back(static_cast<uint8_t>(p.ring));
   } else {
-    w.ring16.resize(n);
-    for (size_t i = 0; i < n; ++i) w.ring16[i] = scan.points[i].ring;
+    w.ring16.reserve(n);
+    for (const LidarPoint& p : scan.points) w.ring16.push_back(p.ring);
   }
   bytes_ += HeldBytes(scan) + static_cast<int64_t>(n * (w.ring16.empty() ? 0 : 1));
   points_ += static_cast<int64_t>(n);

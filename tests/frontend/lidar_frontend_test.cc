@@ -184,10 +184,18 @@ TEST(ScanFilter, VoxelDownsampleAgainstItsDefinition) {
       const auto& v = sums[k];
       if (v.second >= min_points) expected.push_back(v.first / static_cast<float>(v.second));
     }
-    const PointsL down = VoxelDownsample(points, 0.1, min_points);
-    ASSERT_GT(down.size(), 1000u);
-    EXPECT_EQ(down, expected) << "min_points " << min_points;
+    // The same bytes on any number of threads.
+    for (int threads : {1, 2, 3}) {
+      const PointsL down = VoxelDownsample(points, 0.1, min_points, threads);
+      ASSERT_GT(down.size(), 1000u);
+      EXPECT_EQ(down, expected) << "min_points " << min_points << ", threads " << threads;
+    }
   }
+  const PointsL down = VoxelDownsample(points, 0.1);
+  const PointsL one = RemoveIsolatedPoints(down, 0.3, 2, 1);
+  EXPECT_LT(one.size(), down.size());
+  EXPECT_GT(one.size(), down.size() / 2);
+  for (int threads : {2, 3}) EXPECT_EQ(RemoveIsolatedPoints(down, 0.3, 2, threads), one) << threads << " threads";
 }
 
 TEST(ScanMatching, TrueTrajectoryBothMatchersAndTheEffectOfDeskewing) {

@@ -38,6 +38,9 @@ struct ScanFilterOptions {
   /// returns (dust, rain, multipath, mixed pixels in the air) have none;
   /// a surface sampled at the voxel size has 4 or more. 0: off.
   int min_neighbours = 2;
+  /// Threads for the neighbour counts (0: every core); the kept points do
+  /// not depend on it.
+  int threads = 0;
 };
 
 /// Range limits, one point (the centroid) per occupied voxel, then removal
@@ -45,13 +48,15 @@ struct ScanFilterOptions {
 PointsL FilterScan(const LidarScan& scan, const ScanFilterOptions& options);
 
 /// Drops points whose voxel (of size voxel_m) has fewer than min_neighbours
-/// occupied neighbours among the 26 around it.
-PointsL RemoveIsolatedPoints(const PointsL& points, double voxel_m, int min_neighbours);
+/// occupied neighbours among the 26 around it. `threads` (0: every core)
+/// does not change the result.
+PointsL RemoveIsolatedPoints(const PointsL& points, double voxel_m, int min_neighbours, int threads = 1);
 
 /// The scan's points in L as doubles (for plane fits).
 std::vector<Vec3> ScanPointsL(const LidarScan& scan);
 
-/// Voxel-grid centroids of arbitrary points.
-PointsL VoxelDownsample(const PointsL& points, double voxel_m, int min_points_per_voxel = 1);
+/// Voxel-grid centroids of arbitrary points, in the order their voxels are
+/// first seen. `threads` (0: every core) does not change the result.
+PointsL VoxelDownsample(const PointsL& points, double voxel_m, int min_points_per_voxel = 1, int threads = 1);
 
 }  // namespace lvicalib

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdint>
 #include <unordered_map>
+#include <thread>
 #include <vector>
 
 namespace lvicalib {
@@ -135,6 +136,17 @@ class VoxelTable {
     shift_ = 64;
     for (size_t c = slots_->size(); c > 1; c >>= 1) --shift_;
   }
+ public:
+  /// Which of `shares` thread shares the voxel `k` belongs to (a mix of
+  /// the key independent of the table's size).
+  static int Share(const VoxelKey& k, int shares) {
+    const uint64_t h = (static_cast<uint64_t>(static_cast<uint32_t>(k.x)) * 73856093u) ^
+                       (static_cast<uint64_t>(static_cast<uint32_t>(k.y)) * 19349663u) ^
+                       (static_cast<uint64_t>(static_cast<uint32_t>(k.z)) * 83492791u);
+    return static_cast<int>(((h * 0x9E3779B97F4A7C15ull) >> 40) % static_cast<uint64_t>(shares));
+  }
+
+ private:
   size_t Home(const VoxelKey& k) const {
     const uint64_t h = (static_cast<uint64_t>(static_cast<uint32_t>(k.x)) * 73856093u) ^
                        (static_cast<uint64_t>(static_cast<uint32_t>(k.y)) * 19349663u) ^
@@ -160,29 +172,61 @@ class VoxelTable {
 
 }  // namespace
 
-PointsL VoxelDownsample(const PointsL& points, double voxel_m, int min_points) {
+PointsL VoxelDownsample(const PointsL& points, double voxel_m, int min_points, int threads) {
   if (voxel_m <= 0) return points;
   const float inv = static_cast<float>(1.0 / voxel_m);
-  VoxelTable index(points.size() / 2 + 16);
-  // The voxels in first-seen order (deterministic output): sum and count.
-  std::vector<std::pair<Eigen::Vector3f, int>> voxels;
-  voxels.reserve(points.size() / 2 + 16);
-  for (const auto& p : points) {
-    bool inserted = false;
-    const int32_t at = index.FindOrInsert(KeyOf(p, inv), static_cast<int32_t>(voxels.size()), &inserted);
-    if (inserted) voxels.emplace_back(Eigen::Vector3f::Zero(), 0);
-    voxels[at].first += p;
-    ++voxels[at].second;
+  const int shares = threads > 0 ? threads : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  // The voxels split among the threads by their key (each voxel wholly in
+  // one share), each share's in first-seen order: sum, count and first
+  // point. Merged by first point, the output is the one-thread output, each
+  // centroid summed in the points' order.
+  struct Voxel {
+    Eigen::Vector3f sum;
+    int count;
+    int64_t first;
+  };
+  std::vector<VoxelKey> keys(points.size());
+  std::vector<std::vector<Voxel>> share_voxels(shares);
+  const int64_t n = static_cast<int64_t>(points.size());
+#pragma omp parallel num_threads(shares)
+  {
+#pragma omp for schedule(static)
+    for (int64_t i = 0; i < n; ++i) keys[i] = KeyOf(points[i], inv);
+#pragma omp for schedule(static, 1)
+    for (int s = 0; s < shares; ++s) {
+      VoxelTable index(points.size() / (2 * shares) + 16);
+      std::vector<Voxel>& voxels = share_voxels[s];
+      voxels.reserve(points.size() / (2 * shares) + 16);
+      for (int64_t i = 0; i < n; ++i) {
+        if (shares > 1 && VoxelTable::Share(keys[i], shares) != s) continue;
+        bool inserted = false;
+        const int32_t at = index.FindOrInsert(keys[i], static_cast<int32_t>(voxels.size()), &inserted);
+        if (inserted) voxels.push_back({Eigen::Vector3f::Zero(), 0, i});
+        voxels[at].sum += points[i];
+        ++voxels[at].count;
+      }
+    }
   }
+  size_t total = 0;
+  for (const auto& v : share_voxels) total += v.size();
   PointsL out;
-  out.reserve(voxels.size());
-  for (const auto& v : voxels) {
-    if (v.second >= min_points) out.push_back(v.first / static_cast<float>(v.second));
+  out.reserve(total);
+  std::vector<size_t> next(shares, 0);
+  for (size_t k = 0; k < total; ++k) {
+    int pick = -1;
+    for (int s = 0; s < shares; ++s) {
+      if (next[s] < share_voxels[s].size() &&
+          (pick < 0 || share_voxels[s][next[s]].first < share_voxels[pick][next[pick]].first)) {
+        pick = s;
+      }
+    }
+    const Voxel& v = share_voxels[pick][next[pick]++];
+    if (v.count >= min_points) out.push_back(v.sum / static_cast<float>(v.count));
   }
   return out;
 }
 
-PointsL RemoveIsolatedPoints(const PointsL& points, double voxel_m, int min_neighbours) {
+PointsL RemoveIsolatedPoints(const PointsL& points, double voxel_m, int min_neighbours, int threads) {
   if (voxel_m <= 0 || min_neighbours <= 0) return points;
   const float inv = static_cast<float>(1.0 / voxel_m);
   std::vector<VoxelKey> keys;
@@ -193,9 +237,13 @@ PointsL RemoveIsolatedPoints(const PointsL& points, double voxel_m, int min_neig
     bool inserted = false;
     ++occupied.FindOrInsert(keys.back(), 0, &inserted);
   }
-  PointsL out;
-  out.reserve(points.size());
-  for (size_t i = 0; i < points.size(); ++i) {
+  // The neighbour counts on every core (the table is only read), then the
+  // kept points in their order.
+  std::vector<char> keep(points.size());
+  const int64_t count = static_cast<int64_t>(points.size());
+  const int workers = threads > 0 ? threads : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+#pragma omp parallel for schedule(static) num_threads(workers)
+  for (int64_t i = 0; i < count; ++i) {
     const VoxelKey& k = keys[i];
     int n = 0;
     for (int dx = -1; dx <= 1 && n < min_neighbours; ++dx)
@@ -204,7 +252,12 @@ PointsL RemoveIsolatedPoints(const PointsL& points, double voxel_m, int min_neig
           if (dx == 0 && dy == 0 && dz == 0) continue;
           n += occupied.Contains(VoxelKey{k.x + dx, k.y + dy, k.z + dz});
         }
-    if (n >= min_neighbours) out.push_back(points[i]);
+    keep[i] = n >= min_neighbours;
+  }
+  PointsL out;
+  out.reserve(points.size());
+  for (size_t i = 0; i < points.size(); ++i) {
+    if (keep[i]) out.push_back(points[i]);
   }
   return out;
 }
@@ -218,8 +271,8 @@ PointsL FilterScan(const LidarScan& scan, const ScanFilterOptions& o) {
     const float r2 = p.p_L.squaredNorm();
     if (r2 >= r0 && r2 <= r1) kept.push_back(p.p_L);
   }
-  return RemoveIsolatedPoints(VoxelDownsample(kept, o.voxel_m, o.min_points_per_voxel), o.voxel_m,
-                              o.min_neighbours);
+  return RemoveIsolatedPoints(VoxelDownsample(kept, o.voxel_m, o.min_points_per_voxel, o.threads), o.voxel_m,
+                              o.min_neighbours, o.threads);
 }
 
 std::vector<Vec3> ScanPointsL(const LidarScan& scan) {
