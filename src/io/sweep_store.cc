@@ -1,7 +1,10 @@
 #include "lvicalib/io/sweep_store.h"
 
+#include <sys/mman.h>
+
 #include <algorithm>
 #include <cstdio>
+#include <vector>
 
 #include "lvicalib/progress.h"
 
@@ -20,6 +23,50 @@ int64_t HeldBytes(const LidarScan& scan) {
 }
 
 }  // namespace
+
+/// Large blocks, handed out front to back, for the held sweeps' arrays. A
+/// 60 s Ouster-128 topic is 1.3 GB: allocated sweep by sweep it was touched
+/// in 4 KB pages, and the page faults and zeroing took 60 % of loading it
+/// (perf, 7.2 s of the 60 s suite's 37 s). Blocks are mapped at once and
+/// offered to the kernel for transparent huge pages (2 MB pages, 512 times
+/// fewer faults); where that is refused, they are ordinary pages.
+class SweepStoreSource::Arena {
+ public:
+  static constexpr size_t kBlockBytes = size_t{64} << 20;  // 64 MB: 5 % of a 60 s Ouster-128 topic
+  static constexpr size_t kHugePage = size_t{2} << 20;
+
+  Arena() = default;
+  Arena(const Arena&) = delete;
+  Arena& operator=(const Arena&) = delete;
+  ~Arena() {
+    for (const Block& b : blocks_) munmap(b.base, b.size);
+  }
+
+  /// `bytes` aligned to 16, or nullptr when no memory is left.
+  void* Allocate(size_t bytes) {
+    bytes = (bytes + 15) & ~size_t{15};
+    if (blocks_.empty() || blocks_.back().used + bytes > blocks_.back().size) {
+      const size_t size = std::max(kBlockBytes, (bytes + kHugePage - 1) / kHugePage * kHugePage);
+      void* base = mmap(nullptr, size, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+      if (base == MAP_FAILED) return nullptr;
+#ifdef MADV_HUGEPAGE
+      (void)madvise(base, size, MADV_HUGEPAGE);  // advice only: refused, the pages are 4 KB
+#endif
+      blocks_.push_back({static_cast<char*>(base), size, 0});
+    }
+    Block& b = blocks_.back();
+    void* p = b.base + b.used;
+    b.used += bytes;
+    return p;
+  }
+
+ private:
+  struct Block {
+    char* base;
+    size_t size, used;
+  };
+  std::vector<Block> blocks_;
+};
 
 StatusOr<std::unique_ptr<SweepStoreSource>> SweepStoreSource::Load(SensorSource* base, const std::string& topic,
                                                                    const TimeFieldSpec& time,
@@ -53,10 +100,17 @@ StatusOr<std::unique_ptr<SweepStoreSource>> SweepStoreSource::Load(SensorSource*
                     static_cast<long long>(count), 1e-6 * b, 1e-9 * options.max_bytes);
       s->not_held_reason_ = why;
       std::vector<Sweep>().swap(s->sweeps_);
+      s->arena_.reset();
       s->bytes_ = s->points_ = 0;
       return;
     }
-    s->Hold(std::move(scan));
+    if (!s->Hold(std::move(scan))) {
+      fits = false;
+      s->not_held_reason_ = "the system refused the memory for the sweeps (mmap)";
+      std::vector<Sweep>().swap(s->sweeps_);
+      s->arena_.reset();
+      s->bytes_ = s->points_ = 0;
+    }
   };
   const Status st = base->Read(req, h, &s->load_report_);
   progress.Finish();
@@ -65,7 +119,7 @@ StatusOr<std::unique_ptr<SweepStoreSource>> SweepStoreSource::Load(SensorSource*
   return s;
 }
 
-void SweepStoreSource::Hold(LidarScan&& scan) {
+bool SweepStoreSource::Hold(LidarScan&& scan) {
   Sweep w;
   w.stamp_ns = scan.stamp_ns;
   w.frame_id = std::move(scan.frame_id);
@@ -73,28 +127,37 @@ void SweepStoreSource::Hold(LidarScan&& scan) {
   w.height = scan.height;
   w.dropped = scan.dropped;
   const size_t n = scan.points.size();
-  // Reserved and appended, not resized and overwritten: a resize zeroes the
-  // arrays first (memset was 8 % of reading a 60 s Ouster-128 topic, perf).
-  w.xyz.reserve(3 * n);
-  w.dt_ns.reserve(n);
   uint16_t max_ring = 0;
-  for (const LidarPoint& p : scan.points) {
-    w.xyz.push_back(p.p_L.x());
-    w.xyz.push_back(p.p_L.y());
-    w.xyz.push_back(p.p_L.z());
-    w.dt_ns.push_back(p.dt_ns);
-    max_ring = std::max(max_ring, p.ring);
+  for (const LidarPoint& p : scan.points) max_ring = std::max(max_ring, p.ring);
+  const bool wide = max_ring >= 256;
+  if (!arena_) arena_ = std::make_shared<Arena>();
+  auto* xyz = static_cast<float*>(arena_->Allocate(3 * n * sizeof(float)));
+  auto* dt = static_cast<int32_t*>(arena_->Allocate(n * sizeof(int32_t)));
+  void* ring = arena_->Allocate(n * (wide ? sizeof(uint16_t) : sizeof(uint8_t)));
+  if (xyz == nullptr || dt == nullptr || ring == nullptr) return false;
+  for (size_t i = 0; i < n; ++i) {
+    const LidarPoint& p = scan.points[i];
+    xyz[3 * i] = p.p_L.x();
+    xyz[3 * i + 1] = p.p_L.y();
+    xyz[3 * i + 2] = p.p_L.z();
+    dt[i] = p.dt_ns;
   }
-  if (max_ring < 256) {
-    w.ring8.reserve(n);
-    for (const LidarPoint& p : scan.points) w.ring8.push_back(static_cast<uint8_t>(p.ring));
+  if (wide) {
+    auto* r = static_cast<uint16_t*>(ring);
+    for (size_t i = 0; i < n; ++i) r[i] = scan.points[i].ring;
+    w.ring16 = r;
   } else {
-    w.ring16.reserve(n);
-    for (const LidarPoint& p : scan.points) w.ring16.push_back(p.ring);
+    auto* r = static_cast<uint8_t*>(ring);
+    for (size_t i = 0; i < n; ++i) r[i] = static_cast<uint8_t>(scan.points[i].ring);
+    w.ring8 = r;
   }
-  bytes_ += HeldBytes(scan) + static_cast<int64_t>(n * (w.ring16.empty() ? 0 : 1));
+  w.points = n;
+  w.xyz = xyz;
+  w.dt_ns = dt;
+  bytes_ += HeldBytes(scan) + static_cast<int64_t>(n * (wide ? 1 : 0));
   points_ += static_cast<int64_t>(n);
   sweeps_.push_back(std::move(w));
+  return true;
 }
 
 LidarScan SweepStoreSource::Unpack(const Sweep& w) const {
@@ -104,13 +167,13 @@ LidarScan SweepStoreSource::Unpack(const Sweep& w) const {
   scan.width = w.width;
   scan.height = w.height;
   scan.dropped = w.dropped;
-  const size_t n = w.dt_ns.size();
+  const size_t n = w.points;
   scan.points.resize(n);
   for (size_t i = 0; i < n; ++i) {
     LidarPoint& p = scan.points[i];
     p.p_L = Eigen::Vector3f(w.xyz[3 * i], w.xyz[3 * i + 1], w.xyz[3 * i + 2]);
     p.dt_ns = w.dt_ns[i];
-    p.ring = w.ring16.empty() ? w.ring8[i] : w.ring16[i];
+    p.ring = w.ring16 != nullptr ? w.ring16[i] : w.ring8[i];
   }
   return scan;
 }

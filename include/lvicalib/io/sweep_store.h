@@ -61,20 +61,23 @@ class SweepStoreSource : public SensorSource {
   std::string Describe() const;
 
  private:
+  /// A sweep's arrays live in the store's arena (below).
   struct Sweep {
     int64_t stamp_ns = 0;
     std::string frame_id;
     uint32_t width = 0, height = 0;
     ScanDropCounts dropped;
-    std::vector<float> xyz;        ///< 3 per point
-    std::vector<int32_t> dt_ns;    ///< 1 per point
-    std::vector<uint8_t> ring8;    ///< 1 per point when every ring < 256
-    std::vector<uint16_t> ring16;  ///< else 1 per point
+    size_t points = 0;
+    const float* xyz = nullptr;        ///< 3 per point
+    const int32_t* dt_ns = nullptr;    ///< 1 per point
+    const uint8_t* ring8 = nullptr;    ///< 1 per point when every ring < 256
+    const uint16_t* ring16 = nullptr;  ///< else 1 per point
   };
+  class Arena;
   SweepStoreSource(SensorSource* base, std::string topic, TimeFieldSpec time)
       : base_(base), topic_(std::move(topic)), time_(std::move(time)) {}
   bool Serves(const StreamRequest& r) const;
-  void Hold(LidarScan&& scan);
+  bool Hold(LidarScan&& scan);  // false: no memory for it
   LidarScan Unpack(const Sweep& s) const;
 
   SensorSource* base_;
@@ -83,6 +86,7 @@ class SweepStoreSource : public SensorSource {
   bool held_ = false;
   std::string not_held_reason_;
   std::vector<Sweep> sweeps_;
+  std::shared_ptr<Arena> arena_;  // shared_ptr: the type is complete only in the .cc
   int64_t bytes_ = 0, points_ = 0;
   StreamReport load_report_;
 };

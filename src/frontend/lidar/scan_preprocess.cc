@@ -175,7 +175,7 @@ class VoxelTable {
 PointsL VoxelDownsample(const PointsL& points, double voxel_m, int min_points, int threads) {
   if (voxel_m <= 0) return points;
   const float inv = static_cast<float>(1.0 / voxel_m);
-  const int shares = threads > 0 ? threads : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  const int shares = std::min(255, threads > 0 ? threads : std::max(1, static_cast<int>(std::thread::hardware_concurrency())));
   // The voxels split among the threads by their key (each voxel wholly in
   // one share), each share's in first-seen order: sum, count and first
   // point. Merged by first point, the output is the one-thread output, each
@@ -186,19 +186,23 @@ PointsL VoxelDownsample(const PointsL& points, double voxel_m, int min_points, i
     int64_t first;
   };
   std::vector<VoxelKey> keys(points.size());
+  std::vector<uint8_t> share_of(shares > 1 ? points.size() : 0);
   std::vector<std::vector<Voxel>> share_voxels(shares);
   const int64_t n = static_cast<int64_t>(points.size());
 #pragma omp parallel num_threads(shares)
   {
 #pragma omp for schedule(static)
-    for (int64_t i = 0; i < n; ++i) keys[i] = KeyOf(points[i], inv);
+    for (int64_t i = 0; i < n; ++i) {
+      keys[i] = KeyOf(points[i], inv);
+      if (shares > 1) share_of[i] = static_cast<uint8_t>(VoxelTable::Share(keys[i], shares));
+    }
 #pragma omp for schedule(static, 1)
     for (int s = 0; s < shares; ++s) {
       VoxelTable index(points.size() / (2 * shares) + 16);
       std::vector<Voxel>& voxels = share_voxels[s];
       voxels.reserve(points.size() / (2 * shares) + 16);
       for (int64_t i = 0; i < n; ++i) {
-        if (shares > 1 && VoxelTable::Share(keys[i], shares) != s) continue;
+        if (shares > 1 && share_of[i] != s) continue;
         bool inserted = false;
         const int32_t at = index.FindOrInsert(keys[i], static_cast<int32_t>(voxels.size()), &inserted);
         if (inserted) voxels.push_back({Eigen::Vector3f::Zero(), 0, i});
