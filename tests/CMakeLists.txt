@@ -120,3 +120,10 @@ foreach(target bag pcd pointcloud image camchain_yaml rig_yaml)
   list(APPEND LVICALIB_REPLAYS fuzz_regression_${target})
 endforeach()
 set_tests_properties(${LVICALIB_REPLAYS} PROPERTIES LABELS sanitize)
+
+# ctest -j runs tests side by side: OpenMP's idle threads then sleep instead
+# of spinning on the cores another test needs (results unchanged). Measured:
+# random_rig_study took 209 s beside calibrate_command_test with spinning
+# threads, 104 s before the matcher used OpenMP.
+get_property(lvicalib_all_tests DIRECTORY PROPERTY TESTS)
+set_tests_properties(${lvicalib_all_tests} PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")

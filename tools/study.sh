@@ -32,6 +32,13 @@ if [ -z "${LVICALIB_BIN:-}" ]; then
 fi
 mkdir -p "$out"
 out="$(cd "$out" && pwd)"
+# The cores shared among the jobs: each job's simulate and calibrate get
+# their share (at least one thread). Two jobs of two OpenMP threads each on
+# two cores doubled the study's wall time (the idle threads spin).
+case "$jobs" in ''|*[!0-9]*|0) echo "tools/study.sh: --jobs should be a whole number above 0, but is '$jobs'" >&2; exit 2 ;; esac
+threads=$(( $(nproc) / jobs ))
+[ "$threads" -ge 1 ] || threads=1
+export LVICALIB_STUDY_THREADS="$threads"
 # Each job is one rig; GNU parallel runs them, keeps their logs, and does not
 # stop at a failed job (a refusal is an outcome, not an error of the study).
 seq 1 "$n" | parallel --jobs "$jobs" --joblog "$out/joblog.tsv" --halt never \
