@@ -283,7 +283,9 @@ struct ScanToMapMatcher::Impl {
       const double gate = std::max(gates[std::min<int>(it, 7)], gate_floor);
       const size_t n = pts.size();
 #pragma omp parallel for schedule(static) num_threads(threads)
-      for (int c = 0; c < kShares; ++c) shares[c] = PointToPlaneSums(pts, n * c / kShares, n * (c + 1) / kShares, T, gate, huber);
+      for (int c = 0; c < kShares; ++c) {
+        shares[c] = PointToPlaneSums(pts, n * c / kShares, n * (c + 1) / kShares, T, gate, huber);
+      }
       sum = PlaneSums{};
       for (const PlaneSums& c : shares) {
         sum.H += c.H;

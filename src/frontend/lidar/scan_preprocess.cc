@@ -2,8 +2,8 @@
 
 #include <cmath>
 #include <cstdint>
-#include <unordered_map>
 #include <thread>
+#include <unordered_map>
 #include <vector>
 
 namespace lvicalib {
@@ -175,7 +175,8 @@ class VoxelTable {
 PointsL VoxelDownsample(const PointsL& points, double voxel_m, int min_points, int threads) {
   if (voxel_m <= 0) return points;
   const float inv = static_cast<float>(1.0 / voxel_m);
-  const int shares = std::min(255, threads > 0 ? threads : std::max(1, static_cast<int>(std::thread::hardware_concurrency())));
+  const int cores = std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  const int shares = std::min(255, threads > 0 ? threads : cores);  // a share's index is a byte
   // The voxels split among the threads by their key (each voxel wholly in
   // one share), each share's in first-seen order: sum, count and first
   // point. Merged by first point, the output is the one-thread output, each
