@@ -140,19 +140,18 @@ class VoxelTable {
   /// Which of `shares` thread shares the voxel `k` belongs to (a mix of
   /// the key independent of the table's size).
   static int Share(const VoxelKey& k, int shares) {
-    const uint64_t h = (static_cast<uint64_t>(static_cast<uint32_t>(k.x)) * 73856093u) ^
-                       (static_cast<uint64_t>(static_cast<uint32_t>(k.y)) * 19349663u) ^
-                       (static_cast<uint64_t>(static_cast<uint32_t>(k.z)) * 83492791u);
-    return static_cast<int>(((h * 0x9E3779B97F4A7C15ull) >> 40) % static_cast<uint64_t>(shares));
+    return static_cast<int>((Scrambled(k) >> 40) % static_cast<uint64_t>(shares));
   }
 
  private:
-  size_t Home(const VoxelKey& k) const {
+  /// The key's hash, spread over all 64 bits (Fibonacci hashing).
+  static uint64_t Scrambled(const VoxelKey& k) {
     const uint64_t h = (static_cast<uint64_t>(static_cast<uint32_t>(k.x)) * 73856093u) ^
                        (static_cast<uint64_t>(static_cast<uint32_t>(k.y)) * 19349663u) ^
                        (static_cast<uint64_t>(static_cast<uint32_t>(k.z)) * 83492791u);
-    return static_cast<size_t>((h * 0x9E3779B97F4A7C15ull) >> shift_);  // Fibonacci hashing: the high bits
+    return h * 0x9E3779B97F4A7C15ull;
   }
+  size_t Home(const VoxelKey& k) const { return static_cast<size_t>(Scrambled(k) >> shift_); }  // the high bits
   void Grow() {
     std::vector<Slot> old(slots_->size() * 2);
     old.swap(*slots_);  // *slots_ is the empty, larger table
