@@ -168,9 +168,9 @@ LidarScan SweepStoreSource::Unpack(const Sweep& w) const {
   scan.height = w.height;
   scan.dropped = w.dropped;
   const size_t n = w.points;
-  scan.points.resize(n);
+  scan.points.reserve(n);  // appended, not resized and overwritten (one pass over the memory)
   for (size_t i = 0; i < n; ++i) {
-    LidarPoint& p = scan.points[i];
+    LidarPoint& p = scan.points.emplace_back();
     p.p_L = Eigen::Vector3f(w.xyz[3 * i], w.xyz[3 * i + 1], w.xyz[3 * i + 2]);
     p.dt_ns = w.dt_ns[i];
     p.ring = w.ring16 != nullptr ? w.ring16[i] : w.ring8[i];
