@@ -17,6 +17,7 @@
 #include "lvicalib/residuals/camera_lidar_plane.h"
 #include "lvicalib/residuals/lidar_imu_pose.h"
 #include "lvicalib/units.h"
+#include "lvicalib/threads.h"
 
 namespace lvicalib {
 namespace {
@@ -211,7 +212,7 @@ ceres::Solver::Summary BatchProblem::Solve() {
 }
 
 int BatchProblem::Threads() const {
-  return o_.threads > 0 ? o_.threads : std::max(1u, std::thread::hardware_concurrency());
+  return WorkerThreads(o_.threads);
 }
 
 ResidualRms BatchProblem::Rms(const State& s, const std::vector<TrajectoryNode>& nodes, const Observations& obs) const {

@@ -17,6 +17,7 @@
 #include "lvicalib/progress.h"
 #include "lvicalib/sim/camera_renderer.h"
 #include "lvicalib/sim/sensors.h"
+#include "lvicalib/threads.h"
 
 namespace lvicalib::sim {
 namespace {
@@ -77,8 +78,7 @@ StatusOr<SimulateReport> Simulate(Scenario s, const SimulateOptions& o) {
     s.duration_s = *o.duration_s;
   }
   LVICALIB_RETURN_IF_ERROR(MakeDirs(o.out_dir));
-  const int threads =
-      o.threads > 0 ? o.threads : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  const int threads = WorkerThreads(o.threads);
 
   const Timeline tl(s);
   const RigMotion motion(s);

@@ -17,6 +17,7 @@
 #include "lvicalib/logging.h"
 #include "lvicalib/output_files.h"
 #include "lvicalib/progress.h"
+#include "lvicalib/threads.h"
 
 namespace lvicalib {
 namespace {
@@ -331,9 +332,7 @@ StatusOr<std::vector<CameraFrame>> CameraFrontend::ProcessRecording(
   std::vector<double> times_ms;
   std::mutex mu;
   BoundedQueue<Job> queue(8);
-  const int threads = options_.threads > 0
-                          ? options_.threads
-                          : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  const int threads = WorkerThreads(options_.threads);
   std::vector<std::thread> workers;
   int64_t done = 0;
   for (int t = 0; t < threads; ++t) {

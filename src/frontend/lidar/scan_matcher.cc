@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <thread>
 #include <unordered_map>
 
 #include <pcl/kdtree/kdtree_flann.h>
@@ -15,6 +14,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "lvicalib/logging.h"
+#include "lvicalib/threads.h"
 #include "lvicalib/units.h"
 
 namespace lvicalib {
@@ -239,7 +239,7 @@ struct ScanToMapMatcher::Impl {
     Mat6 H = Mat6::Zero();
     Vec6 b = Vec6::Zero();
     double sum_r2 = 0;
-    int inliers = 0, with_plane = 0;
+    int inliers = 0;
   };
 
   /// The sums over pts[begin, end) at T, with the residual gate and Huber's
@@ -253,7 +253,6 @@ struct ScanToMapMatcher::Impl {
       const Vec3 q = R * p + T.t;
       const PlaneVoxelMap::Plane* pl = planes->Find(q);
       if (pl == nullptr) continue;
-      ++s.with_plane;
       const double r = pl->normal.dot(q - pl->mean);
       if (std::abs(r) > gate) continue;
       const double w = std::abs(r) <= huber ? 1.0 : huber / std::abs(r);
@@ -275,7 +274,7 @@ struct ScanToMapMatcher::Impl {
     // The points in a fixed number of shares, summed in order: the result is
     // the same for any number of threads.
     constexpr int kShares = 16;
-    const int threads = o.threads > 0 ? o.threads : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+    const int threads = WorkerThreads(o.threads);
     std::array<PlaneSums, kShares> shares;
     PlaneSums sum;
     out->converged = false;
@@ -292,7 +291,6 @@ struct ScanToMapMatcher::Impl {
         sum.b += c.b;
         sum.sum_r2 += c.sum_r2;
         sum.inliers += c.inliers;
-        sum.with_plane += c.with_plane;
       }
       if (sum.inliers < o.min_inliers) break;
       // H is a sum of J^T J: positive semi-definite unless a point was not

@@ -1,10 +1,16 @@
 #include "lvicalib/frontend/scan_preprocess.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <thread>
 #include <unordered_map>
 #include <vector>
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+#include "lvicalib/threads.h"
 
 namespace lvicalib {
 
@@ -174,8 +180,13 @@ class VoxelTable {
 PointsL VoxelDownsample(const PointsL& points, double voxel_m, int min_points, int threads) {
   if (voxel_m <= 0) return points;
   const float inv = static_cast<float>(1.0 / voxel_m);
-  const int cores = std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
-  const int shares = std::min(255, threads > 0 ? threads : cores);  // a share's index is a byte
+  // A share's index is a byte. Inside a parallel region (the batch's
+  // per-sweep work) the region's threads are taken: one share, not shares
+  // that one thread would each scan the whole sweep for.
+  int shares = std::min(255, WorkerThreads(threads));
+#ifdef _OPENMP
+  if (omp_in_parallel()) shares = 1;
+#endif
   // The voxels split among the threads by their key (each voxel wholly in
   // one share), each share's in first-seen order: sum, count and first
   // point. Merged by first point, the output is the one-thread output, each
@@ -245,7 +256,7 @@ PointsL RemoveIsolatedPoints(const PointsL& points, double voxel_m, int min_neig
   // kept points in their order.
   std::vector<char> keep(points.size());
   const int64_t count = static_cast<int64_t>(points.size());
-  const int workers = threads > 0 ? threads : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  const int workers = WorkerThreads(threads);
 #pragma omp parallel for schedule(static) num_threads(workers)
   for (int64_t i = 0; i < count; ++i) {
     const VoxelKey& k = keys[i];
