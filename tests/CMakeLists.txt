@@ -49,7 +49,8 @@ lvicalib_test(calibrate_command_test SOURCES cli/calibrate_command_test.cc io/te
               LIBS lvicalib_io lvicalib_config yaml-cpp)
 add_dependencies(calibrate_command_test lvicalib)
 lvicalib_test(calib_test SOURCES calib/extrinsic_chain_test.cc calib/time_offset_init_test.cc
-              calib/estimation_settings_test.cc io/test_bags.cc LIBS lvicalib_calib)
+              calib/estimation_settings_test.cc calib/calibration_exports_test.cc io/test_bags.cc
+              LIBS lvicalib_calib opencv_core)
 # The library entry point in process (simulates with the binary first).
 lvicalib_test(calibrate_test SOURCES calib/calibrate_test.cc io/test_bags.cc LIBS lvicalib_calib)
 add_dependencies(calibrate_test lvicalib)

@@ -170,6 +170,7 @@ StatusOr<CalibrationResult> Calibrate(const CalibrationInputs& in, const Calibra
     h.on_imu = [&](const ImuSample& s) { imu.push_back(s); };
     StreamReport report;
     LVICALIB_RETURN_IF_ERROR(in.source->Read(req, h, &report));
+    if (const TopicReadStats* t = report.Find(in.imu.rostopic)) result.report.sensors.imu_frame_id = t->frame_id;
     if (imu.size() < kMinImuSamples) {
       return Status::Error(imu_where + ": only " + std::to_string(imu.size()) + " IMU samples");
     }
@@ -229,6 +230,7 @@ StatusOr<CalibrationResult> Calibrate(const CalibrationInputs& in, const Calibra
     CameraFrontendSummary summary;
     auto fr = fe->ProcessRecording(*in.source, in.camera_topic, &summary);
     if (!fr.ok()) return fr.status();
+    result.report.sensors.camera_frame_id = summary.frame_id;
     clock.Lap("camera");
     frames = std::move(fr).value();
     for (const auto& f : frames) {
@@ -311,6 +313,7 @@ StatusOr<CalibrationResult> Calibrate(const CalibrationInputs& in, const Calibra
                                         : SweepStoreSource::Load(in.source, in.lidar_topic, in.rig.lidar_time, store);
     if (!loaded.ok()) return loaded.status();
     sweeps = std::move(loaded).value();
+    result.report.sensors.lidar_frame_id = sweeps->frame_id();
     LOG(INFO) << bag << " '" << in.lidar_topic << "': " << sweeps->Describe();
     clock.Lap("lidar_read");
     data.source = sweeps.get();
@@ -382,6 +385,12 @@ StatusOr<CalibrationResult> Calibrate(const CalibrationInputs& in, const Calibra
   report.mode = CalibrationModeName(mode);
   report.estimation_settings_yaml = FormatEstimationSettingsYaml(ListEstimationSettings(o), 2);
   report.truth = in.truth;
+  report.sensors.imu_topic = in.imu.rostopic;
+  if (need_camera && in.camera != nullptr) {
+    report.sensors.camera_topic = in.camera->rostopic;
+    report.camera = *in.camera;
+  }
+  if (need_lidar) report.sensors.lidar_topic = in.lidar_topic;
   if (compare) {
     for (CalibrationMode m : {CalibrationMode::kCameraImu, CalibrationMode::kLidarImu}) {
       std::optional<FilterSolution>& slot = m == CalibrationMode::kCameraImu ? report.camera_imu : report.lidar_imu;

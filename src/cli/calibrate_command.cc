@@ -11,6 +11,7 @@
 
 #include "common_flags.h"
 #include "lvicalib/calib/calibrate.h"
+#include "lvicalib/calib/calibration_exports.h"
 #include "lvicalib/calib/estimation_settings.h"
 #include "lvicalib/config/ground_truth.h"
 #include "lvicalib/config/imu_config.h"
@@ -178,9 +179,9 @@ int RunCalibrate() {
   const bool need_camera = UsesCamera(*mode) || FLAGS_compare_individual;
   const bool need_lidar = UsesLidar(*mode) || FLAGS_compare_individual;
   // An unwritable --out is refused now, not after the calibration.
-  if (Status st = PrepareOutputFolder(FLAGS_out,
-                                      OutputFolderOptions{FLAGS_force, {"results.yaml", "filter_history.csv", "timings.yaml"}});
-      !st.ok()) {
+  std::vector<std::string> own_files = {"results.yaml", "filter_history.csv", "timings.yaml"};
+  own_files.insert(own_files.end(), ExportFileNames().begin(), ExportFileNames().end());
+  if (Status st = PrepareOutputFolder(FLAGS_out, OutputFolderOptions{FLAGS_force, own_files}); !st.ok()) {
     return Fail(st);
   }
   Inputs in;
@@ -228,6 +229,8 @@ int RunCalibrate() {
   const auto w0 = std::chrono::steady_clock::now();
   if (Status st = WriteResultsYaml(FLAGS_out + "/results.yaml", report); !st.ok()) return Fail(st);
   if (Status st = WriteFilterHistoryCsv(FLAGS_out + "/filter_history.csv", result->filter); !st.ok()) return Fail(st);
+  auto exported = WriteExportFiles(FLAGS_out, report);
+  if (!exported.ok()) return Fail(exported.status());
   const auto now = std::chrono::steady_clock::now();
   const double wall = std::chrono::duration<double>(now - wall0).count();
   // The stages: opening the inputs, the calibration's own, writing.
@@ -236,7 +239,9 @@ int RunCalibrate() {
   stages.emplace_back("write", std::chrono::duration<double>(now - w0).count());
   if (Status st = WriteTimingsYaml(FLAGS_out + "/timings.yaml", report, wall, stages); !st.ok()) return Fail(st);
   std::printf("%s", FormatCalibrationTable(report).c_str());
-  std::printf("\nWrote %s/results.yaml, filter_history.csv and timings.yaml (%.1f s)\n", FLAGS_out.c_str(), wall);
+  std::string written = "results.yaml, filter_history.csv, timings.yaml";
+  for (const auto& name : *exported) written += ", " + name;
+  std::printf("\nWrote in %s (%.1f s): %s\n", FLAGS_out.c_str(), wall, written.c_str());
   if (!report.quality_warnings.empty()) {
     std::printf("\nSUSPECT: the result is written but failed %zu quality check(s); do not use it as is:\n",
                 report.quality_warnings.size());

@@ -237,8 +237,9 @@ Status BagSource::Read(const StreamRequest& request,
             gate.Fail(index, "IMU sample at " + std::to_string(s.t_ns) + " ns has NaN/Inf values");
             break;
           }
-          if (gate.Admit(index, s.t_ns) && handlers.on_imu) {
-            handlers.on_imu(s);
+          if (gate.Admit(index, s.t_ns)) {
+            gate.NoteFrame(index, msg->header.frame_id);
+            if (handlers.on_imu) handlers.on_imu(s);
           }
           break;
         }
@@ -286,6 +287,7 @@ Status BagSource::Read(const StreamRequest& request,
             gate.Fail(index, "cloud at " + std::to_string(stamp) + " ns: " + st.message());
             break;
           }
+          gate.NoteFrame(index, scan.frame_id);
           if (handlers.on_scan) {
             handlers.on_scan(std::move(scan));
           }
@@ -327,8 +329,9 @@ Status BagSource::Read(const StreamRequest& request,
               out.data = std::move(msg->data);
             }
           }
-          if (gate.Admit(index, out.stamp_ns) && handlers.on_image) {
-            handlers.on_image(std::move(out));
+          if (gate.Admit(index, out.stamp_ns)) {
+            gate.NoteFrame(index, out.frame_id);
+            if (handlers.on_image) handlers.on_image(std::move(out));
           }
           break;
         }

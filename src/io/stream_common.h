@@ -26,6 +26,10 @@ class TopicGate {
   /// True if a message of topic `index` stamped `t_ns` may be delivered
   /// (after the previous one of its topic, not after the request's end).
   bool Admit(size_t index, int64_t t_ns);
+  /// Keeps `frame_id` as the topic's frame id if it is the first delivered.
+  void NoteFrame(size_t index, const std::string& frame_id) {
+    if (stats(index).frame_id.empty()) stats(index).frame_id = frame_id;
+  }
   /// Records a decode failure of one message of topic `index`.
   void Fail(size_t index, const std::string& message);
   TopicReadStats& stats(size_t index) { return report_->topics[index]; }

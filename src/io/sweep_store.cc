@@ -198,6 +198,13 @@ Status SweepStoreSource::Read(const StreamRequest& request, const StreamHandlers
   return Status::Ok();
 }
 
+std::string SweepStoreSource::frame_id() const {
+  for (const TopicReadStats& t : load_report_.topics) {
+    if (t.topic == topic_) return t.frame_id;
+  }
+  return std::string();
+}
+
 std::string SweepStoreSource::Describe() const {
   if (!held_) return "LiDAR sweeps read from the recording at every pass (" + not_held_reason_ + ")";
   char buf[160];

@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <regex>
 #include <sstream>
 
@@ -15,6 +16,7 @@
 
 #include "cli/cli_runner.h"
 #include "io/test_bags.h"
+#include "lvicalib/config/camchain.h"
 #include "lvicalib/config/ground_truth.h"
 
 namespace lvicalib {
@@ -170,12 +172,40 @@ TEST(CalibrateCommand, JointAndIndividualModesOnTheShortSuite) {
   EXPECT_EQ(y["estimation"]["matcher"]["min_inliers"].as<int>(), 30);
   EXPECT_EQ(y["estimation"]["batch"]["scan_pose_reference"].as<std::string>(), "first");
 
+  // The files other tools read carry the smoothed solution, with the bag's
+  // frame ids (calibration_exports_test reads them as those tools do).
+  const auto exported_T_I_C = [](const std::string& out) -> std::optional<Pose> {
+    auto chain = LoadCameraChain(out + "/camchain-imucam.yaml");
+    if (!chain.ok() || !chain->cameras[0].T_C_I) return std::nullopt;
+    return chain->cameras[0].T_C_I->Inverse();
+  };
+  const auto exported = exported_T_I_C(dir + "/out");
+  ASSERT_TRUE(exported.has_value());
+  EXPECT_LT(ErrorOf(*exported, PoseOf(sm["T_I_C"])).rotation_deg, 1e-7);  // results.yaml has 12 digits
+  EXPECT_LT(ErrorOf(*exported, PoseOf(sm["T_I_C"])).translation_m, 1e-9);
+  EXPECT_NEAR(YAML::LoadFile(dir + "/out/camchain-imucam.yaml")["cam0"]["timeshift_cam_imu"].as<double>(),
+              sm["dt_I_C_s"].as<double>(), 1e-12);
+  const YAML::Node tf = YAML::LoadFile(dir + "/out/tf_static.yaml")["transforms"];
+  ASSERT_EQ(tf.size(), 2u);
+  EXPECT_EQ(tf[0]["header"]["frame_id"].as<std::string>(), "imu");
+  EXPECT_EQ(tf[0]["child_frame_id"].as<std::string>(), "os_lidar");
+  EXPECT_EQ(tf[1]["child_frame_id"].as<std::string>(), "camera");
+  EXPECT_NEAR(tf[0]["transform"]["translation"]["z"].as<double>(), PoseOf(sm["T_I_L"]).t.z(), 1e-9);
+  for (const char* name : {"lidar-imu.yaml", "static_transforms.launch", "extrinsics.urdf"}) {
+    EXPECT_TRUE(std::ifstream(dir + "/out/" + name).good()) << name;
+  }
+  EXPECT_NE(c.output.find("camchain-imucam.yaml, lidar-imu.yaml, tf_static.yaml"), std::string::npos) << c.output;
+
   // --no-batch: the filtered solution only.
   CliRun nb = RunCli("calibrate " + args + " --out " + dir + "/out_nb --mode camera-imu --no-batch");
   ASSERT_EQ(nb.exit_code, 0) << nb.output;
   const YAML::Node ynb = YAML::LoadFile(dir + "/out_nb/results.yaml");
   EXPECT_TRUE(ynb["filtered"]["T_I_C"]);
   EXPECT_FALSE(ynb["smoothed"]);
+  const auto exported_nb = exported_T_I_C(dir + "/out_nb");
+  ASSERT_TRUE(exported_nb.has_value());
+  EXPECT_LT(ErrorOf(*exported_nb, PoseOf(ynb["filtered"]["T_I_C"])).translation_m, 1e-9);
+  EXPECT_FALSE(std::ifstream(dir + "/out_nb/lidar-imu.yaml").good()) << "a camera-imu run wrote lidar-imu.yaml";
 
   // The LiDAR-IMU mode alone needs neither camera files nor the board.
   CliRun l = RunCli("calibrate --bag " + dir + "/sim/data.bag --imu " + dir + "/sim/imu.yaml --rig " + dir +
@@ -184,6 +214,8 @@ TEST(CalibrateCommand, JointAndIndividualModesOnTheShortSuite) {
   const YAML::Node yl = YAML::LoadFile(dir + "/out_l/results.yaml");
   EXPECT_LT(ErrorOf(PoseOf(yl["filtered"]["T_I_L"]), gt->T_I_L).translation_m, 6e-3);
   EXPECT_FALSE(yl["filtered"]["T_I_C"]);
+  EXPECT_TRUE(std::ifstream(dir + "/out_l/lidar-imu.yaml").good());
+  EXPECT_FALSE(std::ifstream(dir + "/out_l/camchain-imucam.yaml").good()) << "a lidar-imu run wrote a camchain";
 }
 
 TEST(CalibrateCommand, DegenerateAndBadInputsSayWhatIsMissing) {

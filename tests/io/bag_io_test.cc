@@ -170,6 +170,11 @@ TEST(BagReader, ReadsABagWrittenByPythonRosbag) {
   StreamReport report;
   ASSERT_TRUE(ReadAll(**src, req, &got, &report).ok());
   ASSERT_EQ(got.imu.size(), 50u);
+  // Each topic's frame id, from its first message's header (the exported
+  // tf and URDF files name the sensors by them).
+  ASSERT_NE(report.Find("/imu0"), nullptr);
+  EXPECT_EQ(report.Find("/imu0")->frame_id, "imu");
+  EXPECT_EQ(report.Find("/velodyne_points")->frame_id, "velodyne");
   const int64_t t0 = 1500000000LL * kNsPerSecond;
   EXPECT_EQ(got.imu[7].t_ns, t0 + 7 * 5000000);
   EXPECT_EQ(got.imu[7].omega_I, Eigen::Vector3d(0.007, -0.5, 0.25));

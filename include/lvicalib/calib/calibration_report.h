@@ -10,6 +10,7 @@
 
 #include "lvicalib/calib/batch_refinement.h"
 #include "lvicalib/calib/extrinsic_filter_run.h"
+#include "lvicalib/config/camchain.h"
 #include "lvicalib/config/ground_truth.h"
 
 namespace lvicalib {
@@ -37,8 +38,22 @@ ReportedSolution CombineIndividual(const FilterSolution& camera_imu, const Filte
 ReportedSolution FromBatch(const std::string& label, const BatchSolution& s);
 ReportedSolution CombineIndividual(const BatchSolution& camera_imu, const BatchSolution& lidar_imu);
 
+/// The sensors as the recording names them: their topics and the
+/// header.frame_id of their first message ("" where the recording has none,
+/// as in the folder format), for the files other tools read
+/// (calib/calibration_exports.h).
+struct SensorNames {
+  std::string imu_topic, imu_frame_id;
+  std::string camera_topic, camera_frame_id;  ///< camera_topic: the camchain's rostopic
+  std::string lidar_topic, lidar_frame_id;
+};
+
 struct CalibrationReport {
   std::string mode;
+  SensorNames sensors;
+  /// The camera as the camchain gave it (modes with the camera), for the
+  /// camchain written back with the calibrated T_cam_imu.
+  std::optional<CameraConfig> camera;
   ReportedSolution filtered;
   std::optional<FilterSolution> camera_imu, lidar_imu;  ///< --compare-individual
   std::optional<BatchSolution> smoothed;                ///< unless --no-batch

@@ -58,6 +58,7 @@ struct CameraFrontendSummary {
   double wall_s = 0.0;
   double median_frame_ms = 0.0;  ///< decode + detect + PnP of one processed frame
   bool from_cache = false;
+  std::string frame_id;  ///< header.frame_id of the topic's first image (kept in the cache too)
   int64_t Count(FrameVerdict v) const { return counts[static_cast<int>(v)]; }
   std::string Describe() const;
 };

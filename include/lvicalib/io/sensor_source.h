@@ -63,6 +63,9 @@ struct TopicReadStats {
   int64_t non_monotonic = 0;   ///< dropped: stamp not after the previous one
   int64_t decode_failures = 0; ///< dropped: payload could not be decoded
   std::vector<std::string> first_errors;  ///< up to 5 decode error messages
+  /// header.frame_id of the first message delivered ("" : none delivered,
+  /// or the format has no frame ids, like the folder format).
+  std::string frame_id;
 };
 
 struct StreamReport {

@@ -57,6 +57,8 @@ class SweepStoreSource : public SensorSource {
   bool held() const { return held_; }
   int64_t sweeps() const { return static_cast<int64_t>(sweeps_.size()); }
   int64_t bytes() const { return bytes_; }
+  /// header.frame_id of the topic's first sweep ("" if none).
+  std::string frame_id() const;
   /// "412 sweeps, 53.1 M points, 0.90 GB in memory" or why none are held.
   std::string Describe() const;
 

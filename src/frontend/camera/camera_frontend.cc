@@ -22,7 +22,7 @@
 namespace lvicalib {
 namespace {
 
-constexpr int kCacheVersion = 2;  // 2: corners and covariance written exactly
+constexpr int kCacheVersion = 3;  // 2: corners and covariance written exactly; 3: the frame id
 
 uint64_t Fnv(const std::string& s, uint64_t h = 1469598103934665603ull) {
   for (unsigned char c : s) {
@@ -66,11 +66,14 @@ class BoundedQueue {
   std::condition_variable not_full_, not_empty_;
 };
 
-bool WriteCache(const std::string& path, const std::vector<CameraFrame>& frames) {
+bool WriteCache(const std::string& path, const std::vector<CameraFrame>& frames, const std::string& frame_id) {
   auto out = OutputFile::Create(path);
   if (!out.ok()) return false;
   FILE* f = (*out)->stream();
   std::fprintf(f, "lvicalib-camera-cache %d %zu\n", kCacheVersion, frames.size());
+  // The rest of the line is the frame id (one with a line break is not kept).
+  const bool one_line = frame_id.find_first_of("\r\n") == std::string::npos;
+  std::fprintf(f, "frame_id %s\n", one_line ? frame_id.c_str() : "");
   for (const auto& fr : frames) {
     const Pose& T = fr.board.T_C_B;
     std::fprintf(f, "%lld %d %.17g %d %.17g %.17g %.17g %.17g %.17g %.17g %.17g %zu",
@@ -92,7 +95,7 @@ bool WriteCache(const std::string& path, const std::vector<CameraFrame>& frames)
 // a non-finite value, a truncated line) drops it, with the reason in *why,
 // and the images are detected again.
 bool ReadCache(const std::string& path, int board_corners, int64_t max_frames, std::vector<CameraFrame>* frames,
-               std::string* why) {
+               std::string* frame_id, std::string* why) {
   std::ifstream in(path);
   if (!in) return false;  // no cache yet: not an inconsistency
   std::string magic;
@@ -106,6 +109,13 @@ bool ReadCache(const std::string& path, int board_corners, int64_t max_frames, s
     *why = "it lists " + std::to_string(n) + " frames, the recording has " + std::to_string(max_frames);
     return false;
   }
+  std::string line;
+  std::getline(in, line);  // the end of the first line
+  if (!std::getline(in, line) || line.rfind("frame_id", 0) != 0) {
+    *why = "the frame_id line is missing";
+    return false;
+  }
+  *frame_id = line.size() > 9 ? line.substr(9) : std::string();
   frames->clear();
   for (long long i = 0; i < n; ++i) {
     CameraFrame fr;
@@ -308,7 +318,7 @@ StatusOr<std::vector<CameraFrame>> CameraFrontend::ProcessRecording(
     cache_path = options_.cache_dir + "/camera_" + CacheKey(source, topic) + ".txt";
     std::vector<CameraFrame> cached;
     std::string why;
-    if (ReadCache(cache_path, target_.NumCorners(), total, &cached, &why)) {
+    if (ReadCache(cache_path, target_.NumCorners(), total, &cached, &summary->frame_id, &why)) {
       summary->from_cache = true;
       summary->frames = static_cast<int64_t>(cached.size());
       for (const auto& f : cached) ++summary->counts[static_cast<int>(f.verdict)];
@@ -393,6 +403,7 @@ StatusOr<std::vector<CameraFrame>> CameraFrontend::ProcessRecording(
   LVICALIB_RETURN_IF_ERROR(st);
   if (const TopicReadStats* s = report.Find(topic)) {
     summary->frames = s->messages;
+    summary->frame_id = s->frame_id;
     summary->counts[static_cast<int>(FrameVerdict::kDecodeFailed)] += s->decode_failures;
   }
   int shown = 0;
@@ -424,7 +435,7 @@ StatusOr<std::vector<CameraFrame>> CameraFrontend::ProcessRecording(
     summary->median_frame_ms = times_ms[times_ms.size() / 2];
   }
   summary->wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  if (!cache_path.empty() && !WriteCache(cache_path, frames)) {
+  if (!cache_path.empty() && !WriteCache(cache_path, frames, summary->frame_id)) {
     LOG(WARNING) << cache_path << ": could not write the detection cache";
   }
   return frames;
