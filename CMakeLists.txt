@@ -226,6 +226,7 @@ endif()
 add_library(lvicalib_cli
   src/cli/commands.cc
   src/cli/common_flags.cc
+  src/cli/log_routing.cc
   src/cli/info_command.cc
   src/cli/simulate_command.cc
   src/cli/detect_command.cc
@@ -235,6 +236,29 @@ target_link_libraries(lvicalib_cli
 
 add_executable(lvicalib src/cli/main.cc)
 target_link_libraries(lvicalib PRIVATE lvicalib_cli ${GFLAGS_LIBRARY})
+
+# ------------------------------------------------------------------ install
+# `cmake --install build [--prefix P]`: the binary, the configs (rig example
+# and simulator scenarios, where `simulate` looks for a relative --scenario
+# not found from the working folder), the README, LICENSE and docs.
+# `cpack --config build/CPackConfig.cmake`: a .deb with its Debian
+# dependencies computed from the binary's shared libraries (dpkg-shlibdeps).
+include(GNUInstallDirs)
+install(TARGETS lvicalib RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY configs DESTINATION ${CMAKE_INSTALL_DATADIR}/lvicalib)
+install(FILES README.md LICENSE DESTINATION ${CMAKE_INSTALL_DOCDIR})
+install(DIRECTORY docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR})
+set(CPACK_GENERATOR DEB)
+set(CPACK_PACKAGE_NAME lvicalib)
+set(CPACK_PACKAGE_VERSION ${PROJECT_VERSION})
+set(CPACK_PACKAGE_DESCRIPTION_SUMMARY
+  "Joint extrinsic and temporal calibration of a 3D spinning LiDAR, an IMU and a camera")
+set(CPACK_PACKAGE_CONTACT "lvicalib developers")
+set(CPACK_DEBIAN_PACKAGE_SECTION science)
+set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
+set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
+set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
+include(CPack)
 
 if(LVICALIB_FUZZ)
   add_subdirectory(fuzz)

@@ -122,6 +122,10 @@ foreach(target bag pcd pointcloud image camchain_yaml rig_yaml)
 endforeach()
 set_tests_properties(${LVICALIB_REPLAYS} PROPERTIES LABELS sanitize)
 
+# cmake --install and the .deb (CPack): the installed binary runs elsewhere,
+# and the package declares its Debian dependencies.
+add_test(NAME install_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${CMAKE_BINARY_DIR})
+
 # ctest -j runs tests side by side: OpenMP's idle threads then sleep instead
 # of spinning on the cores another test needs (results unchanged). Measured:
 # random_rig_study took 209 s beside calibrate_command_test with spinning

@@ -9,7 +9,9 @@
 
 #include <gflags/gflags.h>
 
+#include "commands.h"
 #include "common_flags.h"
+#include "log_routing.h"
 #include "lvicalib/calib/calibrate.h"
 #include "lvicalib/calib/calibration_exports.h"
 #include "lvicalib/calib/estimation_settings.h"
@@ -69,8 +71,6 @@ DEFINE_int32(outer_iterations, 3, "Batch outer iterations (re-deskew and re-matc
 namespace lvicalib::cli {
 namespace {
 
-/// Exit code of a run that wrote its results but failed a quality check.
-constexpr int kExitSuspect = 3;
 
 struct Inputs {
   std::optional<CameraInputs> camera;
@@ -179,11 +179,12 @@ int RunCalibrate() {
   const bool need_camera = UsesCamera(*mode) || FLAGS_compare_individual;
   const bool need_lidar = UsesLidar(*mode) || FLAGS_compare_individual;
   // An unwritable --out is refused now, not after the calibration.
-  std::vector<std::string> own_files = {"results.yaml", "filter_history.csv", "timings.yaml"};
+  std::vector<std::string> own_files = {"results.yaml", "filter_history.csv", "timings.yaml", kLogFileName};
   own_files.insert(own_files.end(), ExportFileNames().begin(), ExportFileNames().end());
   if (Status st = PrepareOutputFolder(FLAGS_out, OutputFolderOptions{FLAGS_force, own_files}); !st.ok()) {
     return Fail(st);
   }
+  if (Status st = LogToFile(FLAGS_out + "/" + kLogFileName); !st.ok()) return Fail(st);
   Inputs in;
   if (Status st = Open(need_camera, need_lidar, &in); !st.ok()) return Fail(st);
   auto options = OptionsFromFlags(*mode, in.rig);
@@ -239,7 +240,7 @@ int RunCalibrate() {
   stages.emplace_back("write", std::chrono::duration<double>(now - w0).count());
   if (Status st = WriteTimingsYaml(FLAGS_out + "/timings.yaml", report, wall, stages); !st.ok()) return Fail(st);
   std::printf("%s", FormatCalibrationTable(report).c_str());
-  std::string written = "results.yaml, filter_history.csv, timings.yaml";
+  std::string written = "results.yaml, filter_history.csv, timings.yaml, " + std::string(kLogFileName);
   for (const auto& name : *exported) written += ", " + name;
   std::printf("\nWrote in %s (%.1f s): %s\n", FLAGS_out.c_str(), wall, written.c_str());
   if (!report.quality_warnings.empty()) {

@@ -10,11 +10,15 @@
 
 #include <gflags/gflags.h>
 
+#include "log_routing.h"
 #include "lvicalib/logging.h"
 #include "lvicalib/output_files.h"
 #include "lvicalib/progress.h"
 
 DEFINE_bool(quiet, false, "No progress output (progress is also off when stderr is not a TTY).");
+DEFINE_bool(verbose, false,
+            "Also print the log's INFO lines on the terminal (the log always goes to <out>/lvicalib.log; warnings "
+            "and errors are always printed).");
 
 namespace lvicalib::cli {
 
@@ -87,9 +91,11 @@ void PrintCommandHelp(const Command& c) {
     gflags::CommandLineFlagInfo info;
     if (gflags::GetCommandLineFlagInfo(name.c_str(), &info)) PrintFlag(info);
   }
-  gflags::CommandLineFlagInfo quiet;
-  if (gflags::GetCommandLineFlagInfo("quiet", &quiet)) PrintFlag(quiet);
-  std::cout << "  --v N / --logtostderr etc.: glog's flags\n";
+  for (const char* global : {"quiet", "verbose"}) {
+    gflags::CommandLineFlagInfo info;
+    if (gflags::GetCommandLineFlagInfo(global, &info)) PrintFlag(info);
+  }
+  std::cout << "  --v N / --logtostderr etc.: glog's flags (--logtostderr: glog's own lines instead)\n";
 }
 
 /// Flags set on the command line that belong to another command.
@@ -98,7 +104,7 @@ bool CheckFlagOwnership(const Command& c) {
   gflags::GetAllFlags(&flags);
   bool ok = true;
   for (const auto& f : flags) {
-    if (f.is_default || f.filename.find("src/cli/") == std::string::npos || f.name == "quiet" ||
+    if (f.is_default || f.filename.find("src/cli/") == std::string::npos || f.name == "quiet" || f.name == "verbose" ||
         std::find(c.flags.begin(), c.flags.end(), f.name) != c.flags.end()) {
       continue;  // glog's and gflags' own flags are fine anywhere
     }
@@ -192,8 +198,7 @@ int Main(int argc, char** argv) {
   int n = static_cast<int>(args.size());
   char** a = args.data();
   gflags::SetUsageMessage(std::string("lvicalib ") + command->name + " " + command->usage);
-  FLAGS_logtostderr = true;
-  FLAGS_colorlogtostderr = isatty(STDERR_FILENO) == 1;
+  FLAGS_colorlogtostderr = isatty(STDERR_FILENO) == 1;  // for --logtostderr
   gflags::ParseCommandLineFlags(&n, &a, /*remove_flags=*/true);
   if (n > 1) {
     std::cerr << "lvicalib " << command->name << ": unexpected argument '" << a[1]
@@ -201,13 +206,20 @@ int Main(int argc, char** argv) {
     return 1;
   }
   if (!CheckFlagOwnership(*command) || !CheckFlagRanges(*command)) return 1;
+  RouteLogs(FLAGS_verbose);
   google::InitGoogleLogging("lvicalib");
   google::InstallFailureSignalHandler();
   // After glog's handler, which also takes SIGTERM: an interrupt removes the
   // temporary names of unfinished outputs (lvicalib/output_files.h).
   InstallInterruptCleanup();
   Progress::SetQuiet(FLAGS_quiet);
-  return command->run();
+  const int rc = command->run();
+  // The results were written (suspect ones too): so is the log.
+  if (Status st = FinishLog(rc == 0 || rc == kExitSuspect); !st.ok()) {
+    LOG(ERROR) << st.message();
+    return 1;
+  }
+  return rc;
 }
 
 }  // namespace lvicalib::cli

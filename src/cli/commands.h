@@ -9,11 +9,15 @@
 
 namespace lvicalib::cli {
 
+/// Exit code of a calibration that wrote its results but failed a quality
+/// check (0: success, 1: refused or failed, nothing written).
+inline constexpr int kExitSuspect = 3;
+
 struct Command {
   const char* name;
   const char* summary;
   const char* usage;      ///< one line of arguments
-  std::vector<std::string> flags;  ///< the flags it takes (besides --quiet and glog's)
+  std::vector<std::string> flags;  ///< the flags it takes (besides --quiet, --verbose and glog's)
   int (*run)();           ///< after flags are parsed; returns the exit code
 };
 

@@ -20,6 +20,7 @@
 #include "lvicalib/frontend/scan_preprocess.h"
 #include "lvicalib/imu_integration.h"
 #include "common_flags.h"
+#include "log_routing.h"
 #include "lvicalib/logging.h"
 #include "lvicalib/output_files.h"
 #include "lvicalib/progress.h"
@@ -231,10 +232,11 @@ int RunDetect() {
   }
   if (Status st = PrepareOutputFolder(
           FLAGS_out, OutputFolderOptions{FLAGS_force, {"corners.csv", "board_poses.csv", "overlay_<stamp>.png",
-                                                        "board_planes.csv", "lidar_odometry.csv"}});
+                                                        "board_planes.csv", "lidar_odometry.csv", kLogFileName}});
       !st.ok()) {
     return Fail(st);
   }
+  if (Status st = LogToFile(FLAGS_out + "/" + kLogFileName); !st.ok()) return Fail(st);
   auto in = OpenCameraInputs();
   if (!in.ok()) return Fail(in.status());
   SensorSource& source = *in->source;

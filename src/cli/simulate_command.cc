@@ -1,13 +1,17 @@
 // lvicalib simulate: the embedded default data set, with ground truth.
+#include <sys/stat.h>
+
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <tuple>
 #include <iostream>
 
 #include <gflags/gflags.h>
 
 #include "common_flags.h"
+#include "log_routing.h"
 #include "lvicalib/logging.h"
 #include "lvicalib/output_files.h"
 #include "lvicalib/sim/random_rig.h"
@@ -25,13 +29,30 @@ DEFINE_int64(random_rig, -1,
              "room and motion; writes random_rig.yaml with what was drawn.");
 
 namespace lvicalib::cli {
+namespace {
+
+// A relative --scenario that is not found from the working directory is
+// looked up in the installed configs: `cmake --install` and the .deb put
+// configs/ in <prefix>/share/lvicalib beside <prefix>/bin/lvicalib, so that
+// the default works from any folder once installed, whatever the prefix.
+std::string ResolveScenario(const std::string& path) {
+  struct stat st;
+  if (path.empty() || path[0] == '/' || stat(path.c_str(), &st) == 0) return path;
+  std::error_code ec;
+  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (ec) return path;
+  const std::filesystem::path installed = exe.parent_path().parent_path() / "share" / "lvicalib" / path;
+  return std::filesystem::is_regular_file(installed, ec) ? installed.string() : path;
+}
+
+}  // namespace
 
 int RunSimulate() {
   if (FLAGS_out.empty()) {
     LOG(ERROR) << "lvicalib simulate: --out is required";
     return 1;
   }
-  auto scenario = sim::LoadScenario(FLAGS_scenario);
+  auto scenario = sim::LoadScenario(ResolveScenario(FLAGS_scenario));
   if (!scenario.ok()) {
     LOG(ERROR) << scenario.status().message();
     return 1;
@@ -56,10 +77,11 @@ int RunSimulate() {
   }
   if (Status st = PrepareOutputFolder(
           FLAGS_out, OutputFolderOptions{FLAGS_force, {"data.bag", "gt_trajectory.csv", "camchain.yaml", "imu.yaml",
-                                                        "target.yaml", "rig.yaml", "gt.yaml", "random_rig.yaml"}});
+                                                        "target.yaml", "rig.yaml", "gt.yaml", "random_rig.yaml", kLogFileName}});
       !st.ok()) {
     return Fail(st);
   }
+  if (Status st = LogToFile(FLAGS_out + "/" + kLogFileName); !st.ok()) return Fail(st);
   sim::SimulateOptions options;
   options.out_dir = FLAGS_out;
   if (FLAGS_seed >= 0) options.seed = static_cast<uint64_t>(FLAGS_seed);

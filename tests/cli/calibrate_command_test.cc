@@ -51,6 +51,13 @@ std::string Variant(const std::string& dir, const std::vector<std::pair<std::str
   return path;
 }
 
+std::string ReadFile(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
 Pose PoseOf(const YAML::Node& m) {
   Eigen::Matrix4d M;
   for (int r = 0; r < 4; ++r) {
@@ -194,11 +201,20 @@ TEST(CalibrateCommand, JointAndIndividualModesOnTheShortSuite) {
   for (const char* name : {"lidar-imu.yaml", "static_transforms.launch", "extrinsics.urdf"}) {
     EXPECT_TRUE(std::ifstream(dir + "/out/" + name).good()) << name;
   }
-  EXPECT_NE(c.output.find("camchain-imucam.yaml, lidar-imu.yaml, tf_static.yaml"), std::string::npos) << c.output;
+  EXPECT_NE(c.output.find("lvicalib.log, camchain-imucam.yaml, lidar-imu.yaml, tf_static.yaml"), std::string::npos) << c.output;
+
+  // The terminal: no glog prefixes (the INFO lines are in the run's log,
+  // with them); --verbose prints the INFO lines too.
+  const std::regex glog_prefix("(^|\n)[IWEF][0-9]{8} [0-9:.]+ +[0-9]+ [a-z_]+\\.cc:[0-9]+\\]");
+  EXPECT_FALSE(std::regex_search(c.output, glog_prefix)) << c.output;
+  const std::string log = ReadFile(dir + "/out/lvicalib.log");
+  EXPECT_TRUE(std::regex_search(log, glog_prefix)) << log;
+  EXPECT_NE(log.find("batch (joint) outer 1"), std::string::npos) << log;
 
   // --no-batch: the filtered solution only.
   CliRun nb = RunCli("calibrate " + args + " --out " + dir + "/out_nb --mode camera-imu --no-batch");
   ASSERT_EQ(nb.exit_code, 0) << nb.output;
+
   const YAML::Node ynb = YAML::LoadFile(dir + "/out_nb/results.yaml");
   EXPECT_TRUE(ynb["filtered"]["T_I_C"]);
   EXPECT_FALSE(ynb["smoothed"]);
@@ -209,8 +225,19 @@ TEST(CalibrateCommand, JointAndIndividualModesOnTheShortSuite) {
 
   // The LiDAR-IMU mode alone needs neither camera files nor the board.
   CliRun l = RunCli("calibrate --bag " + dir + "/sim/data.bag --imu " + dir + "/sim/imu.yaml --rig " + dir +
-                    "/sim/rig.yaml --mode lidar-imu --quiet --out " + dir + "/out_l");
+                    "/sim/rig.yaml --mode lidar-imu --quiet --verbose --out " + dir + "/out_l");
   ASSERT_EQ(l.exit_code, 0) << l.output;
+  {
+    // Every INFO line of the log is on the terminal too.
+    std::istringstream lines(ReadFile(dir + "/out_l/lvicalib.log"));
+    int info = 0;
+    for (std::string line; std::getline(lines, line);) {
+      if (line.empty() || line[0] != 'I' || line.find("] ") == std::string::npos) continue;
+      ++info;
+      EXPECT_NE(l.output.find(line.substr(line.find("] ") + 2)), std::string::npos) << line;
+    }
+    EXPECT_GT(info, 0);
+  }
   const YAML::Node yl = YAML::LoadFile(dir + "/out_l/results.yaml");
   EXPECT_LT(ErrorOf(PoseOf(yl["filtered"]["T_I_L"]), gt->T_I_L).translation_m, 6e-3);
   EXPECT_FALSE(yl["filtered"]["T_I_C"]);
@@ -397,13 +424,6 @@ double ExpectOffsets(const YAML::Node& sol, const char* what, double dt_C, doubl
   return e_C;
 }
 
-std::string ReadFile(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
 // "" when a and b are the same text with the same numbers to `rel`
 // (relative), else the first difference.
 std::string DifferenceBeyond(const std::string& a, const std::string& b, double rel) {
@@ -470,7 +490,10 @@ TEST(CalibrateCommand, ResultsDoNotDependOnTheThreadCount) {
     CliRun c = RunCli("calibrate " + args + " --threads 2 --sweep-store-gb 0 --background-lidar-read=false --out " +
                       dir + "/no_store --force");
     ASSERT_EQ(c.exit_code, 0) << c.output;
-    EXPECT_NE(c.output.find("read from the recording at every pass"), std::string::npos) << c.output;
+    // An INFO line: in the run's log, not on the terminal (no --verbose).
+    EXPECT_NE(ReadFile(dir + "/no_store/lvicalib.log").find("read from the recording at every pass"),
+              std::string::npos);
+    EXPECT_EQ(c.output.find("read from the recording at every pass"), std::string::npos) << c.output;
     EXPECT_TRUE(ReadFile(dir + "/no_store/results.yaml") == by_count["2"])
         << "results.yaml without the sweep store differs";
   }

@@ -296,6 +296,7 @@ TEST(CameraFrontend, BadFramesAreCountedAndTheSequenceIsCached) {
       }
       ImageMessage m = AsMessage(img, testing::kT0 + j * 33333333LL);
       m.topic = "/camera/image_raw";
+      m.frame_id = "camera_color_optical_frame";
       if (kind == 4) {
         m.compressed = true;  // a corrupt compressed frame on its own topic
         m.topic = "/camera/image_raw/compressed";
@@ -322,6 +323,9 @@ TEST(CameraFrontend, BadFramesAreCountedAndTheSequenceIsCached) {
   auto b = fe->ProcessRecording(**src, "/camera/image_raw", &second);
   ASSERT_TRUE(b.ok());
   EXPECT_TRUE(second.from_cache);
+  // The topic's frame id, from the first image, and kept by the cache.
+  EXPECT_EQ(first.frame_id, "camera_color_optical_frame");
+  EXPECT_EQ(second.frame_id, "camera_color_optical_frame");
   ASSERT_EQ(a->size(), b->size());
   for (size_t i = 0; i < a->size(); ++i) {
     EXPECT_EQ((*a)[i].verdict, (*b)[i].verdict);
@@ -351,7 +355,8 @@ TEST(CameraFrontend, BadFramesAreCountedAndTheSequenceIsCached) {
     ss << in.rdbuf();
     text = ss.str();
   }
-  const size_t line2 = text.find('\n') + 1;
+  // The first frame's line, after the header line and the frame id's.
+  const size_t line2 = text.find('\n', text.find('\n') + 1) + 1;
   for (const std::string& bad : {std::string(" 1000 "), std::string(" 100000000000")}) {
     std::string corrupt = text;
     const size_t first_space = corrupt.find(' ', line2);
