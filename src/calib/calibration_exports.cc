@@ -210,15 +210,19 @@ std::string TfStatic(const CalibrationReport& r, const std::vector<Transform>& t
   return y;
 }
 
+// The XML declaration and a comment: provenance, frame-name notes, then
+// `about`. An XML comment may not hold "--": none of these does (the frame
+// names in the notes are the fallbacks).
+std::string XmlHeader(const CalibrationReport& r, const Frames& f, const std::string& about) {
+  return "<?xml version=\"1.0\"?>\n<!--\n" + Provenance(r, "  ") + NotesOf(f, "  ") + about + "-->\n";
+}
+
 std::string Launch(const CalibrationReport& r, const std::vector<Transform>& ts, const Frames& f) {
-  std::string x = "<?xml version=\"1.0\"?>\n<!--\n";
-  x += Provenance(r, "  ");
-  x += NotesOf(f, "  ");
-  // No command line here: an XML comment may not hold "--", so the ROS 2
-  // form is in tf_static.yaml.
-  x += "  ROS 1: roslaunch static_transforms.launch. Arguments: x y z qx qy qz qw parent child\n"
-       "  (metres; the child frame's pose in the parent frame). ROS 2: see tf_static.yaml.\n";
-  x += "-->\n<launch>\n";
+  // No command line in the comment ("--"): the ROS 2 form is in tf_static.yaml.
+  std::string x = XmlHeader(r, f,
+                            "  ROS 1: roslaunch static_transforms.launch. Arguments: x y z qx qy qz qw parent child\n"
+                            "  (metres; the child frame's pose in the parent frame). ROS 2: see tf_static.yaml.\n");
+  x += "<launch>\n";
   for (const Transform& t : ts) {
     const Quat q = Canonical(t.T_parent_child.q);
     x += "  <node pkg=\"tf2_ros\" type=\"static_transform_publisher\" name=\"lvicalib_" +
@@ -232,12 +236,11 @@ std::string Launch(const CalibrationReport& r, const std::vector<Transform>& ts,
 }
 
 std::string Urdf(const CalibrationReport& r, const std::vector<Transform>& ts, const Frames& f) {
-  std::string x = "<?xml version=\"1.0\"?>\n<!--\n";
-  x += Provenance(r, "  ");
-  x += NotesOf(f, "  ");
-  x += "  The sensors' links and fixed joints; paste the <joint> elements into the robot's description\n"
-       "  (origin: the child link's pose in the parent link, xyz in metres, rpy in radians about the fixed\n"
-       "  x, y, z axes: R = Rz(yaw) Ry(pitch) Rx(roll)).\n-->\n";
+  std::string x =
+      XmlHeader(r, f,
+                "  The sensors' links and fixed joints; paste the <joint> elements into the robot's description\n"
+                "  (origin: the child link's pose in the parent link, xyz in metres, rpy in radians about the fixed\n"
+                "  x, y, z axes: R = Rz(yaw) Ry(pitch) Rx(roll)).\n");
   x += "<robot name=\"lvicalib_extrinsics\">\n";
   x += "  <link name=\"" + XmlEscape(ts.front().parent) + "\" />\n";
   for (const Transform& t : ts) x += "  <link name=\"" + XmlEscape(t.child) + "\" />\n";

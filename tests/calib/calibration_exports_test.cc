@@ -53,13 +53,6 @@ CalibrationReport JointReport() {
   return r;
 }
 
-std::string Read(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
 double RotationError(const Mat3& A, const Mat3& B) { return LogQuat<double>(Quat(A.transpose() * B)).norm(); }
 
 TEST(CalibrationExports, CamchainReadBackAsACamPriorReproducesTheCalibration) {
