@@ -53,7 +53,11 @@ def reason_of(log_path):
         return ""
     last = ""
     for line in open(log_path, errors="replace"):
-        if line.startswith("E2") and "] " in line:
+        # The terminal's "error: ..." lines; glog's own "E2026... file.cc:N] ..."
+        # with --logtostderr.
+        if line.startswith("error: "):
+            last = line[len("error: "):].strip()
+        elif line.startswith("E2") and "] " in line:
             last = line.split("] ", 1)[1].strip()
     return last
 

@@ -82,7 +82,11 @@ def main():
             cause[:300]))
     wrong = outcomes.get("confidently_wrong", 0)
     print("\nconfidently wrong (exit 0, truth outside 3 sigma): %d" % wrong)
-    sys.exit(1 if wrong else 0)
+    # A refusal must say why (study_row.py takes the run's last error line).
+    unexplained = [r["seed"] for r in rows if r["outcome"] == "refused" and not r["reason"]]
+    if unexplained:
+        print("refused without a reason: seeds %s" % ", ".join(unexplained))
+    sys.exit(1 if wrong or unexplained else 0)
 
 
 if __name__ == "__main__":
