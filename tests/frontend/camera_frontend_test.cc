@@ -410,6 +410,19 @@ TEST(CameraFrontend, BadFramesAreCountedAndTheSequenceIsCached) {
                                       "the camchain's resolution 1600x1200"),
             std::string::npos)
       << e.status().message();
+  // A cache folder that cannot be made (under a regular file): the frames
+  // are detected, and not cached.
+  std::ofstream(dir + "/plain_file") << "not a folder\n";
+  CameraFrontendOptions no_folder = o;
+  no_folder.cache_dir = dir + "/plain_file/cache";
+  auto fe4 = CameraFrontend::Create(CameraOf(*s), TargetOf(*s), no_folder);
+  ASSERT_TRUE(fe4.ok());
+  for (int run = 0; run < 2; ++run) {
+    CameraFrontendSummary uncached;
+    ASSERT_TRUE(fe4->ProcessRecording(**src, "/camera/image_raw", &uncached).ok());
+    EXPECT_FALSE(uncached.from_cache) << "run " << run;
+    EXPECT_EQ(uncached.Count(FrameVerdict::kAccepted), good - 4);
+  }
 }
 
 }  // namespace

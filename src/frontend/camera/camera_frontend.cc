@@ -8,6 +8,7 @@
 #include <condition_variable>
 #include <cstdio>
 #include <deque>
+#include <filesystem>
 #include <fstream>
 #include <mutex>
 #include <sstream>
@@ -313,8 +314,17 @@ StatusOr<std::vector<CameraFrame>> CameraFrontend::ProcessRecording(
     if (t.name == topic) total = t.message_count;
   }
   std::string cache_path;
-  if (!options_.cache_dir.empty()) {
-    mkdir(options_.cache_dir.c_str(), 0755);
+  bool use_cache = !options_.cache_dir.empty();
+  if (use_cache) {
+    std::error_code ec;
+    std::filesystem::create_directories(options_.cache_dir, ec);
+    if (ec) {
+      LOG(WARNING) << options_.cache_dir << ": the detection cache folder cannot be made (" << ec.message()
+                   << "); detections are not cached";
+      use_cache = false;
+    }
+  }
+  if (use_cache) {
     cache_path = options_.cache_dir + "/camera_" + CacheKey(source, topic) + ".txt";
     std::vector<CameraFrame> cached;
     std::string why;
