@@ -139,7 +139,7 @@ Status RunLidar(SensorSource& source, const std::vector<CameraFrame>& frames, Pe
     if (!traj.ok()) return traj.status().WithContext(FLAGS_bag + " '" + imu->rostopic + "'");
     gyro = std::move(traj).value();
     T_I_L = rig.prior_T_I_L->T_I_X;
-    LOG(INFO) << "LiDAR sweeps are deskewed by the gyro rotation (T_I_L from " << FLAGS_rig << ")";
+    std::printf("LiDAR sweeps are deskewed by the gyro rotation (T_I_L from %s)\n", FLAGS_rig.c_str());
   } else {
     LOG(WARNING) << "LiDAR sweeps are not deskewed (that needs --imu and a priors.T_I_L in --rig)";
   }
@@ -166,7 +166,7 @@ Status RunLidar(SensorSource& source, const std::vector<CameraFrame>& frames, Pe
     std::fprintf(plane_out, "# board plane in the deskewed scan: n_L^T x + d_L = 0, n_L towards the LiDAR\n"
                             "stamp_ns,image_stamp_ns,nx,ny,nz,d_m,inliers,rms_m\n");
   } else {
-    LOG(INFO) << "no board planes: they need priors.T_I_L, priors.T_I_C and board_extent_m in the rig YAML";
+    std::printf("no board planes: they need priors.T_I_L, priors.T_I_C and board_extent_m in the rig YAML\n");
   }
   int64_t plane_found = 0, plane_missed = 0, no_image = 0;
   auto on_deskewed = [&](const LidarScan& scan) {
