@@ -1,5 +1,6 @@
 #include "lvicalib/calib/calibration_exports.h"
 
+#include <cctype>
 #include <cstdio>
 
 #include "lvicalib/output_files.h"
@@ -40,9 +41,16 @@ bool IsRosNameChar(char c) {
 
 // A YAML scalar for a topic name: plain when it is made of ROS name
 // characters (as Kalibr writes it), else double-quoted with escapes.
+// A plain scalar must also not read as another type: it starts with '/' or
+// a letter or '_' (not a digit, '.', '-' or '~'), and is none of YAML 1.1's
+// booleans and nulls ("yes", "off", "null", ...), which PyYAML would not
+// read as a string.
 std::string YamlString(const std::string& s) {
-  bool plain = !s.empty();
-  for (char c : s) plain = plain && (IsRosNameChar(c) || c == '~');
+  bool plain = !s.empty() && (s[0] == '/' || s[0] == '_' || std::isalpha(static_cast<unsigned char>(s[0])));
+  for (char c : s) plain = plain && IsRosNameChar(c);
+  std::string lower;
+  for (char c : s) lower += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  for (const char* word : {"y", "n", "yes", "no", "true", "false", "on", "off", "null"}) plain = plain && lower != word;
   if (plain) return s;
   std::string q = "\"";
   for (unsigned char c : s) {
@@ -95,7 +103,7 @@ void MatrixRows(std::string* y, const std::string& indent, const Pose& T) {
 }
 
 struct Frames {
-  std::string imu, camera, lidar;
+  std::string imu = "imu", camera = "camera", lidar = "lidar";
   std::vector<std::string> notes;  // why a fallback name was used
 };
 
@@ -104,12 +112,33 @@ Frames FramesOf(const CalibrationReport& r) {
   std::string note;
   f.imu = ExportFrameName(r.sensors.imu_frame_id, "imu", &note);
   if (!note.empty()) f.notes.push_back("IMU: " + note);
-  note.clear();
-  f.camera = ExportFrameName(r.sensors.camera_frame_id, "camera", &note);
-  if (!note.empty() && r.camera) f.notes.push_back("camera: " + note);
-  note.clear();
-  f.lidar = ExportFrameName(r.sensors.lidar_frame_id, "lidar", &note);
-  if (!note.empty() && !r.sensors.lidar_topic.empty()) f.notes.push_back("LiDAR: " + note);
+  const bool lidar = !r.sensors.lidar_topic.empty(), camera = r.camera.has_value();
+  // A sensor whose frame id is another's (a Livox publishes its IMU and its
+  // points in one frame) needs a frame of its own: the transform between
+  // them is what was calibrated.
+  const auto own = [&](const std::string& frame_id, const std::string& fallback, const char* who,
+                       const std::vector<const std::string*>& taken) {
+    std::string why;
+    std::string name = ExportFrameName(frame_id, fallback, &why);
+    const auto clashes = [&](const std::string& n) {
+      for (const std::string* t : taken) {
+        if (*t == n) return true;
+      }
+      return false;
+    };
+    if (clashes(name)) {
+      const std::string shared = name;
+      name = clashes(fallback) ? "lvicalib_" + fallback : fallback;
+      why = "'" + name + "': the recording's frame_id '" + shared + "' is another sensor's";
+    }
+    if (!why.empty()) f.notes.push_back(std::string(who) + ": " + why);
+    return name;
+  };
+  if (lidar) f.lidar = own(r.sensors.lidar_frame_id, "lidar", "LiDAR", {&f.imu});
+  if (camera) {
+    f.camera = own(r.sensors.camera_frame_id, "camera", "camera",
+                   lidar ? std::vector<const std::string*>{&f.imu, &f.lidar} : std::vector<const std::string*>{&f.imu});
+  }
   return f;
 }
 

@@ -260,6 +260,48 @@ TEST(CalibrationExports, FrameNamesFromTheRecordingOrSaidToBeDefaults) {
   }
 }
 
+// A Livox publishes its IMU and its points in one frame: the LiDAR gets a
+// frame of its own (the calibrated transform is between the two), and a
+// frame id that YAML would read as a boolean, null or number is quoted.
+TEST(CalibrationExports, SensorsSharingAFrameIdGetTheirOwnAndYamlTypesStayStrings) {
+  CalibrationReport r = JointReport();
+  r.sensors.imu_frame_id = "livox_frame";
+  r.sensors.lidar_frame_id = "livox_frame";
+  r.sensors.camera_frame_id = "livox_frame";
+  const auto files = FormatExportFiles(r);
+  const std::string dir = TempDir("shared_frame");
+  ASSERT_TRUE(WriteExportFiles(dir, r).ok());
+  const auto rec = PythonRead(dir);
+  std::vector<std::string> children;
+  for (auto it = rec.lower_bound("tf"); it != rec.upper_bound("tf"); ++it) {
+    EXPECT_EQ(it->second[0], "livox_frame");
+    children.push_back(it->second[1]);
+  }
+  EXPECT_EQ(children, (std::vector<std::string>{"lidar", "camera"}));
+  for (const auto& f : files) {
+    if (f.name != "tf_static.yaml") continue;
+    EXPECT_NE(f.contents.find("LiDAR: 'lidar': the recording's frame_id 'livox_frame' is another sensor's"),
+              std::string::npos)
+        << f.contents;
+  }
+  // The IMU's frame is literally "lidar": the LiDAR's fallback is taken too.
+  r.sensors.imu_frame_id = "lidar";
+  r.sensors.lidar_frame_id = "lidar";
+  for (const auto& f : FormatExportFiles(r)) {
+    if (f.name == "tf_static.yaml") EXPECT_NE(f.contents.find("child_frame_id: lvicalib_lidar"), std::string::npos);
+  }
+  // YAML 1.1 would read these as a boolean, a null and a number.
+  for (const char* id : {"on", "Null", "123"}) {
+    r.sensors.imu_frame_id = id;
+    r.sensors.lidar_frame_id = "os_lidar";
+    const std::string d = TempDir(std::string("yaml_type_") + id);
+    ASSERT_TRUE(WriteExportFiles(d, r).ok());
+    const auto got = PythonRead(d);
+    ASSERT_EQ(got.count("tf"), 2u) << id;
+    EXPECT_EQ(got.find("tf")->second[0], id);
+  }
+}
+
 TEST(CalibrationExports, TheSmoothedSolutionIsExportedElseTheFilteredAndASuspectRunSaysSo) {
   CalibrationReport r = JointReport();
   r.quality_warnings = {"joint: 14 % of camera-IMU updates gated"};

@@ -33,6 +33,12 @@ def transform(rows, what):
     return " ".join(repr(float(v)) for v in T.flatten())
 
 
+def as_name(v):
+    """A frame id as YAML typed it: a str, else marked (a frame id that YAML
+    reads as a boolean, null or number would reach tf as the wrong type)."""
+    return v if isinstance(v, str) else "not-a-string:%r" % (v,)
+
+
 def main(folder):
     path = os.path.join(folder, "camchain-imucam.yaml")
     if os.path.exists(path):
@@ -51,7 +57,7 @@ def main(folder):
     with open(os.path.join(folder, "tf_static.yaml")) as f:
         for t in yaml.safe_load(f)["transforms"]:
             tr, q = t["transform"]["translation"], t["transform"]["rotation"]
-            print("tf", t["header"]["frame_id"], t["child_frame_id"],
+            print("tf", as_name(t["header"]["frame_id"]), as_name(t["child_frame_id"]),
                   " ".join(repr(float(v)) for v in (tr["x"], tr["y"], tr["z"], q["x"], q["y"], q["z"], q["w"])))
     launch = ET.parse(os.path.join(folder, "static_transforms.launch")).getroot()
     for node in launch.iter("node"):
