@@ -206,13 +206,41 @@ Status CheckBagRecords(const std::string& path, const BagRecordLimits& limits) {
                                         ", has a header of " + std::to_string(inner_header) +
                                         " bytes, past the chunk's end");
             }
-            in.seekg(static_cast<std::streamoff>(pos + at + 4 + inner_header));
+            const std::string where = "a record inside the chunk, at its byte " + std::to_string(at);
+            if (inner_header > limits.max_header_bytes) {
+              return fail(r.offset, where + ", has a header of " + std::to_string(inner_header) +
+                                        " bytes, far above any real record's");
+            }
+            // Its header's fields, which rosbag parses with unchecked
+            // lengths too (the fuzzer: a field length past the header made
+            // ros::Header::parse copy 11 KB from beyond it).
+            std::string inner(inner_header, '\0');
+            in.read(inner.data(), inner_header);
+            std::map<std::string, std::string> inner_fields;
+            LVICALIB_RETURN_IF_ERROR(ParseFields(inner, &inner_fields, [&](const std::string& why) {
+              return fail(r.offset, where + ": " + why);
+            }));
             in.read(b, 4);
             const uint32_t inner_data = U32(b);
             if (inner_data > size - at - 8 - inner_header) {
-              return fail(r.offset, "a record inside the chunk, at its byte " + std::to_string(at) +
-                                        ", has " + std::to_string(inner_data) +
+              return fail(r.offset, where + ", has " + std::to_string(inner_data) +
                                         " bytes of data, past the chunk's end");
+            }
+            const auto inner_op = inner_fields.find("op");
+            if (inner_op != inner_fields.end() && inner_op->second.size() == 1 &&
+                static_cast<uint8_t>(inner_op->second[0]) == kOpConnection) {
+              // A connection record's data is a connection header, parsed
+              // by rosbag the same way.
+              if (inner_data > limits.max_header_bytes) {
+                return fail(r.offset, where + " is a connection record of " + std::to_string(inner_data) +
+                                          " bytes, far above any real one's");
+              }
+              std::string data(inner_data, '\0');
+              in.read(data.data(), inner_data);
+              std::map<std::string, std::string> connection;
+              LVICALIB_RETURN_IF_ERROR(ParseFields(data, &connection, [&](const std::string& why) {
+                return fail(r.offset, where + ", a connection header: " + why);
+              }));
             }
             chunk.record_starts.push_back(static_cast<uint32_t>(at));
             at += 8 + uint64_t{inner_header} + inner_data;
