@@ -38,8 +38,9 @@ class Router : public google::LogSink {
       }
     }
     if (severity == google::GLOG_INFO && !verbose_) return;
-    static const char* const kWords[] = {"", "warning: ", "error: ", "fatal: "};
-    const char* word = severity >= 0 && severity <= 3 ? kWords[severity] : "";
+    // Indexed by glog's severities: INFO, WARNING, ERROR, FATAL.
+    static const char* const kWords[google::NUM_SEVERITIES] = {"", "warning: ", "error: ", "fatal: "};
+    const char* word = severity >= 0 && severity < google::NUM_SEVERITIES ? kWords[severity] : "";
     // A progress line may be on the terminal: clear it first (it is redrawn
     // at its next update).
     std::fprintf(stderr, "%s%s%.*s\n", tty_ ? "\r\033[K" : "", word, static_cast<int>(message_len), message);
