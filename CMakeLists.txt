@@ -222,6 +222,16 @@ if(OpenMP_CXX_FOUND)
   target_link_libraries(lvicalib_calib PRIVATE OpenMP::OpenMP_CXX)
 endif()
 
+# lvicalib_report: report.html and report.pdf (report/plot.h draws with
+# Cairo; its headers only in src/report/plot.cc).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
+add_library(lvicalib_report
+  src/report/plot.cc
+  src/report/report_data.cc
+  src/report/report_writer.cc)
+target_link_libraries(lvicalib_report PUBLIC lvicalib_calib PRIVATE PkgConfig::CAIRO yaml-cpp opencv_core opencv_imgproc opencv_imgcodecs)
+
 # lvicalib_cli: the subcommands (flags live here only).
 add_library(lvicalib_cli
   src/cli/commands.cc
@@ -230,9 +240,11 @@ add_library(lvicalib_cli
   src/cli/info_command.cc
   src/cli/simulate_command.cc
   src/cli/detect_command.cc
-  src/cli/calibrate_command.cc)
+  src/cli/calibrate_command.cc
+  src/cli/report_command.cc)
 target_link_libraries(lvicalib_cli
-  PUBLIC lvicalib_io lvicalib_config lvicalib_sim lvicalib_frontend lvicalib_ekf lvicalib_calib ${GFLAGS_LIBRARY})
+  PUBLIC lvicalib_io lvicalib_config lvicalib_sim lvicalib_frontend lvicalib_ekf lvicalib_calib lvicalib_report
+  ${GFLAGS_LIBRARY})
 
 add_executable(lvicalib src/cli/main.cc)
 target_link_libraries(lvicalib PRIVATE lvicalib_cli ${GFLAGS_LIBRARY})
@@ -256,6 +268,9 @@ set(CPACK_PACKAGE_DESCRIPTION_SUMMARY
 set(CPACK_PACKAGE_CONTACT "lvicalib developers")
 set(CPACK_DEBIAN_PACKAGE_SECTION science)
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
+# The report's text is drawn in DejaVu Sans (src/report/plot.cc): a font,
+# not a shared library, so dpkg-shlibdeps cannot find it.
+set(CPACK_DEBIAN_PACKAGE_DEPENDS "fonts-dejavu-core")
 set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
 set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
 include(CPack)

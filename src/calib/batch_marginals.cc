@@ -137,7 +137,7 @@ BatchProblem::Marginals BatchProblem::ComputeMarginals(State* s) const {
       Sdd.diagonal().array() += 1e-12 * Sdd.diagonal().maxCoeff() + 1e-30;
       See -= S.topRightCorner(n_ext, nd) * Sdd.ldlt().solve(S.bottomLeftCorner(nd, n_ext));
     }
-    m.weak_directions = WeakDirectionsOf(See, cam);
+    m.weak_directions = WeakDirectionsOf(See, cam, &m.directions);
   }
 
   // The covariance: the whole problem's marginal information, with the priors.
@@ -192,7 +192,8 @@ bool BatchProblem::CeresCovariance(State* s, Mat14* out) {
   return out->allFinite();
 }
 
-std::vector<std::string> BatchProblem::WeakDirectionsOf(const Eigen::MatrixXd& S, bool cam) const {
+std::vector<std::string> BatchProblem::WeakDirectionsOf(const Eigen::MatrixXd& S, bool cam,
+                                                        std::vector<ObservabilityDirection>* directions) const {
   const int ne = static_cast<int>(S.rows());
   // In units of the thresholds: a direction is weak when its sigma there exceeds 1.
   Eigen::VectorXd D(ne);
@@ -200,9 +201,10 @@ std::vector<std::string> BatchProblem::WeakDirectionsOf(const Eigen::MatrixXd& S
   const Eigen::MatrixXd Ss = D.asDiagonal() * S * D.asDiagonal();
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(0.5 * (Ss + Ss.transpose()));
   std::vector<std::string> weak;
+  if (directions) directions->clear();
+  // Eigenvalues ascend: the weakest direction first.
   for (int i = 0; i < ne; ++i) {
     const double lambda = es.eigenvalues()(i);
-    if (lambda >= 1.0) continue;
     const Eigen::VectorXd v = es.eigenvectors().col(i);
     int dom = 0;
     v.cwiseAbs().maxCoeff(&dom);
@@ -210,6 +212,8 @@ std::vector<std::string> BatchProblem::WeakDirectionsOf(const Eigen::MatrixXd& S
     const std::string name = std::string(is_C ? "T_I_C " : "T_I_L ") + DofName(dom % 6) +
                              ((dom % 6) < 3 ? (is_C ? " of C" : " of L") : " of I");
     const double sigma = lambda > 0 ? 1.0 / std::sqrt(lambda) : INFINITY;
+    if (directions) directions->push_back({name, sigma, v(dom) * v(dom)});
+    if (lambda >= 1.0) continue;
     char buf[256];
     std::snprintf(buf, sizeof(buf), "%s: 1-sigma from the data %s the %s threshold (share %.0f%%)", name.c_str(),
                   std::isfinite(sigma) ? (std::to_string(sigma) + " x").c_str() : "unbounded,",

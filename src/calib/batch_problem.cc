@@ -65,6 +65,10 @@ Status BatchProblem::Build(State* s, const std::vector<TrajectoryNode>& nodes, c
   pose_blocks_.clear();
   plane_blocks_.clear();
   imu_blocks_.clear();
+  corner_of_block_.clear();
+  scan_of_block_.clear();
+  plane_of_block_.clear();
+  obs_ = obs;
   auto& P = *problem_;
   for (size_t k = 0; k < nodes.size(); ++k) {
     P.AddParameterBlock(s->pose[k].data(), 7, &pose_manifold_);
@@ -122,11 +126,13 @@ Status BatchProblem::Build(State* s, const std::vector<TrajectoryNode>& nodes, c
             MakeLoss(o_.loss, o_.loss_scale_px / m_.pixel_sigma), s->pose[k].data(), s->T_I_C.data(),
             &s->dt_I_C));
         corner_blocks_.push_back(data_blocks_.back());
+        corner_of_block_.push_back({static_cast<int>(k), static_cast<int>(i)});
       }
     }
   }
   if (lidar) {
-    for (const auto& m : obs.scans) {
+    for (size_t j = 0; j < obs.scans.size(); ++j) {
+      const ScanPoseObservation& m = obs.scans[j];
       if (m.reference_node == m.node) continue;  // one pose block twice (closer than a node gap)
       auto f = std::make_unique<LidarImuPoseFactor>(m.T_Lref_Lk, pose_noise_scale_ * m.covariance,
                                                     ScanShift(nodes[m.reference_node]), ScanShift(nodes[m.node]));
@@ -139,10 +145,12 @@ Status BatchProblem::Build(State* s, const std::vector<TrajectoryNode>& nodes, c
           MakeLoss(o_.loss, o_.loss_scale_sigma), s->pose[m.reference_node].data(), s->pose[m.node].data(),
           s->T_I_L.data(), &s->dt_I_L));
       pose_blocks_.push_back(data_blocks_.back());
+      scan_of_block_.push_back(static_cast<int>(j));
     }
   }
   if (mode_ == CalibrationMode::kJoint) {
-    for (const auto& pp : obs.planes) {
+    for (size_t j = 0; j < obs.planes.size(); ++j) {
+      const PlanePairObservation& pp = obs.planes[j];
       // A sweep and an image that share a node (closer than
       // FilterRunOptions::min_node_gap_s) would pass one pose block twice.
       if (pp.scan_node == pp.frame_node) continue;
@@ -160,6 +168,7 @@ Status BatchProblem::Build(State* s, const std::vector<TrajectoryNode>& nodes, c
           MakeLoss(o_.loss, o_.loss_scale_sigma), s->pose[pp.scan_node].data(), s->pose[pp.frame_node].data(),
           s->T_I_L.data(), s->T_I_C.data(), &s->dt_I_L, &s->dt_I_C));
       plane_blocks_.push_back(data_blocks_.back());
+      plane_of_block_.push_back(static_cast<int>(j));
     }
   }
   if (cam && o_.prior_T_I_C) {
@@ -257,6 +266,72 @@ ResidualRms BatchProblem::Rms(const State& s, const std::vector<TrajectoryNode>&
     r.plane_distance_m = std::sqrt(dist / obs.planes.size());
   }
   return r;
+}
+
+ObservationResiduals BatchProblem::Residuals(const State& s, const std::vector<TrajectoryNode>& nodes) const {
+  ObservationResiduals out;
+  out.pixel_sigma_px = m_.pixel_sigma;
+  if (nodes.empty()) return out;
+  const int64_t t0 = nodes.front().t_ns;
+  auto seconds = [&](int node) { return 1e-9 * static_cast<double>(nodes[node].t_ns - t0); };
+  // One block without its loss: the whitened residual r; the loss's
+  // rho'(|r|^2) is the weight the solve gave it.
+  auto whiten = [&](ceres::ResidualBlockId id, double* norm, double* weight) {
+    const int n = problem_->GetCostFunctionForResidualBlock(id)->num_residuals();
+    std::vector<double> r(n);
+    double cost = 0;
+    *norm = 0;
+    *weight = 1;
+    if (!problem_->EvaluateResidualBlock(id, false, &cost, r.data(), nullptr)) return false;
+    double sq = 0;
+    for (double v : r) sq += v * v;
+    *norm = std::sqrt(sq);
+    if (const ceres::LossFunction* loss = problem_->GetLossFunctionForResidualBlock(id)) {
+      double rho[3];
+      loss->Evaluate(sq, rho);
+      *weight = rho[1];
+    }
+    return true;
+  };
+  for (size_t b = 0; b < corner_blocks_.size(); ++b) {
+    const auto [k, i] = corner_of_block_[b];
+    const CameraFrame& f = *d_.frames[nodes[k].frame];
+    const Pose T_W_I = FrameShift(d_, nodes[k]).At(s.NodePose(k), s.dt_I_C);
+    ObservationResiduals::Corner c;
+    c.frame = nodes[k].frame;
+    c.corner = i;
+    c.t_s = seconds(k);
+    c.z_px = f.corners_px[i];
+    double norm = 0;
+    if (!CameraImuReprojectionResidual(*d_.camera, d_.corners_B[i], f.corners_px[i], T_W_I, s.C(), &c.e_px) ||
+        !whiten(corner_blocks_[b], &norm, &c.weight)) {
+      continue;
+    }
+    out.corners.push_back(c);
+  }
+  for (size_t b = 0; b < pose_blocks_.size(); ++b) {
+    const ScanPoseObservation& m = obs_.scans[scan_of_block_[b]];
+    const Vec6 e = LidarImuPoseResidual(
+        m.T_Lref_Lk, ScanShift(nodes[m.reference_node]).At(s.NodePose(m.reference_node), s.dt_I_L),
+        ScanShift(nodes[m.node]).At(s.NodePose(m.node), s.dt_I_L), s.L());
+    ObservationResiduals::ScanPose p;
+    p.t_s = seconds(m.node);
+    p.rotation_deg = e.head<3>().norm() * kDegPerRad;
+    p.translation_m = e.tail<3>().norm();
+    if (whiten(pose_blocks_[b], &p.whitened, &p.weight)) out.scan_poses.push_back(p);
+  }
+  for (size_t b = 0; b < plane_blocks_.size(); ++b) {
+    const PlanePairObservation& pp = obs_.planes[plane_of_block_[b]];
+    const Vec4 e = CameraLidarPlaneResidual(
+        pp.plane_L, pp.plane_C, ScanShift(nodes[pp.scan_node]).At(s.NodePose(pp.scan_node), s.dt_I_L),
+        FrameShift(d_, nodes[pp.frame_node]).At(s.NodePose(pp.frame_node), s.dt_I_C), s.L(), s.C());
+    ObservationResiduals::Plane p;
+    p.t_s = seconds(pp.scan_node);
+    p.angle_deg = e.head<3>().norm() * kDegPerRad;
+    p.distance_m = std::abs(e(3));
+    if (whiten(plane_blocks_[b], &p.whitened, &p.weight)) out.planes.push_back(p);
+  }
+  return out;
 }
 
 double BatchProblem::WhitenedRms(const std::vector<ceres::ResidualBlockId>& blocks) const {

@@ -81,6 +81,7 @@ class BatchProblem {
     std::string failure;  ///< why covariance_ok is false
     Mat14 covariance = Mat14::Zero();
     std::vector<std::string> weak_directions;
+    std::vector<ObservabilityDirection> directions;
   };
   Marginals ComputeMarginals(State* s) const;
 
@@ -89,7 +90,13 @@ class BatchProblem {
 
   // The directions of the extrinsics whose 1-sigma from the data's
   // information S (radians, metres) exceeds the thresholds.
-  std::vector<std::string> WeakDirectionsOf(const Eigen::MatrixXd& S, bool cam) const;
+  // `directions`: every eigen-direction of S in those units, weakest first.
+  std::vector<std::string> WeakDirectionsOf(const Eigen::MatrixXd& S, bool cam,
+                                            std::vector<ObservabilityDirection>* directions = nullptr) const;
+
+  // The final residuals one observation at a time (ObservationResiduals),
+  // at `s`; t_s from nodes.front().
+  ObservationResiduals Residuals(const State& s, const std::vector<TrajectoryNode>& nodes) const;
 
   ResidualRms Rms(const State& s, const std::vector<TrajectoryNode>& nodes, const Observations& obs) const;
 
@@ -119,6 +126,11 @@ class BatchProblem {
   std::vector<ceres::ResidualBlockId> data_blocks_;
   std::vector<ceres::ResidualBlockId> prior_blocks_;  ///< extrinsic and clock-offset priors (slots only)
   std::vector<ceres::ResidualBlockId> corner_blocks_, pose_blocks_, plane_blocks_, imu_blocks_;
+  // What each block of a family observes: (node, corner id) for corners,
+  // the scan pose's or the plane pair's index in the Observations.
+  std::vector<std::pair<int, int>> corner_of_block_;
+  std::vector<int> scan_of_block_, plane_of_block_;
+  Observations obs_;  // those of the last Build
  public:
   int corners_left_out_ = 0;
   /// Scan-pose and plane factors left out because their covariance could not

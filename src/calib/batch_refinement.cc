@@ -167,6 +167,13 @@ StatusOr<BatchSolution> RefineBatch(const CalibrationData& d, CalibrationMode mo
   out.nodes = nodes;
   out.rms = bp.Rms(s, nodes, obs);
   bp.Whitened(&out.rms);
+  out.residuals = bp.Residuals(s, nodes);
+  if (auto traj = SmoothedTrajectory(s, nodes, *d.imu); traj.ok()) {
+    out.trajectory = std::move(traj).value();
+  } else {
+    LOG(WARNING) << "batch (" << CalibrationModeName(mode) << "): no smoothed trajectory for the report: "
+                 << traj.status().message();
+  }
   out.residual_blocks = bp.residual_blocks();
   out.parameters = bp.parameters();
   const auto c0 = std::chrono::steady_clock::now();
@@ -174,6 +181,7 @@ StatusOr<BatchSolution> RefineBatch(const CalibrationData& d, CalibrationMode mo
   out.covariance_ok = marginals.covariance_ok;
   out.covariance_with_offsets = marginals.covariance;
   out.weak_directions = marginals.weak_directions;
+  out.directions = marginals.directions;
   const std::string& covariance_failure = marginals.failure;
   if (o.check_covariance && out.covariance_ok) {
     Mat14 ceres_cov;

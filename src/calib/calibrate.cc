@@ -26,22 +26,25 @@ namespace {
 // second at 400 Hz, less than any still start.
 constexpr size_t kMinImuSamples = 100;
 
-// Says one line through CalibrationOptions::on_note.
+// Says one line through CalibrationOptions::on_note, and keeps it for the
+// report (CalibrationEvidence::notes).
 class Notes {
  public:
-  explicit Notes(const std::function<void(const std::string&)>& sink) : sink_(sink) {}
+  Notes(const std::function<void(const std::string&)>& sink, std::vector<std::string>* kept)
+      : sink_(sink), kept_(kept) {}
   void operator()(const char* fmt, ...) const __attribute__((format(printf, 2, 3))) {
-    if (!sink_) return;
     va_list args;
     va_start(args, fmt);
     char buf[1024];
     std::vsnprintf(buf, sizeof(buf), fmt, args);
     va_end(args);
-    sink_(buf);
+    kept_->push_back(buf);
+    if (sink_) sink_(buf);
   }
 
  private:
   const std::function<void(const std::string&)>& sink_;
+  std::vector<std::string>* kept_;
 };
 
 // Wall time per stage: each lap the time since the last, a stage that
@@ -125,14 +128,14 @@ Status CheckInputs(const CalibrationInputs& in, bool need_camera, bool need_lida
 
 StatusOr<CalibrationResult> Calibrate(const CalibrationInputs& in, const CalibrationOptions& o) {
   StageClock clock;
-  const Notes note(o.on_note);
+  CalibrationResult result;
+  const Notes note(o.on_note, &result.evidence.notes);
   const CalibrationMode mode = o.mode;
   const bool compare = o.compare_individual;
   const bool need_camera = UsesCamera(mode) || compare;
   const bool need_lidar = UsesLidar(mode) || compare;
   LVICALIB_RETURN_IF_ERROR(CheckInputs(in, need_camera, need_lidar));
   const std::string& bag = in.source->path();
-  CalibrationResult result;
 
   // The LiDAR topic decoded once (io/sweep_store.h). With background_lidar_read
   // a second reader of the recording does it while the IMU and the images
@@ -470,6 +473,13 @@ StatusOr<CalibrationResult> Calibrate(const CalibrationInputs& in, const Calibra
   clock.Lap("other");
   result.stages_s = clock.stages();
   result.wall_s = clock.Total();
+  // What the report draws besides the solutions.
+  CalibrationEvidence& ev = result.evidence;
+  ev.imu = imu;
+  for (const CameraFrame* f : data.frames) ev.accepted_frames.push_back(*f);
+  ev.board_extent = data.board_extent;
+  ev.lidar_point_noise_m = data.lidar_point_noise_m;
+  ev.pixel_sigma_px = fo.measurement.pixel_sigma;
   return result;
 }
 

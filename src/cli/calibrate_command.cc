@@ -20,6 +20,8 @@
 #include "lvicalib/config/rig_config.h"
 #include "lvicalib/logging.h"
 #include "lvicalib/output_files.h"
+#include "lvicalib/report/report_data.h"
+#include "lvicalib/report/report_writer.h"
 
 DEFINE_string(mode, "joint", "Calibration mode: joint, camera-imu or lidar-imu.");
 DEFINE_string(plane_noise, "independent",
@@ -66,6 +68,9 @@ DEFINE_double(sweep_store_gb, 1.5,
 DEFINE_bool(background_lidar_read, true,
             "Decode the LiDAR topic on a second reader of the recording while the IMU and the camera are "
             "processed (the results are the same either way; false reads it after the camera).");
+DEFINE_bool(no_report, false,
+            "Skip report.html, report.pdf and report_data/ (the report's plots; 'lvicalib report DIR' draws "
+            "them later only if report_data/ was written).");
 DEFINE_int32(outer_iterations, 3, "Batch outer iterations (re-deskew and re-match the sweeps, re-solve).");
 
 namespace lvicalib::cli {
@@ -181,6 +186,7 @@ int RunCalibrate() {
   // An unwritable --out is refused now, not after the calibration.
   std::vector<std::string> own_files = {"results.yaml", "filter_history.csv", "timings.yaml", kLogFileName};
   own_files.insert(own_files.end(), ExportFileNames().begin(), ExportFileNames().end());
+  if (!FLAGS_no_report) own_files.insert(own_files.end(), {"report.html", "report.pdf", report::kReportDataDir});
   if (Status st = PrepareOutputFolder(FLAGS_out, OutputFolderOptions{FLAGS_force, own_files}); !st.ok()) {
     return Fail(st);
   }
@@ -232,16 +238,37 @@ int RunCalibrate() {
   if (Status st = WriteFilterHistoryCsv(FLAGS_out + "/filter_history.csv", result->filter); !st.ok()) return Fail(st);
   auto exported = WriteExportFiles(FLAGS_out, report);
   if (!exported.ok()) return Fail(exported.status());
+  std::string report_line;
+  double report_s = 0, report_data_s = 0;
+  if (!FLAGS_no_report) {
+    // The report's data (which reads the overlays' sweeps and images again),
+    // then the report drawn from the files, as `lvicalib report` would.
+    const auto r0 = std::chrono::steady_clock::now();
+    if (Status st = report::WriteReportData(FLAGS_out, inputs, *result); !st.ok()) return Fail(st);
+    report_data_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - r0).count();
+    auto drawn = report::WriteReportForResults(FLAGS_out);
+    if (!drawn.ok()) return Fail(drawn.status());
+    report_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - r0).count();
+    char line[200];
+    std::snprintf(line, sizeof(line), ", report.html (%.1f MB), report.pdf (%d pages), %s/", drawn->html_bytes / 1e6,
+                  drawn->pdf_pages, report::kReportDataDir);
+    report_line = line;
+  }
   const auto now = std::chrono::steady_clock::now();
   const double wall = std::chrono::duration<double>(now - wall0).count();
   // The stages: opening the inputs, the calibration's own, writing.
   std::vector<std::pair<std::string, double>> stages = result->stages_s;
   stages.insert(stages.begin(), {"open", open_s});
-  stages.emplace_back("write", std::chrono::duration<double>(now - w0).count());
+  stages.emplace_back("write", std::chrono::duration<double>(now - w0).count() - report_s);
+  if (!FLAGS_no_report) {
+    stages.emplace_back("report_data", report_data_s);
+    stages.emplace_back("report", report_s - report_data_s);
+  }
   if (Status st = WriteTimingsYaml(FLAGS_out + "/timings.yaml", report, wall, stages); !st.ok()) return Fail(st);
   std::printf("%s", FormatCalibrationTable(report).c_str());
   std::string written = "results.yaml, filter_history.csv, timings.yaml, " + std::string(kLogFileName);
   for (const auto& name : *exported) written += ", " + name;
+  written += report_line;
   std::printf("\nWrote in %s (%.1f s): %s\n", FLAGS_out.c_str(), wall, written.c_str());
   if (!report.quality_warnings.empty()) {
     std::printf("\nSUSPECT: the result is written but failed %zu quality check(s); do not use it as is:\n",

@@ -26,6 +26,7 @@ int RunInfo();
 int RunSimulate();
 int RunDetect();
 int RunCalibrate();
+int RunReport();
 
 const std::vector<Command>& Commands() {
   static const std::vector<Command> kCommands = {
@@ -55,13 +56,19 @@ const std::vector<Command>& Commands() {
        "[--rig rig.yaml] [--mode joint|camera-imu|lidar-imu] [--compare-individual] [--ground-truth gt.yaml] "
        "[--camera-rate HZ] [--pixel-sigma PX] [--no-batch] [--linear-solver sparse_normal_cholesky|sparse_schur] "
        "[--outer-iterations N] [--fixed-time-offsets] [--time-offset-sigma S] [--max-time-offset S] "
-       "[--sweep-store-gb GB] [--background-lidar-read=false]",
+       "[--sweep-store-gb GB] [--background-lidar-read=false] [--no-report]",
        {"bag", "cam", "imu", "target", "rig", "lidar_topic", "out", "force", "mode", "compare_individual", "ground_truth",
         "camera_rate", "init_window", "cache_dir", "no_batch", "linear_solver", "outer_iterations", "threads",
         "pixel_sigma", "fixed_time_offsets", "time_offset_sigma", "max_time_offset", "max_gated_share",
         "max_whitened_rms", "max_filter_smoother_sigmas", "plane_noise", "check_covariance", "odometry_drift",
-        "batch_scan_pose_reference", "sweep_store_gb", "background_lidar_read"},
+        "batch_scan_pose_reference", "sweep_store_gb", "background_lidar_read", "no_report"},
        &RunCalibrate},
+      {"report",
+       "Redraw report.html and report.pdf from a finished calibration's folder, without recomputing.",
+       "RESULTS_DIR (or --results RESULTS_DIR)",
+       {"results"},
+       &RunReport,
+       "results"},
   };
   return kCommands;
 }
@@ -200,6 +207,11 @@ int Main(int argc, char** argv) {
   gflags::SetUsageMessage(std::string("lvicalib ") + command->name + " " + command->usage);
   FLAGS_colorlogtostderr = isatty(STDERR_FILENO) == 1;  // for --logtostderr
   gflags::ParseCommandLineFlags(&n, &a, /*remove_flags=*/true);
+  // A command's one positional argument sets its positional flag.
+  if (n == 2 && command->positional_flag != nullptr && a[1][0] != '-') {
+    gflags::SetCommandLineOption(command->positional_flag, a[1]);
+    n = 1;
+  }
   if (n > 1) {
     std::cerr << "lvicalib " << command->name << ": unexpected argument '" << a[1]
               << "' (flags take the form --name=value or --name value)\n";

@@ -19,6 +19,9 @@ struct Command {
   const char* usage;      ///< one line of arguments
   std::vector<std::string> flags;  ///< the flags it takes (besides --quiet, --verbose and glog's)
   int (*run)();           ///< after flags are parsed; returns the exit code
+  /// The flag that a single argument without "--" sets, if any (report's
+  /// RESULTS_DIR), e.g. "results".
+  const char* positional_flag = nullptr;
 };
 
 const std::vector<Command>& Commands();

@@ -173,7 +173,7 @@ Status BagSource::Read(const StreamRequest& request,
     report = &local_report;
   }
   *report = StreamReport{};
-  internal::TopicGate gate(report, request.end_ns);
+  internal::TopicGate gate(report, request.end_ns, request.start_ns);
 
   enum class Kind { kImu, kCloud, kImage, kCompressed };
   std::map<std::string, std::pair<Kind, size_t>> wanted;
@@ -210,7 +210,9 @@ Status BagSource::Read(const StreamRequest& request,
     if (request.end_ns < INT64_MAX - 2000000000LL) {
       end.fromNSec(static_cast<uint64_t>(std::max<int64_t>(0, request.end_ns + 1000000000LL)));
     }
-    rosbag::View view(*bag_, rosbag::TopicQuery(topic_list), ros::TIME_MIN, end);
+    ros::Time start = ros::TIME_MIN;
+    if (request.start_ns > 1000000000LL) start.fromNSec(static_cast<uint64_t>(request.start_ns - 1000000000LL));
+    rosbag::View view(*bag_, rosbag::TopicQuery(topic_list), start, end);
     for (const rosbag::MessageInstance& m : view) {
       const auto it = wanted.find(m.getTopic());
       if (it == wanted.end()) {

@@ -317,7 +317,7 @@ Status FolderSource::Read(const StreamRequest& request,
   StreamReport local;
   if (report == nullptr) report = &local;
   *report = StreamReport{};
-  internal::TopicGate gate(report, request.end_ns);
+  internal::TopicGate gate(report, request.end_ns, request.start_ns);
   auto count_of = [&](const std::string& t) {
     const TopicInfo* info = FindTopic(topics_, t);
     return info ? info->message_count : int64_t{0};

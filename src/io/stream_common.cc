@@ -38,7 +38,7 @@ size_t TopicGate::Add(const std::string& topic, const std::string& type, int64_t
 
 bool TopicGate::Admit(size_t index, int64_t t_ns) {
   TopicReadStats* stats = &report_->topics[index];
-  if (t_ns > end_ns_) return false;
+  if (t_ns > end_ns_ || t_ns < start_ns_) return false;
   auto it = last_stamp_ns_.find(index);
   if (it != last_stamp_ns_.end() && t_ns <= it->second) {
     ++stats->non_monotonic;

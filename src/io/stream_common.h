@@ -19,12 +19,13 @@ Status CheckRegularFile(const std::string& path, const std::string& what = "file
 /// StreamReport; the first offences are logged.
 class TopicGate {
  public:
-  explicit TopicGate(StreamReport* report, int64_t end_ns = INT64_MAX) : report_(report), end_ns_(end_ns) {}
+  explicit TopicGate(StreamReport* report, int64_t end_ns = INT64_MAX, int64_t start_ns = INT64_MIN)
+      : report_(report), start_ns_(start_ns), end_ns_(end_ns) {}
 
   /// Registers a topic to read (creates its stats entry); returns its index.
   size_t Add(const std::string& topic, const std::string& type, int64_t messages);
   /// True if a message of topic `index` stamped `t_ns` may be delivered
-  /// (after the previous one of its topic, not after the request's end).
+  /// (after the previous one of its topic, within the request's start and end).
   bool Admit(size_t index, int64_t t_ns);
   /// Keeps `frame_id` as the topic's frame id if it is the first delivered.
   void NoteFrame(size_t index, const std::string& frame_id) {
@@ -41,7 +42,7 @@ class TopicGate {
 
  private:
   StreamReport* report_;
-  int64_t end_ns_;
+  int64_t start_ns_, end_ns_;
   std::unordered_map<size_t, int64_t> last_stamp_ns_;
 };
 

@@ -188,6 +188,7 @@ Status SweepStoreSource::Read(const StreamRequest& request, const StreamHandlers
   int64_t delivered = 0;
   for (const Sweep& w : sweeps_) {
     if (w.stamp_ns > request.end_ns) break;  // held in time order: stamps strictly increase
+    if (w.stamp_ns < request.start_ns) continue;
     ++delivered;
     if (handlers.on_scan) handlers.on_scan(Unpack(w));
   }

@@ -26,6 +26,7 @@
 #include <vector>
 
 #include "lvicalib/calib/extrinsic_filter_run.h"
+#include "lvicalib/pose_trajectory.h"
 
 namespace lvicalib {
 
@@ -120,6 +121,43 @@ struct ResidualRms {
   double whitened_corner = 0, whitened_pose = 0, whitened_plane = 0;
 };
 
+/// One direction of the extrinsics' information from the data alone (the
+/// eigenvectors of the marginal information S of [dT_I_C; dT_I_L], each
+/// axis in units of BatchOptions::weak_rotation_deg or weak_translation_m):
+/// a direction is weak when its 1-sigma there exceeds 1 threshold.
+struct ObservabilityDirection {
+  std::string dominant;           ///< the DoF with the largest share, e.g. "T_I_L yaw of L"
+  double sigma_thresholds = 0;    ///< 1 / sqrt(eigenvalue); infinite when unbounded
+  double share = 0;               ///< that DoF's share of the direction (squared component)
+};
+
+/// The final solve's residuals one observation at a time (the report's
+/// residual plots). `whitened`: the norm of the residual in units of the
+/// noise the problem assumed, without the robust loss; `weight`: the robust
+/// loss's rho'(whitened^2), 1 for an observation it left alone, towards 0
+/// for one it down-weighted.
+struct ObservationResiduals {
+  struct Corner {
+    int frame = -1;        ///< index into CalibrationData::frames
+    int corner = -1;       ///< corner id
+    double t_s = 0;        ///< image time on the IMU clock, s from the first node
+    Eigen::Vector2d z_px = Eigen::Vector2d::Zero(), e_px = Eigen::Vector2d::Zero();  ///< detected, predicted - detected
+    double weight = 1;
+  };
+  struct ScanPose {
+    double t_s = 0;  ///< the sweep's node
+    double rotation_deg = 0, translation_m = 0, whitened = 0, weight = 1;
+  };
+  struct Plane {
+    double t_s = 0;  ///< the sweep's node
+    double angle_deg = 0, distance_m = 0, whitened = 0, weight = 1;
+  };
+  std::vector<Corner> corners;
+  std::vector<ScanPose> scan_poses;
+  std::vector<Plane> planes;
+  double pixel_sigma_px = 0;  ///< the corner noise the problem assumed
+};
+
 struct BatchSolution {
   CalibrationMode mode = CalibrationMode::kJoint;
   Pose T_I_C, T_I_L;
@@ -132,6 +170,12 @@ struct BatchSolution {
   /// ceres::Covariance in units of sigma_i sigma_j; negative when not run.
   double covariance_check = -1;
   std::vector<std::string> weak_directions;  ///< from the data's marginal information
+  std::vector<ObservabilityDirection> directions;  ///< every direction of it, weakest first
+  ObservationResiduals residuals;                  ///< of the final solve
+  /// The smoothed trajectory T_W_I at IMU rate (each node's state
+  /// integrated to the next), for the report's overlays; empty if it could
+  /// not be integrated.
+  PoseTrajectory trajectory;
   Vec3 g_W = Vec3::Zero();
   std::vector<TrajectoryNode> nodes;  ///< the smoothed trajectory
   ResidualRms rms;

@@ -141,8 +141,19 @@ struct CalibrationOptions {
   std::function<void(const std::string&)> on_note;
 };
 
+/// What the report draws besides the solutions (report/report_data.h).
+struct CalibrationEvidence {
+  std::vector<ImuSample> imu;                ///< the longest continuous stretch, as used
+  std::vector<CameraFrame> accepted_frames;  ///< in time order
+  std::optional<BoardExtent> board_extent;   ///< the board's outline in B (the camera-LiDAR planes)
+  double lidar_point_noise_m = 0;            ///< the LiDAR's point-to-plane sigma used
+  double pixel_sigma_px = 0;                 ///< the corner noise used
+  std::vector<std::string> notes;            ///< every line the run said (CalibrationOptions::on_note)
+};
+
 struct CalibrationResult {
   CalibrationReport report;
+  CalibrationEvidence evidence;
   /// The main mode's filter, for the history CSV.
   FilterSolution filter;
   /// The wall time of each stage in order, a stage that ran more than once

@@ -46,6 +46,11 @@ struct StreamRequest {
   /// Stop after this header stamp (ns): messages stamped later are not
   /// delivered, and a bag stops reading one second of record time past it.
   int64_t end_ns = INT64_MAX;
+  /// Start at this header stamp (ns): messages stamped earlier are not
+  /// delivered, and a bag starts reading one second of record time before
+  /// it (its index finds the chunks; the report's overlays read a second
+  /// or two of a recording this way).
+  int64_t start_ns = INT64_MIN;
 };
 
 struct StreamHandlers {
