@@ -48,6 +48,7 @@ lvicalib_test(ekf_test SOURCES ekf/imu_propagation_test.cc ekf/initialization_te
 lvicalib_test(calibrate_command_test SOURCES cli/calibrate_command_test.cc io/test_bags.cc
               LIBS lvicalib_io lvicalib_config yaml-cpp)
 add_dependencies(calibrate_command_test lvicalib)
+lvicalib_test(report_test SOURCES report/report_test.cc io/test_bags.cc LIBS lvicalib_report opencv_core opencv_imgcodecs)
 lvicalib_test(calib_test SOURCES calib/extrinsic_chain_test.cc calib/time_offset_init_test.cc
               calib/estimation_settings_test.cc calib/calibration_exports_test.cc io/test_bags.cc
               LIBS lvicalib_calib opencv_core)
@@ -82,7 +83,7 @@ set_tests_properties(malformed_corpus_test PROPERTIES TIMEOUT 600)
 set_tests_properties(lie_test pointcloud_test image_decode_test bag_io_test sweep_store_test folder_reader_test
                      real_clouds_test config_test cli_test camera_model_test board_pose_test
                      camera_frontend_test lidar_frontend_test residuals_test ekf_test calib_test
-                     factors_test malformed_corpus_test
+                     factors_test malformed_corpus_test report_test
                      PROPERTIES LABELS sanitize)
 
 # The inputs the fuzzers found (tests/data/fuzz_regressions/<target>/),

@@ -28,7 +28,8 @@ test -s "$tmp/elsewhere/sim/data.bag" || { echo "simulate from the installed con
 deb="$(ls "$tmp"/pkg/*.deb)"
 depends="$(dpkg-deb -f "$deb" Depends)"
 # (Ceres is linked statically from Debian's libceres-dev: its SuiteSparse libraries stand for it.)
-for lib in libcholmod libgoogle-glog libopencv-core libpcl-common librosbag-storage libyaml-cpp; do
+# libcairo2 draws the report, in DejaVu Sans (fonts-dejavu-core, declared by hand in CMakeLists.txt).
+for lib in libcholmod libgoogle-glog libopencv-core libpcl-common librosbag-storage libyaml-cpp libcairo2 fonts-dejavu-core; do
   grep -q "$lib" <<< "$depends" || { echo "$deb: Depends lacks $lib: $depends"; exit 1; }
 done
 dpkg-deb -c "$deb" > "$tmp/contents.txt"

@@ -376,6 +376,9 @@ Status ReadCsv(const std::string& path, size_t min_columns, std::vector<std::str
 }
 
 void ReadRows(const YAML::Node& sol, const std::string& label, ReportData* d) {
+  // Indexing a missing key of a missing node throws: look before.
+  const YAML::Node truth = sol["error_vs_truth"];
+  auto error_of = [&](const std::string& key) { return truth ? truth[key] : YAML::Node(); };
   for (const char* e : {"I_L", "I_C", "C_L"}) {
     const YAML::Node v = sol[std::string("rpy_xyz_") + e], s = sol[std::string("sigma_") + e];
     if (!v || !v.IsSequence() || v.size() != 6) continue;
@@ -386,7 +389,7 @@ void ReadRows(const YAML::Node& sol, const std::string& label, ReportData* d) {
       row.rpy_xyz[i] = v[i].as<double>();
       if (s && s.IsSequence() && s.size() == 6) row.sigma[i] = s[i].as<double>() * (i < 3 ? 1.0 : 1.0);
     }
-    const YAML::Node err = sol["error_vs_truth"][e];
+    const YAML::Node err = error_of(e);
     if (err && err.IsSequence() && err.size() == 2) {
       row.has_error = true;
       row.error_deg = err[0].as<double>();
@@ -401,8 +404,8 @@ void ReadRows(const YAML::Node& sol, const std::string& label, ReportData* d) {
     row.label = label;
     row.offset = o;
     row.value_s = v.as<double>();
-    if (const YAML::Node s = sol[std::string("sigma_") + o + "_s"]) row.sigma_s = s.as<double>();
-    if (const YAML::Node err = sol["error_vs_truth"][std::string(o) + "_s"]) {
+    if (const YAML::Node s = sol[std::string("sigma_") + o + "_s"]; s && s.IsScalar()) row.sigma_s = s.as<double>();
+    if (const YAML::Node err = error_of(std::string(o) + "_s"); err && err.IsScalar()) {
       row.has_error = true;
       row.error_s = err.as<double>();
     }

@@ -715,7 +715,7 @@ StatusOr<ReportSummary> WriteReport(const ReportData& d, const std::string& dir)
       fs.check_value = item.check_value;
       char data[200] = "";
       if (!item.check.empty()) {
-        std::snprintf(data, sizeof(data), " data-check=\"%s\" data-value=\"%.9g\"", item.check.c_str(),
+        std::snprintf(data, sizeof(data), " data-check=\"%s\" data-value=\"%.12g\"", item.check.c_str(),
                       item.check_value);
       }
       html << "<figure id=\"" << item.id << "\" data-points=\"" << fs.points << "\"" << data << ">\n"

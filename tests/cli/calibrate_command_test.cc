@@ -211,6 +211,23 @@ TEST(CalibrateCommand, JointAndIndividualModesOnTheShortSuite) {
   EXPECT_TRUE(std::regex_search(log, glog_prefix)) << log;
   EXPECT_NE(log.find("batch (joint) outer 1"), std::string::npos) << log;
 
+  // The report: report.html opens in chromium from disk, report.pdf has
+  // the pages written, and every figure's number matches results.yaml
+  // (tests/data/check_report.py; the short suite's range noise is 1 cm).
+  std::smatch pages;
+  ASSERT_TRUE(std::regex_search(c.output, pages, std::regex("report\\.pdf \\(([0-9]+) pages\\)"))) << c.output;
+  const std::string check = std::string(LVICALIB_DEBIAN_PYTHON) + " " + LVICALIB_TEST_DATA_DIR + "/check_report.py " +
+                            dir + "/out " + pages[1].str() + " 0.01";
+  const CliRun checked = testing::RunShell(check);
+  EXPECT_EQ(checked.exit_code, 0) << check << "\n" << checked.output;
+  std::printf("%s", checked.output.c_str());
+  // `lvicalib report` redraws the same page from the folder alone.
+  const std::string first_html = ReadFile(dir + "/out/report.html");
+  CliRun redraw = RunCli("report " + dir + "/out");
+  ASSERT_EQ(redraw.exit_code, 0) << redraw.output;
+  EXPECT_EQ(ReadFile(dir + "/out/report.html"), first_html);
+  EXPECT_NE(redraw.output.find("report.pdf (" + pages[1].str() + " pages"), std::string::npos) << redraw.output;
+
   // --no-batch: the filtered solution only.
   CliRun nb = RunCli("calibrate " + args + " --out " + dir + "/out_nb --mode camera-imu --no-batch");
   ASSERT_EQ(nb.exit_code, 0) << nb.output;
@@ -222,11 +239,28 @@ TEST(CalibrateCommand, JointAndIndividualModesOnTheShortSuite) {
   ASSERT_TRUE(exported_nb.has_value());
   EXPECT_LT(ErrorOf(*exported_nb, PoseOf(ynb["filtered"]["T_I_C"])).translation_m, 1e-9);
   EXPECT_FALSE(std::ifstream(dir + "/out_nb/lidar-imu.yaml").good()) << "a camera-imu run wrote lidar-imu.yaml";
+  // Its report has the answer and the convergence, and says why it has no
+  // residuals and no overlays.
+  const std::string nb_html = ReadFile(dir + "/out_nb/report.html");
+  EXPECT_NE(nb_html.find("id=\"convergence-I_C\""), std::string::npos);
+  EXPECT_EQ(nb_html.find("id=\"convergence-I_L\""), std::string::npos);
+  EXPECT_NE(nb_html.find("This run has no batch residuals"), std::string::npos);
+  EXPECT_NE(nb_html.find("This run has no overlays"), std::string::npos);
 
   // The LiDAR-IMU mode alone needs neither camera files nor the board.
   CliRun l = RunCli("calibrate --bag " + dir + "/sim/data.bag --imu " + dir + "/sim/imu.yaml --rig " + dir +
-                    "/sim/rig.yaml --mode lidar-imu --quiet --verbose --out " + dir + "/out_l");
+                    "/sim/rig.yaml --mode lidar-imu --quiet --verbose --no-report --out " + dir + "/out_l");
   ASSERT_EQ(l.exit_code, 0) << l.output;
+  for (const char* name : {"report.html", "report.pdf", "report_data/report_data.yaml"}) {
+    EXPECT_FALSE(std::ifstream(dir + "/out_l/" + name).good()) << name << " written with --no-report";
+  }
+  // `lvicalib report` on a folder without report_data/ draws what
+  // results.yaml holds; on one without results.yaml it names the file.
+  CliRun lr = RunCli("report " + dir + "/out_l");
+  EXPECT_EQ(lr.exit_code, 0) << lr.output;
+  CliRun none = RunCli("report " + dir + "/sim");
+  EXPECT_EQ(none.exit_code, 1) << none.output;
+  EXPECT_NE(none.output.find(dir + "/sim/results.yaml: cannot be opened"), std::string::npos) << none.output;
   {
     // Every INFO line of the log is on the terminal too.
     std::istringstream lines(ReadFile(dir + "/out_l/lvicalib.log"));

@@ -13,8 +13,9 @@ struct CliRun {
   std::string output;  ///< stdout and stderr
 };
 
-inline CliRun RunCli(const std::string& args) {
-  const std::string cmd = std::string(LVICALIB_BINARY) + " " + args + " 2>&1";
+/// A test's own command line (fixed strings of the test, never user input).
+inline CliRun RunShell(const std::string& command) {
+  const std::string cmd = command + " 2>&1";
   FILE* pipe = popen(cmd.c_str(), "r");
   CliRun r{-1, ""};
   if (!pipe) return r;
@@ -24,5 +25,8 @@ inline CliRun RunCli(const std::string& args) {
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return r;
 }
+
+inline CliRun RunCli(const std::string& args) { return RunShell(std::string(LVICALIB_BINARY) + " " + args); }
+
 
 }  // namespace lvicalib::testing

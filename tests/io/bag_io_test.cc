@@ -108,6 +108,30 @@ INSTANTIATE_TEST_SUITE_P(
                       std::make_tuple(LidarDriverLayout::kHesai, BagCompression::kBz2),
                       std::make_tuple(LidarDriverLayout::kLivox, BagCompression::kNone)));
 
+// StreamRequest::start_ns and end_ns: exactly the messages stamped in the
+// window, as a full read filtered by stamp gives them (the report's overlays
+// read a second of a recording this way).
+TEST(BagReader, ReadsOnlyTheRequestedTimeWindow) {
+  const std::string path = TempDir("bag") + "/w.bag";
+  testing::WriteTestBag(path, TestBagSpec{});
+  auto src = OpenBag(path);
+  ASSERT_TRUE(src.ok());
+  Collected all, window;
+  ASSERT_TRUE(ReadAll(**src, DefaultRequest(), &all).ok());
+  StreamRequest req = DefaultRequest();
+  req.start_ns = kT0 + 300000000;
+  req.end_ns = kT0 + 600000000;
+  ASSERT_TRUE(ReadAll(**src, req, &window).ok());
+  std::vector<int64_t> expected;
+  for (int64_t t : all.order) {
+    if (t >= req.start_ns && t <= req.end_ns) expected.push_back(t);
+  }
+  EXPECT_EQ(window.order, expected);
+  EXPECT_EQ(window.scans.size(), 4u);  // 10 Hz from kT0: 0.3, 0.4, 0.5, 0.6 s
+  EXPECT_GT(window.imu.size(), 100u);
+  EXPECT_LT(window.imu.size(), all.imu.size() / 2);
+}
+
 TEST(BagReader, CompressedImagesAndTheCompressedSiblingTopic) {
   TestBagSpec spec;
   spec.compressed_images = true;
