@@ -197,6 +197,8 @@ StatusOr<CalibrationResult> Calibrate(const CalibrationInputs& in, const Calibra
                          " s still start: nothing to calibrate from (rotate about at least two axes, and "
                          "translate)");
   }
+  result.report.still_duration_s = still->duration_s;
+  result.report.still_gyro_mean_radps = still->b_g;
   auto gyro = IntegrateGyro(imu, still->b_g);
   clock.Lap("still_start");
   if (!gyro.ok()) return gyro.status().WithContext(imu_where);

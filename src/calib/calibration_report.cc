@@ -212,6 +212,10 @@ Status WriteResultsYaml(const std::string& path, const CalibrationReport& report
     << "status: " << (report.quality_warnings.empty() ? "ok" : "suspect") << "\n"
     << "quality_warnings:" << (report.quality_warnings.empty() ? " []\n" : "\n");
   for (const auto& w : report.quality_warnings) y << "  - \"" << w << "\"\n";
+  const Vec3& bg = report.still_gyro_mean_radps;
+  y << "# the IMU's still start, from its first sample used: length and mean gyro rate (the initial gyro bias)\n"
+    << "still_start: {duration_s: " << report.still_duration_s << ", gyro_mean_radps: [" << bg.x() << ", " << bg.y()
+    << ", " << bg.z() << "]}\n";
   y << "filtered:\n  mode: " << report.mode << "\n";
   WriteSolution(y, "  ", report.filtered, report.truth);
   if (report.smoothed) {

@@ -243,16 +243,23 @@ int RunCalibrate() {
   if (!FLAGS_no_report) {
     // The report's data (which reads the overlays' sweeps and images again),
     // then the report drawn from the files, as `lvicalib report` would.
+    // A report that cannot be written does not take the calibration with
+    // it: the results stay, and the warning says why.
     const auto r0 = std::chrono::steady_clock::now();
-    if (Status st = report::WriteReportData(FLAGS_out, inputs, *result); !st.ok()) return Fail(st);
+    Status st = report::WriteReportData(FLAGS_out, inputs, *result);
     report_data_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - r0).count();
-    auto drawn = report::WriteReportForResults(FLAGS_out);
-    if (!drawn.ok()) return Fail(drawn.status());
+    StatusOr<report::ReportSummary> drawn = st.ok() ? report::WriteReportForResults(FLAGS_out)
+                                                    : StatusOr<report::ReportSummary>(st);
     report_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - r0).count();
-    char line[200];
-    std::snprintf(line, sizeof(line), ", report.html (%.1f MB), report.pdf (%d pages), %s/", drawn->html_bytes / 1e6,
-                  drawn->pdf_pages, report::kReportDataDir);
-    report_line = line;
+    if (drawn.ok()) {
+      char line[200];
+      std::snprintf(line, sizeof(line), ", report.html (%.1f MB), report.pdf (%d pages), %s/",
+                    drawn->html_bytes / 1e6, drawn->pdf_pages, report::kReportDataDir);
+      report_line = line;
+    } else {
+      LOG(WARNING) << "the report was not written: " << drawn.status().message();
+      report_line = " (no report: " + drawn.status().message() + ")";
+    }
   }
   const auto now = std::chrono::steady_clock::now();
   const double wall = std::chrono::duration<double>(now - wall0).count();

@@ -235,6 +235,11 @@ Status WriteReportData(const std::string& out, const CalibrationInputs& in, cons
   std::snprintf(buf, sizeof(buf), "pixel_sigma_px: %.6g\nlidar_point_noise_m: %.6g\n", r.evidence.pixel_sigma_px,
                 r.evidence.lidar_point_noise_m);
   y << buf;
+  if (!r.evidence.imu.empty()) {
+    const double s0 = 1e-9 * (r.evidence.imu.front().t_ns - t0);
+    std::snprintf(buf, sizeof(buf), "still_start_s: [%.4f, %.4f]\n", s0, s0 + rep.still_duration_s);
+    y << buf;
+  }
   if (rep.camera) {
     y << "image_width: " << rep.camera->intrinsics.width << "\nimage_height: " << rep.camera->intrinsics.height
       << "\n";
@@ -503,6 +508,10 @@ StatusOr<ReportData> ReadReportData(const std::string& dir) {
     d.pixel_sigma_px = m["pixel_sigma_px"].as<double>(0);
     d.lidar_point_noise_m = m["lidar_point_noise_m"].as<double>(0);
     d.image_width = m["image_width"].as<int>(0);
+    if (const YAML::Node s = m["still_start_s"]; s && s.IsSequence() && s.size() == 2) {
+      d.still_start_s = s[0].as<double>();
+      d.still_end_s = s[1].as<double>();
+    }
     d.image_height = m["image_height"].as<int>(0);
     for (const auto& i : m["inputs"]) d.inputs.emplace_back(i[0].as<std::string>(), i[1].as<std::string>());
     for (const auto& n : m["notes"]) d.notes.push_back(n.as<std::string>());

@@ -258,6 +258,8 @@ Section Convergence(const ReportData& d) {
       sm.label = "smoothed";
       a.series.push_back(sm);
       a.notes.push_back("smoothed " + Fmt("%.4f ms", sm.y[0]));
+      item.check = std::string("smoothed_") + o + "_s";
+      item.check_value = 1e-3 * sm.y[0];
     }
     item.figure.axes.push_back(std::move(a));
   }
@@ -291,7 +293,7 @@ Section Residuals(const ReportData& d) {
   s.intro = "Each family's residuals at the smoothed solution, against the noise the estimator assumed. A "
             "residual spread near the assumed noise (whitened RMS near 1 in results.yaml) means the noise model "
             "fits; orange points are observations the robust loss gave less than half their weight.";
-  if (!d.has_report_data || d.corners.empty() && d.scan_poses.empty() && d.planes.empty()) {
+  if (!d.has_report_data || (d.corners.empty() && d.scan_poses.empty() && d.planes.empty())) {
     s.intro += " This run has no batch residuals (--no-batch, or a results folder written without its report data).";
     return s;
   }
@@ -552,7 +554,7 @@ Section Coverage(const ReportData& d) {
     a.title = "specific force (m/s^2)";
     w.x_label = a.x_label = "t (s)";
     const char* axis[3] = {"x", "y", "z"};
-    double peak[3] = {0, 0, 0};
+    double still_mean[3] = {0, 0, 0};
     for (int k = 0; k < 3; ++k) {
       Series sw, sa;
       sw.color = sa.color = SeriesColor(k);
@@ -566,15 +568,48 @@ Section Coverage(const ReportData& d) {
         sa.x.push_back(b.t_s);
         sa.y.push_back(b.a_ms2[k]);
         rates.push_back(b.w_dps[k]);
-        peak[k] = std::max(peak[k], std::abs(b.w_dps[k]));
       }
       w.series.push_back(sw);
       a.series.push_back(sa);
+      // The still start's mean, from the bins wholly inside it.
+      double sum = 0;
+      int n = 0;
+      for (size_t i = 1; i + 1 < d.imu.size(); ++i) {
+        if (d.imu[i - 1].t_s >= d.still_start_s && d.imu[i + 1].t_s <= d.still_end_s) {
+          sum += d.imu[i].w_dps[k];
+          ++n;
+        }
+      }
+      still_mean[k] = n ? sum / n : 0;
       w.notes.push_back(std::string("w") + axis[k] + " RMS " + Fmt("%.1f deg/s", Rms(rates)));
     }
+    if (d.still_end_s > d.still_start_s) {
+      // The still start, shaded: its mean rate is the initial gyro bias.
+      for (Axes* ax : {&w, &a}) {
+        double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+        for (const auto& s : ax->series) {
+          for (double v : s.y) {
+            lo = std::min(lo, v);
+            hi = std::max(hi, v);
+          }
+        }
+        Series still;
+        still.style = Series::Style::kBand;
+        still.color = {0.5, 0.5, 0.5, 0.2};
+        still.label = "still start";
+        still.x = {d.still_start_s, d.still_end_s};
+        still.y = {lo, lo};
+        still.y2 = {hi, hi};
+        ax->series.insert(ax->series.begin(), still);
+      }
+      w.notes.push_back("still start " + Fmt("%.2f s", d.still_end_s - d.still_start_s) + ", mean |w| " +
+                        Fmt("%.3f deg/s", std::sqrt(still_mean[0] * still_mean[0] + still_mean[1] * still_mean[1] +
+                                                    still_mean[2] * still_mean[2])));
+    }
     item.figure.axes = {w, a};
-    item.check = "peak_rate_dps";
-    item.check_value = std::max({peak[0], peak[1], peak[2]});
+    item.check = "still_rate_dps";
+    item.check_value =
+        std::sqrt(still_mean[0] * still_mean[0] + still_mean[1] * still_mean[1] + still_mean[2] * still_mean[2]);
     s.items.push_back(std::move(item));
   }
   if (!d.directions.empty()) {

@@ -288,7 +288,9 @@ TEST(CalibrationExports, SensorsSharingAFrameIdGetTheirOwnAndYamlTypesStayString
   r.sensors.imu_frame_id = "lidar";
   r.sensors.lidar_frame_id = "lidar";
   for (const auto& f : FormatExportFiles(r)) {
-    if (f.name == "tf_static.yaml") EXPECT_NE(f.contents.find("child_frame_id: lvicalib_lidar"), std::string::npos);
+    if (f.name == "tf_static.yaml") {
+      EXPECT_NE(f.contents.find("child_frame_id: lvicalib_lidar"), std::string::npos);
+    }
   }
   // YAML 1.1 would read these as a boolean, a null and a number.
   for (const char* id : {"on", "Null", "123"}) {

@@ -143,6 +143,23 @@ def main():
     print("ok scan-pose rotation RMS: %.6g over %d sweeps (results: %.6g)" % (drawn, n, want))
     close("smoothed T_I_L z drawn", float(figs["convergence-I_L"]["data-value"]), sm["rpy_xyz_I_L"][5], 1e-9)
     close("smoothed T_I_C z drawn", float(figs["convergence-I_C"]["data-value"]), sm["rpy_xyz_I_C"][5], 1e-9)
+    close("smoothed dt_I_L drawn", float(figs["convergence-offsets"]["data-value"]), sm["dt_I_L_s"], 1e-9)
+    # The IMU plot's still start: the mean of the bins inside it is the
+    # still start's mean rate. The bins at its ends hold samples from either
+    # side: 0.02 deg/s is a few of a consumer gyro's 20 ms bins' noise over
+    # the hundred bins of a still start.
+    still = res["still_start"]
+    want = sum(v * v for v in still["gyro_mean_radps"]) ** 0.5 * 57.29577951308232
+    got = float(figs["excitation-imu"]["data-value"])
+    if abs(got - want) > 0.02:
+        fail("still start rate: the report drew %.4f deg/s, results.yaml has %.4f deg/s" % (got, want))
+    print("ok still start mean rate: %.4f deg/s (results: %.4f deg/s)" % (got, want))
+    # The information directions: the weakest above the threshold exactly
+    # when results.yaml names weak directions.
+    weakest = float(figs["observability"]["data-value"])
+    if (weakest > 1) != bool(sm["weak_directions"]):
+        fail("weakest direction %.3g thresholds, results.yaml weak_directions %s" % (weakest, sm["weak_directions"]))
+    print("ok weakest direction %.3g thresholds, %d weak in results.yaml" % (weakest, len(sm["weak_directions"])))
     corners = sum(1 for l in open(os.path.join(folder, "report_data", "corners.csv")) if l[:1].isdigit())
     close("corners drawn", float(figs["coverage-corners"]["data-value"]), corners, 0)
     # The overlays: the board points on the camera's plane.

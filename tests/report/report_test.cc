@@ -177,7 +177,9 @@ TEST(ReportData, AFolderWithoutReportDataDrawsTheAnswerAndTheConvergence) {
   EXPECT_NE(html.find("This run has no batch residuals"), std::string::npos);
   EXPECT_EQ(PdfPageCount(ReadText(dir + "/report.pdf")), written->pdf_pages);
   for (const auto& f : written->figures) {
-    if (f.id == "convergence-I_L") EXPECT_DOUBLE_EQ(f.check_value, 0.31);
+    if (f.id == "convergence-I_L") {
+      EXPECT_DOUBLE_EQ(f.check_value, 0.31);
+    }
   }
 }
 

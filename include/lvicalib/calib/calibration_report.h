@@ -62,6 +62,10 @@ struct CalibrationReport {
   /// calib/quality_checks.h: empty for a plain success; otherwise the run is
   /// written with `status: suspect` and these reasons.
   std::vector<std::string> quality_warnings;
+  /// The IMU's still start: its length (from the first sample used) and the
+  /// mean gyro rate over it, the filter's initial gyro bias.
+  double still_duration_s = 0;
+  Vec3 still_gyro_mean_radps = Vec3::Zero();
   /// The estimation settings the run used, as the body of a YAML
   /// `estimation:` block indented by 2 (calib/estimation_settings.h);
   /// written last in results.yaml.

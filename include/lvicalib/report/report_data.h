@@ -108,6 +108,7 @@ struct ReportData {
   std::vector<std::pair<std::string, std::string>> inputs;  ///< (what, value)
   std::vector<std::string> notes;
   double pixel_sigma_px = 0, lidar_point_noise_m = 0;
+  double still_start_s = 0, still_end_s = 0;  ///< the IMU's still start (empty if equal)
   double weak_rotation_deg = 0, weak_translation_m = 0;
   int image_width = 0, image_height = 0;
   struct Corner {
