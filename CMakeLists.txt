@@ -209,7 +209,6 @@ add_library(lvicalib_calib
   src/calib/filter_driver.cc
   src/calib/extrinsic_filter_run.cc
   src/calib/calibration_report.cc
-  src/calib/calibration_exports.cc
   src/calib/sweep_rematch.cc
   src/calib/batch_problem.cc
   src/calib/batch_marginals.cc
@@ -222,11 +221,15 @@ if(OpenMP_CXX_FOUND)
   target_link_libraries(lvicalib_calib PRIVATE OpenMP::OpenMP_CXX)
 endif()
 
-# lvicalib_report: report.html and report.pdf (report/plot.h draws with
-# Cairo; its headers only in src/report/plot.cc).
+# lvicalib_report: what calibrate writes (results.yaml, timings.yaml, the
+# filter's history, the table, the files other tools read) and report.html
+# and report.pdf (report/plot.h draws with Cairo; its headers only in
+# src/report/plot.cc).
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
 add_library(lvicalib_report
+  src/report/results_files.cc
+  src/report/calibration_exports.cc
   src/report/plot.cc
   src/report/report_data.cc
   src/report/report_writer.cc)

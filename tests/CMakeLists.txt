@@ -48,10 +48,11 @@ lvicalib_test(ekf_test SOURCES ekf/imu_propagation_test.cc ekf/initialization_te
 lvicalib_test(calibrate_command_test SOURCES cli/calibrate_command_test.cc io/test_bags.cc
               LIBS lvicalib_io lvicalib_config yaml-cpp)
 add_dependencies(calibrate_command_test lvicalib)
-lvicalib_test(report_test SOURCES report/report_test.cc io/test_bags.cc LIBS lvicalib_report opencv_core opencv_imgcodecs)
+lvicalib_test(report_test SOURCES report/report_test.cc report/calibration_exports_test.cc io/test_bags.cc
+              LIBS lvicalib_report opencv_core opencv_imgcodecs)
 lvicalib_test(calib_test SOURCES calib/extrinsic_chain_test.cc calib/time_offset_init_test.cc
-              calib/estimation_settings_test.cc calib/calibration_exports_test.cc io/test_bags.cc
-              LIBS lvicalib_calib opencv_core)
+              calib/estimation_settings_test.cc io/test_bags.cc
+              LIBS lvicalib_calib)
 # The library entry point in process (simulates with the binary first).
 lvicalib_test(calibrate_test SOURCES calib/calibrate_test.cc io/test_bags.cc LIBS lvicalib_calib)
 add_dependencies(calibrate_test lvicalib)

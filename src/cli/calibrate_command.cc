@@ -13,7 +13,7 @@
 #include "common_flags.h"
 #include "log_routing.h"
 #include "lvicalib/calib/calibrate.h"
-#include "lvicalib/calib/calibration_exports.h"
+#include "lvicalib/report/calibration_exports.h"
 #include "lvicalib/calib/estimation_settings.h"
 #include "lvicalib/config/ground_truth.h"
 #include "lvicalib/config/imu_config.h"
@@ -21,6 +21,7 @@
 #include "lvicalib/logging.h"
 #include "lvicalib/output_files.h"
 #include "lvicalib/report/report_data.h"
+#include "lvicalib/report/results_files.h"
 #include "lvicalib/report/report_writer.h"
 
 DEFINE_string(mode, "joint", "Calibration mode: joint, camera-imu or lidar-imu.");

@@ -1,6 +1,7 @@
-// What `lvicalib calibrate` writes: results.yaml, the filter's history CSV
-// and the terminal table (rows: individual camera-IMU, individual
-// LiDAR-IMU, joint filtered; with a ground truth, the truth and error rows).
+// What a calibration reports (CalibrationReport): its solutions as
+// reported, with their covariances, the sensors' names, the quality
+// warnings; report/results_files.h writes them (results.yaml, the filter's
+// history, timings.yaml, the terminal table).
 #pragma once
 
 #include <optional>
@@ -41,7 +42,7 @@ ReportedSolution CombineIndividual(const BatchSolution& camera_imu, const BatchS
 /// The sensors as the recording names them: their topics and the
 /// header.frame_id of their first message ("" where the recording has none,
 /// as in the folder format), for the files other tools read
-/// (calib/calibration_exports.h).
+/// (report/calibration_exports.h).
 struct SensorNames {
   std::string imu_topic, imu_frame_id;
   std::string camera_topic, camera_frame_id;  ///< camera_topic: the camchain's rostopic
@@ -71,19 +72,5 @@ struct CalibrationReport {
   /// written last in results.yaml.
   std::string estimation_settings_yaml;
 };
-
-/// results.yaml: filtered, smoothed, individual.
-Status WriteResultsYaml(const std::string& path, const CalibrationReport& report);
-/// timings.yaml: the run's wall time and the batch's solve and covariance
-/// times, apart from results.yaml so that it is byte-identical across runs.
-/// `stages`: the wall time of each stage of the run in order ("imu_read",
-/// "camera", "lidar_read", "lidar_init", "filter_joint", "batch_joint", ...).
-Status WriteTimingsYaml(const std::string& path, const CalibrationReport& report, double wall_s,
-                        const std::vector<std::pair<std::string, double>>& stages = {});
-/// t_s, then per DoF of T_I_C and T_I_L the value and its 3-sigma bound
-/// (degrees for roll/pitch/yaw, metres for x/y/z).
-Status WriteFilterHistoryCsv(const std::string& path, const FilterSolution& s);
-/// The terminal table.
-std::string FormatCalibrationTable(const CalibrationReport& report);
 
 }  // namespace lvicalib

@@ -1,4 +1,4 @@
-#include "lvicalib/calib/calibration_exports.h"
+#include "lvicalib/report/calibration_exports.h"
 
 #include <cctype>
 #include <cstdio>

@@ -1,6 +1,6 @@
-// The files other tools read (calib/calibration_exports.h): each read back
+// The files other tools read (report/calibration_exports.h): each read back
 // the way its tool reads it, against the calibration it was written from.
-#include "lvicalib/calib/calibration_exports.h"
+#include "lvicalib/report/calibration_exports.h"
 
 #include <cstdio>
 #include <cstdlib>
