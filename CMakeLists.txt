@@ -59,6 +59,8 @@ find_package(Ceres 2.1 REQUIRED)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
 find_package(PCL 1.13 REQUIRED COMPONENTS common kdtree registration)
 find_package(yaml-cpp REQUIRED)
+# ROS 2 bags in sqlite3 storage (io/rosbag2.h).
+find_package(SQLite3 REQUIRED)
 find_package(GTest REQUIRED)
 find_package(benchmark QUIET)
 find_package(Threads REQUIRED)
@@ -132,7 +134,8 @@ add_library(lvicalib_config
 # rig_config reads the per-point time spec with lvicalib_io's parsers.
 target_link_libraries(lvicalib_config PUBLIC lvicalib_core lvicalib_io PRIVATE yaml-cpp)
 
-# lvicalib_io: ROS1 bags, folders, PointCloud2 and image decoding.
+# lvicalib_io: ROS 1 bags, ROS 2 bags (sqlite3), folders, PointCloud2 and
+# image decoding.
 add_library(lvicalib_io
   src/io/pointcloud_decoder.cc
   src/io/pointcloud_encoder.cc
@@ -144,10 +147,14 @@ add_library(lvicalib_io
   src/io/pcd_reader.cc
   src/io/recording_summary.cc
   src/io/stream_common.cc
-  src/io/sweep_store.cc)
+  src/io/sweep_store.cc
+  src/io/ros2_messages.cc
+  src/io/rosbag2_reader.cc
+  src/io/rosbag2_writer.cc
+  src/io/recording_writer.cc)
 target_link_libraries(lvicalib_io
   PUBLIC lvicalib_core
-  PRIVATE lvicalib_ros ${OpenCV_LIBS} Threads::Threads)
+  PRIVATE lvicalib_ros ${OpenCV_LIBS} Threads::Threads SQLite::SQLite3 yaml-cpp)
 
 # lvicalib_frontend: board detection and PnP (camera); deskew, scan matching
 # and board planes (LiDAR). OpenCV and PCL stay private.

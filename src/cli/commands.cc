@@ -39,8 +39,9 @@ const std::vector<Command>& Commands() {
       {"simulate",
        "Simulate a scenario: a ROS1 bag, Kalibr configs, rig YAML and ground truth.",
        "--scenario configs/sim/NAME.yaml --out DIR [--force] [--seed N] [--duration S] [--threads N] "
-       "[--camera-offset S] [--lidar-offset S] [--random-rig SEED]",
-       {"scenario", "out", "force", "seed", "duration", "threads", "camera_offset", "lidar_offset", "random_rig"},
+       "[--camera-offset S] [--lidar-offset S] [--random-rig SEED] [--format ros1|sqlite3]",
+       {"scenario", "out", "force", "seed", "duration", "threads", "camera_offset", "lidar_offset", "random_rig",
+        "format"},
        &RunSimulate},
       {"detect",
        "Run the front-ends alone: board corners and poses per frame, LiDAR odometry.",

@@ -28,6 +28,10 @@ DEFINE_int64(random_rig, -1,
              "Draw the sensors, mounts, board and clocks from this seed (sim/random_rig.h) into the --scenario's "
              "room and motion; writes random_rig.yaml with what was drawn.");
 
+DEFINE_string(format, "ros1",
+              "The recording's format: ros1 (DIR/data.bag) or sqlite3 (a ROS 2 bag: the rosbag2 folder DIR/data/ "
+              "with metadata.yaml and data_0.db3, CDR messages).");
+
 namespace lvicalib::cli {
 namespace {
 
@@ -75,8 +79,11 @@ int RunSimulate() {
     }
     *out = v;
   }
+  auto format = ParseRecordingFormat(FLAGS_format);
+  if (!format.ok()) return Fail(Status::Error("lvicalib simulate: --format: " + format.status().message()));
+  const std::string recording = sim::RecordingPath(FLAGS_out, *format);
   if (Status st = PrepareOutputFolder(
-          FLAGS_out, OutputFolderOptions{FLAGS_force, {"data.bag", "gt_trajectory.csv", "camchain.yaml", "imu.yaml",
+          FLAGS_out, OutputFolderOptions{FLAGS_force, {recording.substr(FLAGS_out.size() + 1), "gt_trajectory.csv", "camchain.yaml", "imu.yaml",
                                                         "target.yaml", "rig.yaml", "gt.yaml", "random_rig.yaml", kLogFileName}});
       !st.ok()) {
     return Fail(st);
@@ -87,13 +94,14 @@ int RunSimulate() {
   if (FLAGS_seed >= 0) options.seed = static_cast<uint64_t>(FLAGS_seed);
   if (FLAGS_duration != -1.0) options.duration_s = FLAGS_duration;
   options.threads = FLAGS_threads;
+  options.format = *format;
   auto report = sim::Simulate(*scenario, options);
   if (!report.ok()) {
     LOG(ERROR) << report.status().message();
     return 1;
   }
-  std::printf("Wrote %s/data.bag: %lld IMU samples, %lld scans, %lld images, %.1f MB in %.1f s\n",
-              FLAGS_out.c_str(), static_cast<long long>(report->imu_samples),
+  std::printf("Wrote %s (%s): %lld IMU samples, %lld scans, %lld images, %.1f MB in %.1f s\n",
+              recording.c_str(), RecordingFormatName(*format).c_str(), static_cast<long long>(report->imu_samples),
               static_cast<long long>(report->scans), static_cast<long long>(report->images),
               report->bag_bytes / 1e6, report->wall_s);
   std::printf("Ground truth: %s/gt.yaml, %s/gt_trajectory.csv\n", FLAGS_out.c_str(), FLAGS_out.c_str());

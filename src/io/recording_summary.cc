@@ -215,11 +215,11 @@ StatusOr<RecordingSummary> SummarizeRecording(SensorSource& source, const Summar
   std::vector<std::string> clouds;
   if (!options.lidar_topic.empty()) clouds.push_back(options.lidar_topic);
   for (const auto& t : topics) {
-    if (t.type == kImuType && options.imu_topic.empty() && request.imu_topic.empty()) {
+    if (IsRosType(t.type, kImuType) && options.imu_topic.empty() && request.imu_topic.empty()) {
       request.imu_topic = t.name;
-    } else if (t.type == kPointCloud2Type && options.lidar_topic.empty()) {
+    } else if (IsRosType(t.type, kPointCloud2Type) && options.lidar_topic.empty()) {
       clouds.push_back(t.name);
-    } else if ((t.type == kImageType || t.type == kCompressedImageType) &&
+    } else if ((IsRosType(t.type, kImageType) || IsRosType(t.type, kCompressedImageType)) &&
                options.camera_topics.empty()) {
       request.camera_topics.push_back(t.name);
     }
@@ -231,6 +231,10 @@ StatusOr<RecordingSummary> SummarizeRecording(SensorSource& source, const Summar
   for (const auto& c : request.camera_topics) read.insert(c);
   for (const auto& t : topics) {
     if (!read.count(t.name)) summary.other_topics.push_back(t);
+  }
+  if (read.empty()) {
+    summary.warnings.push_back("no sensor_msgs Imu, PointCloud2, Image or CompressedImage topic: nothing here to "
+                               "calibrate from (" + std::to_string(topics.size()) + " other topic(s))");
   }
 
   int64_t total = 0;
@@ -429,7 +433,10 @@ std::string FormatSummary(const RecordingSummary& s) {
   if (!s.other_topics.empty()) {
     os << "\nOther topics (not used):\n";
     for (const auto& t : s.other_topics) {
-      os << "  " << t.name << "  [" << t.type << "]  " << t.message_count << " messages\n";
+      const bool usable = IsRosType(t.type, kImuType) || IsRosType(t.type, kPointCloud2Type) ||
+                          IsRosType(t.type, kImageType) || IsRosType(t.type, kCompressedImageType);
+      os << "  " << t.name << "  [" << t.type << "]  " << t.message_count << " messages"
+         << (usable ? "" : "  (not a type lvicalib calibrates from)") << "\n";
     }
   }
   os << "\n";

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 
+#include "lvicalib/io/rosbag2.h"
 #include "lvicalib/logging.h"
 
 namespace lvicalib {
@@ -96,7 +97,8 @@ Status CheckTopic(const std::vector<TopicInfo>& topics,
     if (t.name != topic) {
       continue;
     }
-    if (std::find(expected_types.begin(), expected_types.end(), t.type) == expected_types.end()) {
+    if (std::none_of(expected_types.begin(), expected_types.end(),
+                     [&](const std::string& e) { return IsRosType(t.type, e.c_str()); })) {
       return Status::Error(source_path + ": topic '" + topic + "' has type " + t.type +
                            ", expected " + expected);
     }
@@ -111,6 +113,11 @@ Status CheckTopic(const std::vector<TopicInfo>& topics,
                        (present.empty() ? "none" : present));
 }
 
+std::string Ros1TypeName(const std::string& t) {
+  const size_t p = t.find("/msg/");
+  return p == std::string::npos ? t : t.substr(0, p) + "/" + t.substr(p + 5);
+}
+
 StatusOr<std::string> ResolveCameraTopic(const std::vector<TopicInfo>& topics,
                                          const std::string& rostopic) {
   auto type_of = [&](const std::string& name) -> std::string {
@@ -118,15 +125,15 @@ StatusOr<std::string> ResolveCameraTopic(const std::vector<TopicInfo>& topics,
     return t ? t->type : "";
   };
   const std::string type = type_of(rostopic);
-  if (type == kImageType || type == kCompressedImageType) {
+  if (IsRosType(type, kImageType) || IsRosType(type, kCompressedImageType)) {
     return rostopic;
   }
-  if (type_of(rostopic + "/compressed") == kCompressedImageType) {
+  if (IsRosType(type_of(rostopic + "/compressed"), kCompressedImageType)) {
     return rostopic + "/compressed";
   }
   std::string images;
   for (const auto& t : topics) {
-    if (t.type == kImageType || t.type == kCompressedImageType) {
+    if (IsRosType(t.type, kImageType) || IsRosType(t.type, kCompressedImageType)) {
       images += (images.empty() ? "" : ", ") + t.name + " (" + t.type + ")";
     }
   }
@@ -144,6 +151,10 @@ StatusOr<std::unique_ptr<SensorSource>> OpenRecording(const std::string& path) {
   if (stat(path.c_str(), &st) != 0) {
     return Status::Error(path + ": no such file or directory");
   }
+  // By content, not by name: a rosbag2 folder has metadata.yaml, a .db3
+  // starts with SQLite's header; any other folder is the folder format and
+  // any other file a ROS 1 bag (OpenBag checks its header).
+  if (IsRosbag2(path)) return OpenRosbag2(path);
   if (S_ISDIR(st.st_mode)) {
     return OpenFolder(path);
   }

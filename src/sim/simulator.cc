@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "lvicalib/io/bag_writer.h"
+#include "lvicalib/io/rosbag2.h"
 #include "lvicalib/io/image_decode.h"
 #include "lvicalib/io/pointcloud_encoder.h"
 #include "lvicalib/logging.h"
@@ -70,6 +71,10 @@ void ParallelFor(int n, int threads, F fn) {
 
 }  // namespace
 
+std::string RecordingPath(const std::string& out_dir, RecordingFormat format) {
+  return out_dir + (format == RecordingFormat::kRos1 ? "/data.bag" : "/data");
+}
+
 StatusOr<SimulateReport> Simulate(Scenario s, const SimulateOptions& o) {
   const auto start = std::chrono::steady_clock::now();
   if (o.seed) s.seed = *o.seed;
@@ -86,18 +91,23 @@ StatusOr<SimulateReport> Simulate(Scenario s, const SimulateOptions& o) {
   const CameraRenderer renderer(s, scene);
   const Pose T_I_C = s.T_I_C();
 
-  const std::string bag_path = o.out_dir + "/data.bag";
+  const std::string bag_path = RecordingPath(o.out_dir, o.format);
+  // The file written under a temporary name: the bag, or the rosbag2
+  // folder's database.
+  const std::string data_file = o.format == RecordingFormat::kRos1
+                                    ? std::string("data.bag")
+                                    : "data/" + Rosbag2Writer::DatabaseName(bag_path);
   const BagCompression compression = s.bag_compression == "lz4"   ? BagCompression::kLz4
                                      : s.bag_compression == "bz2" ? BagCompression::kBz2
                                                                   : BagCompression::kNone;
   // Every output is written under a temporary name, removed on failure or
   // on SIGINT/SIGTERM, and moved into place only when all are complete.
-  const char* kNames[] = {"data.bag", "gt_trajectory.csv", "camchain.yaml", "imu.yaml",
-                          "target.yaml", "rig.yaml", "gt.yaml"};
+  const std::string kNames[] = {data_file, "gt_trajectory.csv", "camchain.yaml", "imu.yaml",
+                                 "target.yaml", "rig.yaml", "gt.yaml"};
   std::vector<std::unique_ptr<TemporaryPath>> outputs;
-  for (const char* name : kNames) outputs.push_back(std::make_unique<TemporaryPath>(o.out_dir + "/" + name));
+  for (const auto& name : kNames) outputs.push_back(std::make_unique<TemporaryPath>(o.out_dir + "/" + name));
   const std::string kPartial = ".partial-" + std::to_string(getpid());
-  auto writer = BagWriter::Create(bag_path + kPartial, compression);
+  auto writer = CreateRecordingWriter(o.format, bag_path, o.out_dir + "/" + data_file + kPartial, compression);
   if (!writer.ok()) return writer.status();
   const std::string traj_path = o.out_dir + "/gt_trajectory.csv";
   FILE* traj = std::fopen((traj_path + kPartial).c_str(), "w");
@@ -230,7 +240,7 @@ StatusOr<SimulateReport> Simulate(Scenario s, const SimulateOptions& o) {
   LVICALIB_RETURN_IF_ERROR(WriteScenarioFiles(s, o.out_dir, kPartial));
   for (auto& out : outputs) LVICALIB_RETURN_IF_ERROR(out->Commit());
   struct stat st;
-  if (stat(bag_path.c_str(), &st) == 0) report.bag_bytes = st.st_size;
+  if (stat((o.out_dir + "/" + data_file).c_str(), &st) == 0) report.bag_bytes = st.st_size;
   report.wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return report;

@@ -531,6 +531,20 @@ TEST(CalibrateCommand, ResultsDoNotDependOnTheThreadCount) {
     EXPECT_TRUE(ReadFile(dir + "/no_store/results.yaml") == by_count["2"])
         << "results.yaml without the sweep store differs";
   }
+  // The same recording as a ROS 2 bag (rosbag2, sqlite3 storage, CDR
+  // messages): the same bytes.
+  {
+    CliRun s = RunCli("simulate --scenario " + kShort + " --out " + dir + "/sim_ros2 --quiet --format sqlite3");
+    ASSERT_EQ(s.exit_code, 0) << s.output;
+    EXPECT_NE(s.output.find(dir + "/sim_ros2/data (sqlite3)"), std::string::npos) << s.output;
+    std::string ros2_args = args;
+    ros2_args.replace(ros2_args.find(dir + "/sim/data.bag"), (dir + "/sim/data.bag").size(), dir + "/sim_ros2/data");
+    CliRun c = RunCli("calibrate " + ros2_args + " --threads 2 --out " + dir + "/ros2 --force");
+    ASSERT_EQ(c.exit_code, 0) << c.output;
+    EXPECT_TRUE(ReadFile(dir + "/ros2/results.yaml") == by_count["2"])
+        << "results.yaml from the ROS 2 bag differs from the ROS 1 bag's:\n"
+        << DifferenceBeyond(ReadFile(dir + "/ros2/results.yaml"), by_count["2"], 0);
+  }
   // The batch's covariance (Schur complement of the whole problem's
   // information) against ceres::Covariance with SuiteSparseQR.
   CliRun c = RunCli("calibrate " + args + " --check-covariance --out " + dir + "/check");

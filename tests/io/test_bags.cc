@@ -1,5 +1,7 @@
 #include "io/test_bags.h"
 
+#include "lvicalib/io/rosbag2.h"
+
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -149,7 +151,8 @@ ImageMessage Mono8Message(const Image& img, const std::string& topic, int64_t st
 }
 
 void WriteTestBag(const std::string& path, const TestBagSpec& spec) {
-  auto writer = BagWriter::Create(path, spec.compression);
+  auto writer = CreateRecordingWriter(spec.format, path, spec.format == RecordingFormat::kRos1 ? path
+                                      : path + "/" + Rosbag2Writer::DatabaseName(path), spec.compression);
   ASSERT_TRUE(writer.ok()) << writer.status().message();
   // Interleave in time order, as a recorder would.
   int i = 0, k = 0, j = 0;

@@ -6,6 +6,7 @@
 
 #include "lvicalib/io/bag_writer.h"
 #include "lvicalib/io/pointcloud_encoder.h"
+#include "lvicalib/io/recording_writer.h"
 #include "lvicalib/sensor_data.h"
 
 namespace lvicalib::testing {
@@ -38,6 +39,8 @@ struct TestBagSpec {
   bool organized = true;
   bool compressed_images = false;
   BagCompression compression = BagCompression::kNone;
+  /// kSqlite3: `path` is the rosbag2 folder written.
+  RecordingFormat format = RecordingFormat::kRos1;
 };
 
 /// Writes /imu, /os_cloud_node/points and /cam0/image_raw (or .../compressed).

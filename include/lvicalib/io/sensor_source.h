@@ -27,9 +27,19 @@ inline constexpr char kPointCloud2Type[] = "sensor_msgs/PointCloud2";
 inline constexpr char kImageType[] = "sensor_msgs/Image";
 inline constexpr char kCompressedImageType[] = "sensor_msgs/CompressedImage";
 
+/// A ROS 2 type name in the ROS 1 form the readers check against:
+/// "sensor_msgs/msg/Imu" -> "sensor_msgs/Imu"; a ROS 1 name unchanged.
+std::string Ros1TypeName(const std::string& type);
+/// Whether a recorded type (ROS 1 or ROS 2 form) is `ros1_type`.
+inline bool IsRosType(const std::string& recorded, const char* ros1_type) {
+  return recorded == ros1_type || Ros1TypeName(recorded) == ros1_type;
+}
+
 struct TopicInfo {
   std::string name;
-  std::string type;  ///< ROS message type, e.g. "sensor_msgs/Imu"
+  /// The message type as the recording names it: "sensor_msgs/Imu" in a
+  /// ROS 1 bag, "sensor_msgs/msg/Imu" in a ROS 2 bag (IsRosType compares).
+  std::string type;
   int64_t message_count = 0;
 };
 

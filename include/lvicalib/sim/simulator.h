@@ -15,6 +15,7 @@
 #include <string>
 
 #include "lvicalib/sim/scenario.h"
+#include "lvicalib/io/recording_writer.h"
 #include "lvicalib/status.h"
 
 namespace lvicalib::sim {
@@ -25,7 +26,13 @@ struct SimulateOptions {
   std::optional<double> duration_s;    ///< overrides the scenario's
   int threads = 0;                     ///< 0: all cores
   bool progress = true;
+  /// kRos1: DIR/data.bag; kSqlite3: the rosbag2 folder DIR/data/
+  /// (metadata.yaml, data_0.db3), the same messages in CDR.
+  RecordingFormat format = RecordingFormat::kRos1;
 };
+
+/// The recording's path in `out_dir` for `format`: data.bag or data.
+std::string RecordingPath(const std::string& out_dir, RecordingFormat format);
 
 struct SimulateReport {
   int64_t imu_samples = 0, scans = 0, images = 0;
