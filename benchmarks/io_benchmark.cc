@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <filesystem>
 #include <random>
 
 #include <benchmark/benchmark.h>
@@ -10,6 +11,7 @@
 #include "lvicalib/io/bag_writer.h"
 #include "lvicalib/io/pointcloud_decoder.h"
 #include "lvicalib/io/pointcloud_encoder.h"
+#include "lvicalib/io/rosbag2.h"
 #include "lvicalib/io/sensor_source.h"
 #include "lvicalib/logging.h"
 
@@ -110,6 +112,44 @@ BENCHMARK(BM_BagReadOusterImu)
     ->Arg(static_cast<int>(BagCompression::kNone))
     ->Arg(static_cast<int>(BagCompression::kLz4))
     ->Unit(benchmark::kMillisecond);
+
+/// The same 2 s as a ROS 2 bag (rosbag2, sqlite3 storage, CDR), read back
+/// with decoding: MB/s beside the ROS 1 reader's.
+void BM_Rosbag2ReadOusterImu(benchmark::State& state) {
+  const std::string dir = "/tmp/lvicalib_io_benchmark_" + std::to_string(getpid()) + "_ros2";
+  std::filesystem::remove_all(dir);
+  {
+    auto w = Rosbag2Writer::Create(dir);
+    LidarScan scan = OusterScan();
+    auto raw = EncodeCloud(LidarDriverLayout::kOuster, scan, true);
+    for (int i = 0; i < 800; ++i) {
+      ImuSample s;
+      s.t_ns = scan.stamp_ns + i * 2500000LL;
+      s.accel_I.z() = 9.81;
+      (void)(*w)->WriteImu("/imu", "imu", s);
+      if (i % 40 == 0) {
+        (void)(*w)->WriteCloud("/points", "os", s.t_ns, raw->layout, raw->data);
+      }
+    }
+    (void)(*w)->Close();
+  }
+  const auto bytes = static_cast<int64_t>(std::filesystem::file_size(dir + "/" + Rosbag2Writer::DatabaseName(dir)));
+  int64_t points = 0;
+  for (auto _ : state) {
+    auto src = OpenRecording(dir);
+    StreamRequest req;
+    req.imu_topic = "/imu";
+    req.lidar_topic = "/points";
+    StreamHandlers h;
+    h.on_scan = [&](LidarScan&& s) { points += s.points.size(); };
+    const Status st = (*src)->Read(req, h, nullptr);
+    if (!st.ok()) state.SkipWithError(st.message().c_str());
+  }
+  std::filesystem::remove_all(dir);
+  state.SetBytesProcessed(state.iterations() * bytes);
+  state.counters["file_MB"] = bytes / 1e6;
+}
+BENCHMARK(BM_Rosbag2ReadOusterImu)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace lvicalib

@@ -12,9 +12,11 @@ namespace lvicalib::fuzz {
 inline void ReadEverything(SensorSource& source) {
   StreamRequest request;
   for (const TopicInfo& t : source.Topics()) {
-    if (t.type == kImuType && request.imu_topic.empty()) request.imu_topic = t.name;
-    if (t.type == kPointCloud2Type && request.lidar_topic.empty()) request.lidar_topic = t.name;
-    if (t.type == kImageType || t.type == kCompressedImageType) request.camera_topics.push_back(t.name);
+    if (IsRosType(t.type, kImuType) && request.imu_topic.empty()) request.imu_topic = t.name;
+    if (IsRosType(t.type, kPointCloud2Type) && request.lidar_topic.empty()) request.lidar_topic = t.name;
+    if (IsRosType(t.type, kImageType) || IsRosType(t.type, kCompressedImageType)) {
+      request.camera_topics.push_back(t.name);
+    }
   }
   int64_t last_imu = INT64_MIN, last_scan = INT64_MIN;
   StreamHandlers handlers;

@@ -173,6 +173,80 @@ def bag_seeds(out):
         bag.close()
 
 
+def cdr_header(stamp_sec, nanosec, frame_id):
+    """Little-endian CDR: encapsulation, std_msgs/msg/Header; alignment is
+    relative to the end of the encapsulation (4 bytes)."""
+    b = bytearray(b"\x00\x01\x00\x00") + struct.pack("<iI", stamp_sec, nanosec)
+    f = frame_id.encode() + b"\x00"
+    b += struct.pack("<I", len(f)) + f
+    return b
+
+
+def cdr_align(b, n):
+    while (len(b) - 4) % n:
+        b.append(0)
+    return b
+
+
+def ros2_messages(k):
+    """Imu, PointCloud2, Image and CompressedImage of step k, in CDR."""
+    imu = cdr_align(cdr_header(1, 10000000 * (k + 1), "imu"), 8)
+    imu += struct.pack("<4d", 0, 0, 0, 1) + struct.pack("<9d", -1, *[0] * 8)
+    imu += struct.pack("<3d", 0.1, 0.2, 0.3) + struct.pack("<9d", *[0] * 9)
+    imu += struct.pack("<3d", 0, 0, 9.81) + struct.pack("<9d", *[0] * 9)
+    cloud = cdr_align(cdr_header(1, 10000000 * (k + 1), "os"), 4)
+    cloud += struct.pack("<III", 1, 2, 5)
+    for name, off, dt in (("x", 0, 7), ("y", 4, 7), ("z", 8, 7), ("t", 12, 6), ("ring", 16, 4)):
+        cdr_align(cloud, 4)
+        n = name.encode() + b"\x00"
+        cloud += struct.pack("<I", len(n)) + n
+        cdr_align(cloud, 4)
+        cloud += struct.pack("<IBxxxI", off, dt, 1)
+    cloud += b"\x00"
+    cdr_align(cloud, 4)
+    data = struct.pack("<fffIH", 1, 2, 3, 0, 0) + struct.pack("<fffIH", 4, 5, 6, 50000, 1)
+    cloud += struct.pack("<II", 18, 36) + struct.pack("<I", len(data)) + data + b"\x01"
+    img = cdr_header(1, 10000000 * (k + 1), "cam")
+    cdr_align(img, 4)
+    img += struct.pack("<II", 2, 3) + struct.pack("<I", 6) + b"mono8\x00"
+    img += b"\x00"
+    cdr_align(img, 4)
+    img += struct.pack("<I", 3) + struct.pack("<I", 6) + bytes(range(6))
+    comp = cdr_header(1, 10000000 * (k + 1), "cam")
+    cdr_align(comp, 4)
+    comp += struct.pack("<I", 4) + b"png\x00"
+    p = png(4, 3)
+    comp += struct.pack("<I", len(p)) + p
+    return [bytes(imu), bytes(cloud), bytes(img), bytes(comp)]
+
+
+def ros2_seeds(out):
+    import sqlite3
+    for i, m in enumerate(ros2_messages(0)):
+        write(f"{out}/ros2_message_fuzzer/{i}.bin", bytes([i]) + m)
+    path = f"{out}/rosbag2_fuzzer/small.db3"
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    if os.path.exists(path):
+        os.remove(path)
+    db = sqlite3.connect(path)
+    db.executescript(
+        "CREATE TABLE topics(id INTEGER PRIMARY KEY, name TEXT NOT NULL, type TEXT NOT NULL, "
+        "serialization_format TEXT NOT NULL, offered_qos_profiles TEXT NOT NULL);"
+        "CREATE TABLE messages(id INTEGER PRIMARY KEY, topic_id INTEGER NOT NULL, timestamp INTEGER NOT NULL, "
+        "data BLOB NOT NULL);")
+    types = ["sensor_msgs/msg/Imu", "sensor_msgs/msg/PointCloud2", "sensor_msgs/msg/Image",
+             "sensor_msgs/msg/CompressedImage"]
+    names = ["/imu", "/points", "/cam0/image_raw", "/cam1/image_raw/compressed"]
+    for i, (n, t) in enumerate(zip(names, types)):
+        db.execute("INSERT INTO topics VALUES (?, ?, ?, 'cdr', '')", (i + 1, n, t))
+    for k in range(3):
+        for i, m in enumerate(ros2_messages(k)):
+            db.execute("INSERT INTO messages (topic_id, timestamp, data) VALUES (?, ?, ?)",
+                       (i + 1, 1000000000 + 10000000 * (k + 1), m))
+    db.commit()
+    db.close()
+
+
 def folder_seeds(out):
     # FuzzedDataProvider: strings from the front, each ended by a backslash
     # and another byte; the presence flags from the back, last file first.
@@ -237,6 +311,7 @@ def main():
     out = sys.argv[1]
     pcd_seeds(out)
     bag_seeds(out)
+    ros2_seeds(out)
     folder_seeds(out)
     image_seeds(out)
     pointcloud_seeds(out)

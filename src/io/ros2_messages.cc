@@ -52,6 +52,17 @@ class CdrReader {
     return true;
   }
 
+  // A uint8[] without copying it: its first byte and its length.
+  bool BytesView(const char* field, const uint8_t** begin, size_t* n_out) {
+    uint32_t n = 0;
+    if (!Read(field, &n)) return false;
+    if (n > size_ - pos_) return Fail(field, pos_);
+    *begin = data_ + pos_;
+    *n_out = n;
+    pos_ += n;
+    return true;
+  }
+
   bool Bytes(const char* field, std::vector<uint8_t>* out) {
     uint32_t n = 0;
     if (!Read(field, &n)) return false;
@@ -149,8 +160,17 @@ Status DecodeImu(const uint8_t* data, size_t size, ImuSample* out, Header* heade
 }
 
 Status DecodePointCloud2(const uint8_t* data, size_t size, RawCloud* out, Header* header) {
+  const uint8_t* points = nullptr;
+  size_t n = 0;
+  LVICALIB_RETURN_IF_ERROR(DecodePointCloud2(data, size, &out->layout, &points, &n, header));
+  out->data.assign(points, points + n);
+  return Status::Ok();
+}
+
+Status DecodePointCloud2(const uint8_t* data, size_t size, CloudLayout* layout, const uint8_t** points,
+                         size_t* points_size, Header* header) {
   CdrReader r(data, size, kPointCloud2Type);
-  CloudLayout& l = out->layout;
+  CloudLayout& l = *layout;
   uint32_t nfields = 0;
   if (!r.Header(header) || !r.Read("height", &l.height) || !r.Read("width", &l.width) ||
       !r.Read("fields", &nfields)) {
@@ -169,7 +189,7 @@ Status DecodePointCloud2(const uint8_t* data, size_t size, RawCloud* out, Header
   }
   uint8_t big = 0, dense = 0;
   if (!r.Read("is_bigendian", &big) || !r.Read("point_step", &l.point_step) || !r.Read("row_step", &l.row_step) ||
-      !r.Bytes("data", &out->data) || !r.Read("is_dense", &dense)) {
+      !r.BytesView("data", points, points_size) || !r.Read("is_dense", &dense)) {
     return Status::Error(r.error());
   }
   l.is_bigendian = big != 0;

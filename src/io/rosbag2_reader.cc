@@ -172,9 +172,11 @@ Status Rosbag2Source::Read(const StreamRequest& request, const StreamHandlers& h
           break;
         }
         case Kind::kCloud: {
-          RawCloud cloud;
+          RawCloud cloud;  // its layout; the points stay in SQLite's row
+          const uint8_t* points = nullptr;
+          size_t points_size = 0;
           ros2::Header h;
-          if (Status st = ros2::DecodePointCloud2(data, size, &cloud, &h); !st.ok()) {
+          if (Status st = ros2::DecodePointCloud2(data, size, &cloud.layout, &points, &points_size, &h); !st.ok()) {
             gate.Fail(index, where + ": " + st.message());
             break;
           }
@@ -196,7 +198,7 @@ Status Rosbag2Source::Read(const StreamRequest& request, const StreamHandlers& h
           if (!gate.Admit(index, h.stamp_ns)) break;
           LidarScan scan;
           scan.frame_id = h.frame_id;
-          const Status st = decoder->Decode(cloud.data.data(), cloud.data.size(), cloud.layout.width,
+          const Status st = decoder->Decode(points, points_size, cloud.layout.width,
                                             cloud.layout.height, cloud.layout.row_step, h.stamp_ns, &scan);
           if (!st.ok()) {
             --report->topics[index].delivered;

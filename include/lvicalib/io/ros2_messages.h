@@ -37,6 +37,9 @@ struct Header {
 Status DecodeImu(const uint8_t* data, size_t size, ImuSample* out, Header* header);
 /// PointCloud2: its layout and point bytes (decoded by PointCloudDecoder).
 Status DecodePointCloud2(const uint8_t* data, size_t size, RawCloud* out, Header* header);
+/// The same without copying the points: `points` points into `data`.
+Status DecodePointCloud2(const uint8_t* data, size_t size, CloudLayout* layout, const uint8_t** points,
+                         size_t* points_size, Header* header);
 /// Image or CompressedImage into an ImageMessage (payload not decoded).
 Status DecodeImage(const uint8_t* data, size_t size, ImageMessage* out);
 Status DecodeCompressedImage(const uint8_t* data, size_t size, ImageMessage* out);
