@@ -288,6 +288,23 @@ std::string CameraFrontend::CacheKey(const SensorSource& source, const std::stri
   const char* abs = realpath(source.path().c_str(), real);
   os << (abs ? abs : source.path().c_str());
   if (stat(source.path().c_str(), &st) == 0) os << "|" << st.st_size << "|" << st.st_mtime;
+  if (S_ISDIR(st.st_mode)) {
+    // A folder recording (a rosbag2 folder, the folder format): a file
+    // rewritten in place changes the folder's own size and time in no way,
+    // so every file in it counts (its bytes and its latest change).
+    std::error_code ec;
+    uintmax_t bytes = 0;
+    int64_t latest = 0;
+    for (auto it = std::filesystem::recursive_directory_iterator(source.path(), ec);
+         !ec && it != std::filesystem::recursive_directory_iterator(); it.increment(ec)) {
+      struct stat f;
+      if (it->is_regular_file(ec) && stat(it->path().c_str(), &f) == 0) {
+        bytes += f.st_size;
+        latest = std::max<int64_t>(latest, int64_t{f.st_mtim.tv_sec} * 1000000000 + f.st_mtim.tv_nsec);
+      }
+    }
+    os << "|" << bytes << "|" << latest;
+  }
   const PinholeIntrinsics& k = config_.intrinsics;
   char buf[512];
   std::snprintf(buf, sizeof(buf), "|%s|%.17g,%.17g,%.17g,%.17g,%d,%.17g,%.17g,%.17g,%.17g,%.17g|%d,%d,%.17g,%.17g",
