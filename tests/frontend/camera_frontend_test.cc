@@ -15,6 +15,7 @@
 #include "lvicalib/frontend/camera_frontend.h"
 #include "lvicalib/io/bag_writer.h"
 #include "lvicalib/io/image_decode.h"
+#include "lvicalib/io/rosbag2.h"
 #include "lvicalib/sim/camera_renderer.h"
 #include "lvicalib/sim/sensors.h"
 #include "lvicalib/sim/simulator.h"
@@ -260,6 +261,50 @@ TEST(CameraFrontend, AmbiguousBoardsAreRefusedForCalibration) {
   t.cols = t.rows = 6;
   EXPECT_NE(CameraFrontend::Create(cam, t, CameraFrontendOptions{}).status().message().find("90 degrees"),
             std::string::npos);
+}
+
+// A folder recording (here a rosbag2 folder) whose database is rewritten in
+// place: the folder's own size and time do not change, its file's do, and
+// the cache must not serve the old detections.
+TEST(CameraFrontend, AFolderRecordingRewrittenInPlaceIsNotServedFromTheCache) {
+  auto s = sim::LoadScenario(kConfigs + "short_test.yaml");
+  ASSERT_TRUE(s.ok());
+  const sim::Timeline tl(*s);
+  const sim::RigMotion motion(*s);
+  const sim::Scene scene(*s);
+  const sim::CameraRenderer renderer(*s, scene);
+  const std::string dir = testing::TempDir("camfe_ros2");
+  const std::string bag = dir + "/ros2";
+  {
+    auto w = Rosbag2Writer::Create(bag);
+    ASSERT_TRUE(w.ok()) << w.status().message();
+    for (int j = 0; j < 4; ++j) {
+      const Pose T_W_C = motion.At(tl.ImageTime(j * 5)).T_W_I * s->T_I_C();
+      ImageMessage m = AsMessage(renderer.Render(T_W_C, j), testing::kT0 + j * 33333333LL);
+      m.topic = "/camera/image_raw";
+      ASSERT_TRUE((*w)->WriteImage(m).ok());
+    }
+    ASSERT_TRUE((*w)->Close().ok());
+  }
+  CameraFrontendOptions o;
+  o.cache_dir = dir + "/cache";
+  o.progress = false;
+  auto fe = CameraFrontend::Create(CameraOf(*s), TargetOf(*s), o);
+  ASSERT_TRUE(fe.ok());
+  auto src = OpenRecording(bag);
+  ASSERT_TRUE(src.ok()) << src.status().message();
+  CameraFrontendSummary first, second, third;
+  ASSERT_TRUE(fe->ProcessRecording(**src, "/camera/image_raw", &first).ok());
+  ASSERT_TRUE(fe->ProcessRecording(**src, "/camera/image_raw", &second).ok());
+  EXPECT_FALSE(first.from_cache);
+  EXPECT_TRUE(second.from_cache);
+  const std::string db = bag + "/" + Rosbag2Writer::DatabaseName(bag);
+  const auto folder_time = std::filesystem::last_write_time(bag);
+  std::filesystem::last_write_time(db, std::filesystem::last_write_time(db) + std::chrono::seconds(5));
+  ASSERT_EQ(std::filesystem::last_write_time(bag), folder_time);
+  ASSERT_TRUE(fe->ProcessRecording(**src, "/camera/image_raw", &third).ok());
+  EXPECT_FALSE(third.from_cache) << "the rewritten database was served from the cache";
+  EXPECT_EQ(third.frames, 4);
 }
 
 TEST(CameraFrontend, BadFramesAreCountedAndTheSequenceIsCached) {
