@@ -11,6 +11,7 @@
 #include "lvicalib/io/bag_writer.h"
 #include "lvicalib/io/pointcloud_decoder.h"
 #include "lvicalib/io/pointcloud_encoder.h"
+#include "lvicalib/io/recording_writer.h"
 #include "lvicalib/io/rosbag2.h"
 #include "lvicalib/io/sensor_source.h"
 #include "lvicalib/logging.h"
@@ -70,25 +71,29 @@ void BM_DecodeVelodyneUnorganized(benchmark::State& state) {
 BENCHMARK(BM_DecodeVelodyneUnorganized)->Unit(benchmark::kMillisecond);
 
 /// 2 s of the default suite's LiDAR + IMU streams (20 Ouster sweeps, 800 IMU
-/// samples), read back with decoding.
+/// samples) in `format`.
+void WriteTwoSeconds(RecordingFormat format, const std::string& path, const std::string& write_path,
+                     BagCompression compression) {
+  auto w = CreateRecordingWriter(format, path, write_path, compression);
+  LidarScan scan = OusterScan();
+  auto raw = EncodeCloud(LidarDriverLayout::kOuster, scan, true);
+  for (int i = 0; i < 800; ++i) {
+    ImuSample s;
+    s.t_ns = scan.stamp_ns + i * 2500000LL;
+    s.accel_I.z() = 9.81;
+    (void)(*w)->WriteImu("/imu", "imu", s);
+    if (i % 40 == 0) {
+      (void)(*w)->WriteCloud("/points", "os", s.t_ns, raw->layout, raw->data);
+    }
+  }
+  (void)(*w)->Close();
+}
+
+/// Those 2 s as a ROS 1 bag, read back with decoding.
 void BM_BagReadOusterImu(benchmark::State& state) {
   const std::string path = "/tmp/lvicalib_io_benchmark_" + std::to_string(getpid()) + ".bag";
   const auto compression = static_cast<BagCompression>(state.range(0));
-  {
-    auto w = BagWriter::Create(path, compression);
-    LidarScan scan = OusterScan();
-    auto raw = EncodeCloud(LidarDriverLayout::kOuster, scan, true);
-    for (int i = 0; i < 800; ++i) {
-      ImuSample s;
-      s.t_ns = scan.stamp_ns + i * 2500000LL;
-      s.accel_I.z() = 9.81;
-      (void)(*w)->WriteImu("/imu", "imu", s);
-      if (i % 40 == 0) {
-        (void)(*w)->WriteCloud("/points", "os", s.t_ns, raw->layout, raw->data);
-      }
-    }
-    (void)(*w)->Close();
-  }
+  WriteTwoSeconds(RecordingFormat::kRos1, path, path, compression);
   FILE* f = std::fopen(path.c_str(), "rb");
   std::fseek(f, 0, SEEK_END);
   const long bytes = std::ftell(f);
@@ -118,21 +123,8 @@ BENCHMARK(BM_BagReadOusterImu)
 void BM_Rosbag2ReadOusterImu(benchmark::State& state) {
   const std::string dir = "/tmp/lvicalib_io_benchmark_" + std::to_string(getpid()) + "_ros2";
   std::filesystem::remove_all(dir);
-  {
-    auto w = Rosbag2Writer::Create(dir);
-    LidarScan scan = OusterScan();
-    auto raw = EncodeCloud(LidarDriverLayout::kOuster, scan, true);
-    for (int i = 0; i < 800; ++i) {
-      ImuSample s;
-      s.t_ns = scan.stamp_ns + i * 2500000LL;
-      s.accel_I.z() = 9.81;
-      (void)(*w)->WriteImu("/imu", "imu", s);
-      if (i % 40 == 0) {
-        (void)(*w)->WriteCloud("/points", "os", s.t_ns, raw->layout, raw->data);
-      }
-    }
-    (void)(*w)->Close();
-  }
+  WriteTwoSeconds(RecordingFormat::kSqlite3, dir, dir + "/" + Rosbag2Writer::DatabaseName(dir),
+                  BagCompression::kNone);
   const auto bytes = static_cast<int64_t>(std::filesystem::file_size(dir + "/" + Rosbag2Writer::DatabaseName(dir)));
   int64_t points = 0;
   for (auto _ : state) {

@@ -4,6 +4,7 @@
 #include <cstdio>
 
 #include "lvicalib/output_files.h"
+#include "text_escape.h"
 
 namespace lvicalib {
 namespace {
@@ -52,35 +53,7 @@ std::string YamlString(const std::string& s) {
   for (char c : s) lower += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   for (const char* word : {"y", "n", "yes", "no", "true", "false", "on", "off", "null"}) plain = plain && lower != word;
   if (plain) return s;
-  std::string q = "\"";
-  for (unsigned char c : s) {
-    if (c == '"' || c == '\\') {
-      q += '\\';
-      q += static_cast<char>(c);
-    } else if (c < 0x20) {
-      char buf[8];
-      std::snprintf(buf, sizeof(buf), "\\x%02x", c);
-      q += buf;
-    } else {
-      q += static_cast<char>(c);
-    }
-  }
-  return q + "\"";
-}
-
-std::string XmlEscape(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      case '\'': out += "&apos;"; break;
-      default: out += c;
-    }
-  }
-  return out;
+  return internal::YamlDoubleQuoted(s);
 }
 
 // A ROS node or joint name from frame names: letters, digits and '_'.
@@ -258,7 +231,7 @@ std::string Launch(const CalibrationReport& r, const std::vector<Transform>& ts,
          Identifier(t.parent) + "_to_" + Identifier(t.child) + "\"\n        args=\"" +
          Short(t.T_parent_child.t.x()) + " " + Short(t.T_parent_child.t.y()) + " " + Short(t.T_parent_child.t.z()) +
          " " + Short(q.x()) + " " + Short(q.y()) + " " + Short(q.z()) + " " + Short(q.w()) + " " +
-         XmlEscape(t.parent) + " " + XmlEscape(t.child) + "\" />\n";
+         internal::XmlEscape(t.parent) + " " + internal::XmlEscape(t.child) + "\" />\n";
   }
   x += "</launch>\n";
   return x;
@@ -271,13 +244,13 @@ std::string Urdf(const CalibrationReport& r, const std::vector<Transform>& ts, c
                 "  (origin: the child link's pose in the parent link, xyz in metres, rpy in radians about the fixed\n"
                 "  x, y, z axes: R = Rz(yaw) Ry(pitch) Rx(roll)).\n");
   x += "<robot name=\"lvicalib_extrinsics\">\n";
-  x += "  <link name=\"" + XmlEscape(ts.front().parent) + "\" />\n";
-  for (const Transform& t : ts) x += "  <link name=\"" + XmlEscape(t.child) + "\" />\n";
+  x += "  <link name=\"" + internal::XmlEscape(ts.front().parent) + "\" />\n";
+  for (const Transform& t : ts) x += "  <link name=\"" + internal::XmlEscape(t.child) + "\" />\n";
   for (const Transform& t : ts) {
     const Vec3 rpy = RpyFromRotation(t.T_parent_child.R());
     x += "  <joint name=\"" + Identifier(t.parent) + "_to_" + Identifier(t.child) + "\" type=\"fixed\">\n";
-    x += "    <parent link=\"" + XmlEscape(t.parent) + "\" />\n";
-    x += "    <child link=\"" + XmlEscape(t.child) + "\" />\n";
+    x += "    <parent link=\"" + internal::XmlEscape(t.parent) + "\" />\n";
+    x += "    <child link=\"" + internal::XmlEscape(t.child) + "\" />\n";
     x += "    <origin xyz=\"" + Short(t.T_parent_child.t.x()) + " " + Short(t.T_parent_child.t.y()) + " " +
          Short(t.T_parent_child.t.z()) + "\" rpy=\"" + Short(rpy(0)) + " " + Short(rpy(1)) + " " + Short(rpy(2)) +
          "\" />\n";

@@ -16,28 +16,12 @@
 #include "lvicalib/logging.h"
 #include "lvicalib/output_files.h"
 #include "lvicalib/units.h"
+#include "text_escape.h"
 
 namespace lvicalib::report {
 namespace {
 
-// A YAML double-quoted scalar: any user string (a path, a topic, a note)
-// stays one scalar.
-std::string Quote(const std::string& s) {
-  std::string q = "\"";
-  for (unsigned char c : s) {
-    if (c == '"' || c == '\\') {
-      q += '\\';
-      q += static_cast<char>(c);
-    } else if (c < 0x20 || c == 0x7f) {
-      char buf[8];
-      std::snprintf(buf, sizeof(buf), "\\x%02x", c);
-      q += buf;
-    } else {
-      q += static_cast<char>(c);
-    }
-  }
-  return q + "\"";
-}
+std::string Quote(const std::string& s) { return internal::YamlDoubleQuoted(s); }
 
 // The frames of the overlays: a sweep and the accepted image nearest to it,
 // `count` of them spread over the recording. The main mode's plane pairs

@@ -11,6 +11,7 @@
 
 #include "lvicalib/output_files.h"
 #include "lvicalib/report/plot.h"
+#include "text_escape.h"
 
 namespace lvicalib::report {
 namespace {
@@ -37,19 +38,7 @@ std::string Fmt(const char* fmt, double v) {
   return buf;
 }
 
-std::string Html(const std::string& s) {
-  std::string o;
-  for (char c : s) {
-    switch (c) {
-      case '<': o += "&lt;"; break;
-      case '>': o += "&gt;"; break;
-      case '&': o += "&amp;"; break;
-      case '"': o += "&quot;"; break;
-      default: o += c;
-    }
-  }
-  return o;
-}
+std::string Html(const std::string& s) { return internal::XmlEscape(s); }
 
 std::string Base64(const std::string& in) {
   static const char kAlphabet[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";

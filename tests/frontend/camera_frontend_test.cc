@@ -213,7 +213,7 @@ std::vector<std::string> DetectAll(const std::vector<std::string>& files, int co
   // No reference intrinsics: a nominal pinhole (the order is OpenCV's anyway
   // on these boards, whose cols + rows are even).
   const CameraModel cam(PinholeIntrinsics{double(width), double(width), width / 2.0, height / 2.0,
-                                          DistortionModel::kNone, {0, 0, 0, 0}, width, height});
+                                          DistortionModel::kNone, {0, 0, 0, 0}, 0.0, width, height});
   const BoardDetector detector(target, cam, BoardDetectorOptions{});
   std::vector<std::string> missed;
   for (const auto& f : files) {

@@ -16,38 +16,9 @@ using testing::kT0;
 using testing::TempDir;
 using testing::TestBagSpec;
 
-struct Collected {
-  std::vector<ImuSample> imu;
-  std::vector<LidarScan> scans;
-  std::vector<ImageMessage> images;
-  std::vector<int64_t> order;  // stamps in delivery order
-};
-
-Status ReadAll(SensorSource& src, const StreamRequest& req, Collected* out,
-               StreamReport* report = nullptr) {
-  StreamHandlers h;
-  h.on_imu = [&](const ImuSample& s) {
-    out->imu.push_back(s);
-    out->order.push_back(s.t_ns);
-  };
-  h.on_scan = [&](LidarScan&& s) {
-    out->order.push_back(s.stamp_ns);
-    out->scans.push_back(std::move(s));
-  };
-  h.on_image = [&](ImageMessage&& m) {
-    out->order.push_back(m.stamp_ns);
-    out->images.push_back(std::move(m));
-  };
-  return src.Read(req, h, report);
-}
-
-StreamRequest DefaultRequest(bool compressed = false) {
-  StreamRequest r;
-  r.imu_topic = "/imu";
-  r.lidar_topic = "/os_cloud_node/points";
-  r.camera_topics = {compressed ? "/cam0/image_raw/compressed" : "/cam0/image_raw"};
-  return r;
-}
+using testing::Collected;
+using testing::DefaultRequest;
+using testing::ReadAll;
 
 void ExpectScansEqual(const LidarScan& a, const LidarScan& b, int64_t tol_ns) {
   ASSERT_EQ(a.stamp_ns, b.stamp_ns);

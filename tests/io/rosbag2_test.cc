@@ -25,27 +25,9 @@ using testing::kT0;
 using testing::TempDir;
 using testing::TestBagSpec;
 
-struct Collected {
-  std::vector<ImuSample> imu;
-  std::vector<LidarScan> scans;
-  std::vector<ImageMessage> images;
-};
-
-Status ReadAll(SensorSource& src, const StreamRequest& req, Collected* out, StreamReport* report = nullptr) {
-  StreamHandlers h;
-  h.on_imu = [&](const ImuSample& s) { out->imu.push_back(s); };
-  h.on_scan = [&](LidarScan&& s) { out->scans.push_back(std::move(s)); };
-  h.on_image = [&](ImageMessage&& m) { out->images.push_back(std::move(m)); };
-  return src.Read(req, h, report);
-}
-
-StreamRequest DefaultRequest(bool compressed = false) {
-  StreamRequest r;
-  r.imu_topic = "/imu";
-  r.lidar_topic = "/os_cloud_node/points";
-  r.camera_topics = {compressed ? "/cam0/image_raw/compressed" : "/cam0/image_raw"};
-  return r;
-}
+using testing::Collected;
+using testing::DefaultRequest;
+using testing::ReadAll;
 
 std::string RealBag() { return std::string(LVICALIB_TEST_DATA_DIR) + "/real/nebula_vlp16_scan/1673400471837873222"; }
 

@@ -150,6 +150,31 @@ ImageMessage Mono8Message(const Image& img, const std::string& topic, int64_t st
   return m;
 }
 
+Status ReadAll(SensorSource& src, const StreamRequest& req, Collected* out, StreamReport* report) {
+  StreamHandlers h;
+  h.on_imu = [&](const ImuSample& s) {
+    out->imu.push_back(s);
+    out->order.push_back(s.t_ns);
+  };
+  h.on_scan = [&](LidarScan&& s) {
+    out->order.push_back(s.stamp_ns);
+    out->scans.push_back(std::move(s));
+  };
+  h.on_image = [&](ImageMessage&& m) {
+    out->order.push_back(m.stamp_ns);
+    out->images.push_back(std::move(m));
+  };
+  return src.Read(req, h, report);
+}
+
+StreamRequest DefaultRequest(bool compressed) {
+  StreamRequest r;
+  r.imu_topic = "/imu";
+  r.lidar_topic = "/os_cloud_node/points";
+  r.camera_topics = {compressed ? "/cam0/image_raw/compressed" : "/cam0/image_raw"};
+  return r;
+}
+
 void WriteTestBag(const std::string& path, const TestBagSpec& spec) {
   auto writer = CreateRecordingWriter(spec.format, path, spec.format == RecordingFormat::kRos1 ? path
                                       : path + "/" + Rosbag2Writer::DatabaseName(path), spec.compression);

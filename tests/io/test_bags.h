@@ -7,6 +7,7 @@
 #include "lvicalib/io/bag_writer.h"
 #include "lvicalib/io/pointcloud_encoder.h"
 #include "lvicalib/io/recording_writer.h"
+#include "lvicalib/io/sensor_source.h"
 #include "lvicalib/sensor_data.h"
 
 namespace lvicalib::testing {
@@ -42,6 +43,17 @@ struct TestBagSpec {
   /// kSqlite3: `path` is the rosbag2 folder written.
   RecordingFormat format = RecordingFormat::kRos1;
 };
+
+/// What a read delivered, and every stamp in delivery order.
+struct Collected {
+  std::vector<ImuSample> imu;
+  std::vector<LidarScan> scans;
+  std::vector<ImageMessage> images;
+  std::vector<int64_t> order;
+};
+Status ReadAll(SensorSource& src, const StreamRequest& req, Collected* out, StreamReport* report = nullptr);
+/// The request for WriteTestBag's three topics.
+StreamRequest DefaultRequest(bool compressed = false);
 
 /// Writes /imu, /os_cloud_node/points and /cam0/image_raw (or .../compressed).
 void WriteTestBag(const std::string& path, const TestBagSpec& spec);
