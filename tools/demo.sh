@@ -25,4 +25,4 @@ cmake --build "$BUILD_DIR" -j"$(nproc)" --target lvicalib
   --imu "$OUT/imu.yaml" --target "$OUT/target.yaml" --rig "$OUT/rig.yaml" \
   --compare-individual --ground-truth "$OUT/gt.yaml" --out "$OUT/calib" --force
 echo
-echo "Ground truth of the recording: $OUT/gt.yaml; calibration: $OUT/calib/results.yaml"
+echo "Ground truth of the recording: $OUT/gt.yaml; calibration: $OUT/calib/results.yaml; report: $OUT/calib/report.html, $OUT/calib/report.pdf"
