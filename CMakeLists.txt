@@ -59,8 +59,13 @@ find_package(Ceres 2.1 REQUIRED)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
 find_package(PCL 1.13 REQUIRED COMPONENTS common kdtree registration)
 find_package(yaml-cpp REQUIRED)
-# ROS 2 bags in sqlite3 storage (io/rosbag2.h).
+# ROS 2 bags in sqlite3 storage (io/rosbag2.h) and MCAP (io/mcap.h: zstd
+# and lz4 chunks, zlib's CRC-32).
 find_package(SQLite3 REQUIRED)
+find_package(ZLIB REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
+pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)
 find_package(GTest REQUIRED)
 find_package(benchmark QUIET)
 find_package(Threads REQUIRED)
@@ -151,10 +156,13 @@ add_library(lvicalib_io
   src/io/ros2_messages.cc
   src/io/rosbag2_reader.cc
   src/io/rosbag2_writer.cc
-  src/io/recording_writer.cc)
+  src/io/recording_writer.cc
+  src/io/mcap_reader.cc
+  src/io/mcap_writer.cc)
 target_link_libraries(lvicalib_io
   PUBLIC lvicalib_core
-  PRIVATE lvicalib_ros ${OpenCV_LIBS} Threads::Threads SQLite::SQLite3 yaml-cpp)
+  PRIVATE lvicalib_ros ${OpenCV_LIBS} Threads::Threads SQLite::SQLite3 yaml-cpp ZLIB::ZLIB PkgConfig::ZSTD
+          PkgConfig::LZ4)
 
 # lvicalib_frontend: board detection and PnP (camera); deskew, scan matching
 # and board planes (LiDAR). OpenCV and PCL stay private.
@@ -232,7 +240,6 @@ endif()
 # filter's history, the table, the files other tools read) and report.html
 # and report.pdf (report/plot.h draws with Cairo; its headers only in
 # src/report/plot.cc).
-find_package(PkgConfig REQUIRED)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
 add_library(lvicalib_report
   src/report/results_files.cc

@@ -143,6 +143,32 @@ void BM_Rosbag2ReadOusterImu(benchmark::State& state) {
 }
 BENCHMARK(BM_Rosbag2ReadOusterImu)->Unit(benchmark::kMillisecond);
 
+/// The same 2 s as MCAP (4 MB chunks; none, lz4 or zstd), read back with
+/// decoding: MB/s of the file beside the ROS 1 reader's.
+void BM_McapReadOusterImu(benchmark::State& state) {
+  const std::string path = "/tmp/lvicalib_io_benchmark_" + std::to_string(getpid()) + ".mcap";
+  const auto compression = static_cast<BagCompression>(state.range(0));  // kBz2 stands for zstd
+  WriteTwoSeconds(RecordingFormat::kMcap, path, path, compression);
+  const auto bytes = static_cast<int64_t>(std::filesystem::file_size(path));
+  for (auto _ : state) {
+    auto src = OpenRecording(path);
+    StreamRequest req;
+    req.imu_topic = "/imu";
+    req.lidar_topic = "/points";
+    StreamHandlers h;
+    const Status st = (*src)->Read(req, h, nullptr);
+    if (!st.ok()) state.SkipWithError(st.message().c_str());
+  }
+  std::filesystem::remove(path);
+  state.SetBytesProcessed(state.iterations() * bytes);
+  state.counters["file_MB"] = bytes / 1e6;
+}
+BENCHMARK(BM_McapReadOusterImu)
+    ->Arg(static_cast<int>(BagCompression::kNone))
+    ->Arg(static_cast<int>(BagCompression::kLz4))
+    ->Arg(static_cast<int>(BagCompression::kBz2))
+    ->Unit(benchmark::kMillisecond);
+
 }  // namespace
 }  // namespace lvicalib
 

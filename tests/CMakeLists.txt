@@ -26,6 +26,7 @@ lvicalib_test(pointcloud_test SOURCES io/pointcloud_test.cc LIBS lvicalib_io)
 lvicalib_test(image_decode_test SOURCES io/image_decode_test.cc LIBS lvicalib_io ${OpenCV_LIBS})
 lvicalib_test(bag_io_test SOURCES io/bag_io_test.cc io/test_bags.cc LIBS lvicalib_io)
 lvicalib_test(rosbag2_test SOURCES io/rosbag2_test.cc io/test_bags.cc LIBS lvicalib_io SQLite::SQLite3)
+lvicalib_test(mcap_test SOURCES io/mcap_test.cc io/test_bags.cc LIBS lvicalib_io)
 lvicalib_test(sweep_store_test SOURCES io/sweep_store_test.cc io/test_bags.cc LIBS lvicalib_io)
 lvicalib_test(folder_reader_test SOURCES io/folder_reader_test.cc io/test_bags.cc LIBS lvicalib_io ${OpenCV_LIBS})
 lvicalib_test(real_clouds_test SOURCES io/real_clouds_test.cc io/test_bags.cc LIBS lvicalib_io)
@@ -85,7 +86,7 @@ set_tests_properties(malformed_corpus_test PROPERTIES TIMEOUT 600)
 set_tests_properties(lie_test pointcloud_test image_decode_test bag_io_test sweep_store_test folder_reader_test
                      real_clouds_test config_test cli_test camera_model_test board_pose_test
                      camera_frontend_test lidar_frontend_test residuals_test ekf_test calib_test
-                     factors_test malformed_corpus_test report_test rosbag2_test
+                     factors_test malformed_corpus_test report_test rosbag2_test mcap_test
                      PROPERTIES LABELS sanitize)
 
 # The inputs the fuzzers found (tests/data/fuzz_regressions/<target>/),

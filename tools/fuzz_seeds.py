@@ -247,6 +247,16 @@ def ros2_seeds(out):
     db.close()
 
 
+def mcap_seeds(out):
+    """The MCAP files of tests/data/mcap (Foxglove's writer: zstd chunks,
+    plain chunks, no chunks)."""
+    src = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tests", "data", "mcap")
+    for name in sorted(os.listdir(src)):
+        if name.endswith(".mcap"):
+            with open(os.path.join(src, name), "rb") as f:
+                write(f"{out}/mcap_fuzzer/{name}", f.read())
+
+
 def folder_seeds(out):
     # FuzzedDataProvider: strings from the front, each ended by a backslash
     # and another byte; the presence flags from the back, last file first.
@@ -312,6 +322,7 @@ def main():
     pcd_seeds(out)
     bag_seeds(out)
     ros2_seeds(out)
+    mcap_seeds(out)
     folder_seeds(out)
     image_seeds(out)
     pointcloud_seeds(out)

@@ -39,7 +39,7 @@ const std::vector<Command>& Commands() {
       {"simulate",
        "Simulate a scenario: a ROS1 bag, Kalibr configs, rig YAML and ground truth.",
        "--scenario configs/sim/NAME.yaml --out DIR [--force] [--seed N] [--duration S] [--threads N] "
-       "[--camera-offset S] [--lidar-offset S] [--random-rig SEED] [--format ros1|sqlite3]",
+       "[--camera-offset S] [--lidar-offset S] [--random-rig SEED] [--format ros1|sqlite3|mcap]",
        {"scenario", "out", "force", "seed", "duration", "threads", "camera_offset", "lidar_offset", "random_rig",
         "format"},
        &RunSimulate},

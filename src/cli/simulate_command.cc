@@ -29,8 +29,8 @@ DEFINE_int64(random_rig, -1,
              "room and motion; writes random_rig.yaml with what was drawn.");
 
 DEFINE_string(format, "ros1",
-              "The recording's format: ros1 (DIR/data.bag) or sqlite3 (a ROS 2 bag: the rosbag2 folder DIR/data/ "
-              "with metadata.yaml and data_0.db3, CDR messages).");
+              "The recording's format: ros1 (DIR/data.bag), sqlite3 (a ROS 2 bag: the rosbag2 folder DIR/data/ "
+              "with metadata.yaml and data_0.db3) or mcap (DIR/data.mcap); ROS 2's are CDR messages.");
 
 namespace lvicalib::cli {
 namespace {

@@ -14,6 +14,7 @@
 #include <map>
 #include <optional>
 
+#include "lvicalib/io/mcap.h"
 #include "lvicalib/io/pointcloud_decoder.h"
 #include "lvicalib/io/ros2_messages.h"
 #include "lvicalib/io/rosbag2.h"
@@ -279,6 +280,7 @@ StatusOr<std::unique_ptr<SensorSource>> OpenRosbag2(const std::string& path) {
   struct stat st;
   if (stat(path.c_str(), &st) != 0) return Status::Error(path + ": no such file or directory");
   std::vector<std::string> files;
+  std::string storage;
   if (S_ISDIR(st.st_mode)) {
     const std::string meta = path + "/metadata.yaml";
     YAML::Node m;
@@ -292,9 +294,9 @@ StatusOr<std::unique_ptr<SensorSource>> OpenRosbag2(const std::string& path) {
     try {
       const YAML::Node info = m["rosbag2_bagfile_information"];
       if (!info) return Status::Error(meta + ": no rosbag2_bagfile_information: not a rosbag2 metadata file");
-      const std::string storage = info["storage_identifier"] ? info["storage_identifier"].as<std::string>() : "";
-      if (storage != "sqlite3") {
-        return Status::Error(meta + ": storage_identifier '" + storage + "' is not supported (sqlite3 is)");
+      storage = info["storage_identifier"] ? info["storage_identifier"].as<std::string>() : "";
+      if (storage != "sqlite3" && storage != "mcap") {
+        return Status::Error(meta + ": storage_identifier '" + storage + "' is not supported (sqlite3 and mcap are)");
       }
       const std::string compression =
           info["compression_format"] ? info["compression_format"].as<std::string>() : std::string();
@@ -313,6 +315,15 @@ StatusOr<std::unique_ptr<SensorSource>> OpenRosbag2(const std::string& path) {
       return Status::Error(meta + ": " + e.what());
     }
     if (files.empty()) return Status::Error(meta + ": relative_file_paths lists no file");
+    if (storage == "mcap") {
+      // A rosbag2 folder of MCAP storage: its file is a whole MCAP.
+      if (files.size() != 1) {
+        return Status::Error(meta + ": " + std::to_string(files.size()) +
+                             " MCAP files; lvicalib reads a rosbag2 folder of one (give each .mcap as --bag)");
+      }
+      if (!IsMcap(files[0])) return Status::Error(files[0] + ": missing, or not an MCAP file (listed by metadata.yaml)");
+      return OpenMcap(files[0]);
+    }
   } else {
     if (!HasSqliteMagic(path)) return Status::Error(path + ": not a SQLite file (a rosbag2 .db3 is expected)");
     files.push_back(path);

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 
+#include "lvicalib/io/mcap.h"
 #include "lvicalib/io/rosbag2.h"
 #include "lvicalib/logging.h"
 
@@ -155,6 +156,7 @@ StatusOr<std::unique_ptr<SensorSource>> OpenRecording(const std::string& path) {
   // starts with SQLite's header; any other folder is the folder format and
   // any other file a ROS 1 bag (OpenBag checks its header).
   if (IsRosbag2(path)) return OpenRosbag2(path);
+  if (IsMcap(path)) return OpenMcap(path);
   if (S_ISDIR(st.st_mode)) {
     return OpenFolder(path);
   }

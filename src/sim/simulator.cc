@@ -72,7 +72,8 @@ void ParallelFor(int n, int threads, F fn) {
 }  // namespace
 
 std::string RecordingPath(const std::string& out_dir, RecordingFormat format) {
-  return out_dir + (format == RecordingFormat::kRos1 ? "/data.bag" : "/data");
+  return out_dir + (format == RecordingFormat::kRos1 ? "/data.bag" : format == RecordingFormat::kMcap ? "/data.mcap"
+                                                                                                    : "/data");
 }
 
 StatusOr<SimulateReport> Simulate(Scenario s, const SimulateOptions& o) {
@@ -94,9 +95,9 @@ StatusOr<SimulateReport> Simulate(Scenario s, const SimulateOptions& o) {
   const std::string bag_path = RecordingPath(o.out_dir, o.format);
   // The file written under a temporary name: the bag, or the rosbag2
   // folder's database.
-  const std::string data_file = o.format == RecordingFormat::kRos1
-                                    ? std::string("data.bag")
-                                    : "data/" + Rosbag2Writer::DatabaseName(bag_path);
+  const std::string data_file = o.format == RecordingFormat::kRos1   ? std::string("data.bag")
+                                 : o.format == RecordingFormat::kMcap ? std::string("data.mcap")
+                                                                      : "data/" + Rosbag2Writer::DatabaseName(bag_path);
   const BagCompression compression = s.bag_compression == "lz4"   ? BagCompression::kLz4
                                      : s.bag_compression == "bz2" ? BagCompression::kBz2
                                                                   : BagCompression::kNone;

@@ -532,7 +532,19 @@ TEST(CalibrateCommand, ResultsDoNotDependOnTheThreadCount) {
         << "results.yaml without the sweep store differs";
   }
   // The same recording as a ROS 2 bag (rosbag2, sqlite3 storage, CDR
-  // messages): the same bytes.
+  // messages) and as MCAP: the same bytes.
+  {
+    CliRun s = RunCli("simulate --scenario " + kShort + " --out " + dir + "/sim_mcap --quiet --format mcap");
+    ASSERT_EQ(s.exit_code, 0) << s.output;
+    std::string mcap_args = args;
+    mcap_args.replace(mcap_args.find(dir + "/sim/data.bag"), (dir + "/sim/data.bag").size(),
+                      dir + "/sim_mcap/data.mcap");
+    CliRun c = RunCli("calibrate " + mcap_args + " --threads 2 --out " + dir + "/mcap --force");
+    ASSERT_EQ(c.exit_code, 0) << c.output;
+    EXPECT_TRUE(ReadFile(dir + "/mcap/results.yaml") == by_count["2"])
+        << "results.yaml from the MCAP file differs from the ROS 1 bag's:\n"
+        << DifferenceBeyond(ReadFile(dir + "/mcap/results.yaml"), by_count["2"], 0);
+  }
   {
     CliRun s = RunCli("simulate --scenario " + kShort + " --out " + dir + "/sim_ros2 --quiet --format sqlite3");
     ASSERT_EQ(s.exit_code, 0) << s.output;

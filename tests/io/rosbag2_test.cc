@@ -276,7 +276,9 @@ TEST(Rosbag2, DamagedBagsAreRefusedWithTheFileNamed) {
     return s.ok() ? std::string("opened") : s.status().message();
   };
   write_meta("rosbag2_bagfile_information:\n  storage_identifier: mcap\n  relative_file_paths: [x.mcap]\n");
-  EXPECT_NE(open_error().find("storage_identifier 'mcap' is not supported"), std::string::npos) << open_error();
+  EXPECT_NE(open_error().find("x.mcap: missing, or not an MCAP file"), std::string::npos) << open_error();
+  write_meta("rosbag2_bagfile_information:\n  storage_identifier: rosbag_v1\n  relative_file_paths: [x]\n");
+  EXPECT_NE(open_error().find("storage_identifier 'rosbag_v1' is not supported"), std::string::npos) << open_error();
   write_meta("rosbag2_bagfile_information:\n  storage_identifier: sqlite3\n  relative_file_paths: [../../etc/x]\n");
   EXPECT_NE(open_error().find("leaves the bag's folder"), std::string::npos) << open_error();
   write_meta("rosbag2_bagfile_information:\n  storage_identifier: sqlite3\n  relative_file_paths: [gone.db3]\n");

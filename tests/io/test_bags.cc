@@ -176,8 +176,9 @@ StreamRequest DefaultRequest(bool compressed) {
 }
 
 void WriteTestBag(const std::string& path, const TestBagSpec& spec) {
-  auto writer = CreateRecordingWriter(spec.format, path, spec.format == RecordingFormat::kRos1 ? path
-                                      : path + "/" + Rosbag2Writer::DatabaseName(path), spec.compression);
+  auto writer = CreateRecordingWriter(spec.format, path, spec.format == RecordingFormat::kSqlite3
+                                      ? path + "/" + Rosbag2Writer::DatabaseName(path) : path, spec.compression,
+                                      spec.mcap_chunk_bytes);
   ASSERT_TRUE(writer.ok()) << writer.status().message();
   // Interleave in time order, as a recorder would.
   int i = 0, k = 0, j = 0;

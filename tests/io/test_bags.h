@@ -42,6 +42,7 @@ struct TestBagSpec {
   BagCompression compression = BagCompression::kNone;
   /// kSqlite3: `path` is the rosbag2 folder written.
   RecordingFormat format = RecordingFormat::kRos1;
+  size_t mcap_chunk_bytes = 4 << 20;
 };
 
 /// What a read delivered, and every stamp in delivery order.

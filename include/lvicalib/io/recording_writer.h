@@ -14,8 +14,8 @@
 
 namespace lvicalib {
 
-enum class RecordingFormat { kRos1, kSqlite3 };
-/// "ros1" or "sqlite3"; the error lists both.
+enum class RecordingFormat { kRos1, kSqlite3, kMcap };
+/// "ros1", "sqlite3" or "mcap"; the error lists them.
 StatusOr<RecordingFormat> ParseRecordingFormat(const std::string& name);
 std::string RecordingFormatName(RecordingFormat f);
 
@@ -29,12 +29,16 @@ class RecordingWriter {
   virtual Status Close() = 0;
 };
 
-/// kRos1: the bag file `path`, written at `write_path`. kSqlite3: the
+/// kRos1: the bag file `path`, written at `write_path`. kMcap: the MCAP
+/// file `path`, written at `write_path`, its chunks compressed as
+/// `compression` says (kNone: none, kLz4: lz4, kBz2: zstd, MCAP having no
+/// bz2), in chunks of about `mcap_chunk_bytes`. kSqlite3: the
 /// rosbag2 folder `path` (its metadata.yaml written on Close), its database
 /// written at `write_path` (Rosbag2Writer::DatabaseName in the folder once
 /// renamed). The caller renames `write_path` into place after Close.
 StatusOr<std::unique_ptr<RecordingWriter>> CreateRecordingWriter(RecordingFormat format, const std::string& path,
                                                                  const std::string& write_path,
-                                                                 BagCompression compression);
+                                                                 BagCompression compression,
+                                                                 size_t mcap_chunk_bytes = 4 << 20);
 
 }  // namespace lvicalib
