@@ -20,6 +20,8 @@ if [ "$sanitize" = 1 ]; then
   cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DLVICALIB_SANITIZE=ON
   # Leaks are reported at exit by LeakSanitizer; UB aborts (-fno-sanitize-recover).
   export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1}"
+  # Third-party caches only (tools/lsan.supp says which and why).
+  export LSAN_OPTIONS="${LSAN_OPTIONS:-suppressions=$(pwd)/tools/lsan.supp:print_suppressions=0}"
   export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
 else
   BUILD_DIR="${LVICALIB_BUILD_DIR:-build}"
