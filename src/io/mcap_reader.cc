@@ -46,7 +46,12 @@ class File {
   }
   Status Open(const std::string& path) {
     path_ = path;
-    fd_ = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    // Not opened unless a regular file: opening a FIFO would wait for a
+    // writer forever.
+    struct stat pre;
+    if (stat(path.c_str(), &pre) != 0) return Status::Error(path + ": no such file");
+    if (!S_ISREG(pre.st_mode)) return Status::Error(path + ": not a regular file");
+    fd_ = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
     if (fd_ < 0) return Status::Error(path + ": cannot be opened");
     struct stat st;
     if (fstat(fd_, &st) != 0 || !S_ISREG(st.st_mode)) return Status::Error(path + ": not a regular file");

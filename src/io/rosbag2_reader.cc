@@ -234,7 +234,14 @@ Status Rosbag2Source::Read(const StreamRequest& request, const StreamHandlers& h
   return gate.CheckEveryTopicDelivered(path_);
 }
 
+// Regular files only: opening a FIFO would wait for a writer forever.
+bool IsRegularFile(const std::string& path) {
+  struct stat st;
+  return stat(path.c_str(), &st) == 0 && S_ISREG(st.st_mode);
+}
+
 bool HasSqliteMagic(const std::string& path) {
+  if (!IsRegularFile(path)) return false;
   std::ifstream f(path, std::ios::binary);
   char head[16] = {};
   f.read(head, sizeof(head));
@@ -272,7 +279,7 @@ Status ReadTopics(const Db& db, std::vector<Ros2Topic>* topics, std::map<std::st
 bool IsRosbag2(const std::string& path) {
   struct stat st;
   if (stat(path.c_str(), &st) != 0) return false;
-  if (S_ISDIR(st.st_mode)) return std::ifstream(path + "/metadata.yaml").good();
+  if (S_ISDIR(st.st_mode)) return IsRegularFile(path + "/metadata.yaml");
   return S_ISREG(st.st_mode) && HasSqliteMagic(path);
 }
 
