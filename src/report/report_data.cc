@@ -376,7 +376,7 @@ void ReadRows(const YAML::Node& sol, const std::string& label, ReportData* d) {
     row.extrinsic = e;
     for (int i = 0; i < 6; ++i) {
       row.rpy_xyz[i] = v[i].as<double>();
-      if (s && s.IsSequence() && s.size() == 6) row.sigma[i] = s[i].as<double>() * (i < 3 ? 1.0 : 1.0);
+      if (s && s.IsSequence() && s.size() == 6) row.sigma[i] = s[i].as<double>();
     }
     const YAML::Node err = error_of(e);
     if (err && err.IsSequence() && err.size() == 2) {
