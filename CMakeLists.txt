@@ -66,6 +66,7 @@ find_package(ZLIB REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
 pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)
+pkg_check_modules(APRILTAG REQUIRED IMPORTED_TARGET apriltag)
 find_package(GTest REQUIRED)
 find_package(benchmark QUIET)
 find_package(Threads REQUIRED)
@@ -169,6 +170,8 @@ target_link_libraries(lvicalib_io
 add_library(lvicalib_frontend
   src/frontend/camera/board_pose.cc
   src/frontend/camera/board_detector.cc
+  src/frontend/camera/aprilgrid_detector.cc
+  src/frontend/camera/aprilgrid_pattern.cc
   src/frontend/camera/camera_frontend.cc
   src/frontend/camera/overlay.cc
   src/frontend/lidar/scan_preprocess.cc
@@ -176,7 +179,8 @@ add_library(lvicalib_frontend
   src/frontend/lidar/board_plane.cc)
 target_link_libraries(lvicalib_frontend
   PUBLIC lvicalib_core lvicalib_residuals lvicalib_io lvicalib_config
-  PRIVATE opencv_core opencv_imgproc opencv_imgcodecs opencv_calib3d ${PCL_LIBRARIES} Threads::Threads)
+  PRIVATE opencv_core opencv_imgproc opencv_imgcodecs opencv_calib3d ${PCL_LIBRARIES} Threads::Threads
+          PkgConfig::APRILTAG)
 if(OpenMP_CXX_FOUND)
   # The point-to-plane solve's point loop (ScanMatcherOptions::threads).
   target_link_libraries(lvicalib_frontend PRIVATE OpenMP::OpenMP_CXX)
@@ -196,7 +200,7 @@ add_library(lvicalib_sim
   src/sim/simulator.cc)
 target_link_libraries(lvicalib_sim
   PUBLIC lvicalib_core lvicalib_io
-  PRIVATE lvicalib_config yaml-cpp opencv_core opencv_imgproc Threads::Threads)
+  PRIVATE lvicalib_config lvicalib_frontend yaml-cpp opencv_core opencv_imgproc Threads::Threads)
 
 # lvicalib_factors: the Ceres cost functions and manifolds (STYLE.md section 3).
 add_library(lvicalib_factors

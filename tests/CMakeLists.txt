@@ -37,7 +37,7 @@ lvicalib_test(simulator_test SOURCES sim/simulator_test.cc io/test_bags.cc
               LIBS lvicalib_sim lvicalib_io lvicalib_config opencv_core opencv_calib3d)
 lvicalib_test(camera_model_test SOURCES core/camera_model_test.cc LIBS lvicalib_core)
 lvicalib_test(board_pose_test SOURCES frontend/board_pose_test.cc frontend/plane_covariance_test.cc LIBS lvicalib_frontend)
-lvicalib_test(camera_frontend_test SOURCES frontend/camera_frontend_test.cc io/test_bags.cc
+lvicalib_test(camera_frontend_test SOURCES frontend/camera_frontend_test.cc frontend/aprilgrid_test.cc io/test_bags.cc
               LIBS lvicalib_frontend lvicalib_sim opencv_core)
 lvicalib_test(lidar_frontend_test SOURCES frontend/lidar_frontend_test.cc io/test_bags.cc
               LIBS lvicalib_frontend lvicalib_sim)

@@ -28,8 +28,9 @@ test -s "$tmp/elsewhere/sim/data.bag" || { echo "simulate from the installed con
 deb="$(ls "$tmp"/pkg/*.deb)"
 depends="$(dpkg-deb -f "$deb" Depends)"
 # (Ceres is linked statically from Debian's libceres-dev: its SuiteSparse libraries stand for it.)
-# libcairo2 draws the report, in DejaVu Sans (fonts-dejavu-core, declared by hand in CMakeLists.txt).
-for lib in libcholmod libgoogle-glog libopencv-core libpcl-common librosbag-storage libyaml-cpp libcairo2 fonts-dejavu-core; do
+# libcairo2 draws the report, in DejaVu Sans (fonts-dejavu-core, declared by hand in CMakeLists.txt);
+# libapriltag3 detects the AprilGrid.
+for lib in libcholmod libgoogle-glog libopencv-core libpcl-common librosbag-storage libyaml-cpp libcairo2 libapriltag3 fonts-dejavu-core; do
   grep -q "$lib" <<< "$depends" || { echo "$deb: Depends lacks $lib: $depends"; exit 1; }
 done
 dpkg-deb -c "$deb" > "$tmp/contents.txt"

@@ -13,6 +13,7 @@ PACKAGES=(
   python3-rosbag python3-sensor-msgs python3-numpy
   libgtest-dev libgmock-dev googletest libbenchmark-dev
   libcairo2-dev fonts-dejavu-core poppler-utils chromium libsqlite3-dev libzstd-dev liblz4-dev zlib1g-dev
+  libapriltag-dev
   parallel python3-yaml
   clang-14 libclang-rt-14-dev
 )

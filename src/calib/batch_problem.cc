@@ -111,17 +111,19 @@ Status BatchProblem::Build(State* s, const std::vector<TrajectoryNode>& nodes, c
       if (nodes[k].frame < 0) continue;
       const CameraFrame& f = *d_.frames[nodes[k].frame];
       const Pose T_W_I = FrameShift(d_, nodes[k]).At(s->NodePose(k), s->dt_I_C);
-      for (size_t i = 0; i < f.corners_px.size() && i < d_.corners_B.size(); ++i) {
+      for (size_t i = 0; i < f.corners_px.size(); ++i) {
+        const size_t id = static_cast<size_t>(CornerId(f, i));
+        if (id >= d_.corners_B.size()) continue;
         // A corner the lens model cannot project at the initial state
         // (behind the camera, or past a strong distortion's valid radius)
         // would fail the whole solve at its start: it is left out.
         Eigen::Vector2d r0;
-        if (!CameraImuReprojectionResidual(*d_.camera, d_.corners_B[i], f.corners_px[i], T_W_I, s->C(), &r0)) {
+        if (!CameraImuReprojectionResidual(*d_.camera, d_.corners_B[id], f.corners_px[i], T_W_I, s->C(), &r0)) {
           ++corners_left_out_;
           continue;
         }
         data_blocks_.push_back(P.AddResidualBlock(
-            new CameraImuReprojectionFactor(d_.camera, d_.corners_B[i], f.corners_px[i], m_.pixel_sigma,
+            new CameraImuReprojectionFactor(d_.camera, d_.corners_B[id], f.corners_px[i], m_.pixel_sigma,
                                             FrameShift(d_, nodes[k])),
             MakeLoss(o_.loss, o_.loss_scale_px / m_.pixel_sigma), s->pose[k].data(), s->T_I_C.data(),
             &s->dt_I_C));
@@ -233,9 +235,11 @@ ResidualRms BatchProblem::Rms(const State& s, const std::vector<TrajectoryNode>&
       if (nodes[k].frame < 0) continue;
       const CameraFrame& f = *d_.frames[nodes[k].frame];
       const Pose T_W_I = FrameShift(d_, nodes[k]).At(s.NodePose(k), s.dt_I_C);
-      for (size_t i = 0; i < f.corners_px.size() && i < d_.corners_B.size(); ++i) {
+      for (size_t i = 0; i < f.corners_px.size(); ++i) {
+        const size_t id = static_cast<size_t>(CornerId(f, i));
         Eigen::Vector2d e;
-        if (CameraImuReprojectionResidual(*d_.camera, d_.corners_B[i], f.corners_px[i], T_W_I, s.C(), &e)) {
+        if (id < d_.corners_B.size() &&
+            CameraImuReprojectionResidual(*d_.camera, d_.corners_B[id], f.corners_px[i], T_W_I, s.C(), &e)) {
           px += e.squaredNorm();
           ++npx;
         }
@@ -299,11 +303,11 @@ ObservationResiduals BatchProblem::Residuals(const State& s, const std::vector<T
     const Pose T_W_I = FrameShift(d_, nodes[k]).At(s.NodePose(k), s.dt_I_C);
     ObservationResiduals::Corner c;
     c.frame = nodes[k].frame;
-    c.corner = i;
+    c.corner = CornerId(f, static_cast<size_t>(i));
     c.t_s = seconds(k);
     c.z_px = f.corners_px[i];
     double norm = 0;
-    if (!CameraImuReprojectionResidual(*d_.camera, d_.corners_B[i], f.corners_px[i], T_W_I, s.C(), &c.e_px) ||
+    if (!CameraImuReprojectionResidual(*d_.camera, d_.corners_B[c.corner], f.corners_px[i], T_W_I, s.C(), &c.e_px) ||
         !whiten(corner_blocks_[b], &norm, &c.weight)) {
       continue;
     }

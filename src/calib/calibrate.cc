@@ -304,6 +304,16 @@ StatusOr<CalibrationResult> Calibrate(const CalibrationInputs& in, const Calibra
     if (in.rig.board_extent_m) {
       const auto& e = *in.rig.board_extent_m;
       data.board_extent = BoardExtent{e[0], e[1], e[2], e[3]};
+    } else if (in.target->IsAprilGrid()) {
+      // An AprilGrid's print ends at its corner squares: without a measured
+      // border, the board is at least that.
+      const auto e = in.target->PatternExtent();
+      data.board_extent = BoardExtent{e[0], e[1], e[2], e[3]};
+      if (mode == CalibrationMode::kJoint) {
+        LOG(WARNING) << "no board_extent_m in the rig YAML: the camera-LiDAR planes use the AprilGrid's own "
+                        "area, x in [" << e[0] << ", " << e[1] << "] m, y in [" << e[2] << ", " << e[3]
+                     << "] m of the target frame (a white border around it is not counted)";
+      }
     } else if (mode == CalibrationMode::kJoint) {
       LOG(WARNING) << "no board_extent_m in the rig YAML: the camera-LiDAR plane family is off";
     }

@@ -136,7 +136,15 @@ void FilterDriver::HandleFrame(const CameraFrame& f) {
   const double s_t = std::sqrt(ekf_.P().block<3, 3>(ExtrinsicEkf::kC + 3, ExtrinsicEkf::kC + 3).diagonal().maxCoeff());
   ekf_.set_pixel_sigma(s_t > o_.settled_translation_m ? std::max(o_.measurement.pixel_sigma, o_.start_pixel_sigma)
                                                       : o_.measurement.pixel_sigma);
-  ekf_.UpdateCorners(*d_.camera, d_.corners_B, f.corners_px);
+  std::vector<Vec3> X_B;
+  std::vector<Eigen::Vector2d> z_px;
+  for (size_t i = 0; i < f.corners_px.size(); ++i) {
+    const size_t id = static_cast<size_t>(CornerId(f, i));
+    if (id >= d_.corners_B.size()) continue;
+    X_B.push_back(d_.corners_B[id]);
+    z_px.push_back(f.corners_px[i]);
+  }
+  ekf_.UpdateCorners(*d_.camera, X_B, z_px);
   const int node = AddNode();
   nodes[node].frame = static_cast<int>(next_frame_ - 1);
   if (mode_ == CalibrationMode::kJoint) {

@@ -32,7 +32,7 @@ int Fail(const Status& status);
 /// /compressed sibling).
 struct CameraInputs {
   CameraChain chain;
-  CheckerboardTarget target;
+  BoardTarget target;
   std::unique_ptr<SensorSource> source;
   std::string topic;
   const CameraConfig& camera() const { return chain.cameras.front(); }

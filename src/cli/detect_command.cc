@@ -59,7 +59,7 @@ Status WriteCameraOutputs(const std::vector<CameraFrame>& frames, PendingOutputs
   for (const auto& f : frames) {
     if (f.verdict != FrameVerdict::kAccepted) continue;
     for (size_t i = 0; i < f.corners_px.size(); ++i) {
-      std::fprintf(corners, "%lld,%zu,%.4f,%.4f\n", static_cast<long long>(f.stamp_ns), i,
+      std::fprintf(corners, "%lld,%d,%.4f,%.4f\n", static_cast<long long>(f.stamp_ns), CornerId(f, i),
                    f.corners_px[i].x(), f.corners_px[i].y());
     }
     const Pose& T = f.board.T_C_B;
@@ -73,7 +73,7 @@ Status WriteCameraOutputs(const std::vector<CameraFrame>& frames, PendingOutputs
 }
 
 Status WriteOverlays(SensorSource& source, const std::string& topic, const std::vector<CameraFrame>& frames,
-                     const CheckerboardTarget& target, PendingOutputs* pending) {
+                     const BoardTarget& target, PendingOutputs* pending) {
   std::map<int64_t, const CameraFrame*> wanted;
   std::vector<const CameraFrame*> accepted, rejected;
   for (const auto& f : frames) {
@@ -249,7 +249,7 @@ int RunDetect() {
       return Fail(st);
     }
   }
-  const CheckerboardTarget& target = in->target;
+  const BoardTarget& target = in->target;
   CameraFrontendOptions o;
   o.every_nth = FLAGS_every_nth;
   o.max_rate_hz = FLAGS_max_rate;

@@ -242,12 +242,29 @@ StatusOr<Scenario> LoadScenario(const std::string& path) {
 
   const YamlField b = *r.Child("board");
   LVICALIB_RETURN_IF_ERROR(b.CheckKnownKeys(
-      {"cols", "rows", "spacing_m", "margin_m", "center_m", "yaw_deg", "stand_radius_m"}));
-  LVICALIB_RETURN_IF_ERROR(b.GetKey("cols", &s.board.cols));
-  LVICALIB_RETURN_IF_ERROR(b.GetKey("rows", &s.board.rows));
-  if (s.board.cols < 2 || s.board.rows < 2) return b.Error("a board needs >= 2x2 inner corners");
-  LVICALIB_RETURN_IF_ERROR(b.GetKey("spacing_m", &s.board.spacing_m));
-  LVICALIB_RETURN_IF_ERROR(Positive(b, "spacing_m", s.board.spacing_m));
+      {"type", "cols", "rows", "spacing_m", "tag_cols", "tag_rows", "tag_size_m", "tag_spacing", "margin_m",
+       "center_m", "yaw_deg", "stand_radius_m"}));
+  if (b.Has("type")) LVICALIB_RETURN_IF_ERROR(b.GetKey("type", &s.board.type));
+  if (s.board.type != "checkerboard" && s.board.type != "aprilgrid") {
+    return b.Child("type")->Error("should be checkerboard or aprilgrid, but is '" + s.board.type + "'");
+  }
+  if (s.board.IsAprilGrid()) {
+    LVICALIB_RETURN_IF_ERROR(b.GetKey("tag_cols", &s.board.tag_cols));
+    LVICALIB_RETURN_IF_ERROR(b.GetKey("tag_rows", &s.board.tag_rows));
+    if (s.board.tag_cols < 2 || s.board.tag_rows < 2 || s.board.tag_cols * s.board.tag_rows > 587) {
+      return b.Error("an AprilGrid needs 2x2 to 587 tags (tag36h11's codes)");
+    }
+    LVICALIB_RETURN_IF_ERROR(b.GetKey("tag_size_m", &s.board.tag_size_m));
+    LVICALIB_RETURN_IF_ERROR(Positive(b, "tag_size_m", s.board.tag_size_m));
+    LVICALIB_RETURN_IF_ERROR(b.GetKey("tag_spacing", &s.board.tag_spacing));
+    if (!(s.board.tag_spacing > 0 && s.board.tag_spacing <= 1)) return b.Child("tag_spacing")->Error("should be in (0, 1]");
+  } else {
+    LVICALIB_RETURN_IF_ERROR(b.GetKey("cols", &s.board.cols));
+    LVICALIB_RETURN_IF_ERROR(b.GetKey("rows", &s.board.rows));
+    if (s.board.cols < 2 || s.board.rows < 2) return b.Error("a board needs >= 2x2 inner corners");
+    LVICALIB_RETURN_IF_ERROR(b.GetKey("spacing_m", &s.board.spacing_m));
+    LVICALIB_RETURN_IF_ERROR(Positive(b, "spacing_m", s.board.spacing_m));
+  }
   LVICALIB_RETURN_IF_ERROR(Opt(b, "margin_m", &s.board.margin_m));
   LVICALIB_RETURN_IF_ERROR(OptVec3(b, "center_m", &s.board.center_W));
   LVICALIB_RETURN_IF_ERROR(Opt(b, "yaw_deg", &s.board.yaw_deg));

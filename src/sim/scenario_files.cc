@@ -81,10 +81,17 @@ Status WriteScenarioFiles(const Scenario& s, const std::string& dir, const std::
   LVICALIB_RETURN_IF_ERROR(WriteFile(dir + "/imu.yaml" + suffix, imu.str()));
 
   std::ostringstream target;
-  target << "# Written by lvicalib simulate. Kalibr target format; inner corners.\n"
-         << "target_type: 'checkerboard'\ntargetCols: " << s.board.cols
-         << "\ntargetRows: " << s.board.rows << "\nrowSpacingMeters: " << G(s.board.spacing_m)
-         << "\ncolSpacingMeters: " << G(s.board.spacing_m) << "\n";
+  if (s.board.IsAprilGrid()) {
+    target << "# Written by lvicalib simulate. Kalibr target format.\n"
+           << "target_type: 'aprilgrid'\ntagCols: " << s.board.tag_cols << "\ntagRows: " << s.board.tag_rows
+           << "\ntagSize: " << G(s.board.tag_size_m) << "\ntagSpacing: " << G(s.board.tag_spacing)
+           << "\ncodeOffset: 0\n";
+  } else {
+    target << "# Written by lvicalib simulate. Kalibr target format; inner corners.\n"
+           << "target_type: 'checkerboard'\ntargetCols: " << s.board.cols
+           << "\ntargetRows: " << s.board.rows << "\nrowSpacingMeters: " << G(s.board.spacing_m)
+           << "\ncolSpacingMeters: " << G(s.board.spacing_m) << "\n";
+  }
   LVICALIB_RETURN_IF_ERROR(WriteFile(dir + "/target.yaml" + suffix, target.str()));
 
   std::ostringstream rig;
@@ -129,8 +136,10 @@ Status WriteScenarioFiles(const Scenario& s, const std::string& dir, const std::
      << "\n  rate_hz: " << G(s.lidar.rate_hz) << "\n  range_noise_m: " << G(s.lidar.range_noise_m)
      << "\n  # Column c fires at stamp + c / (rate_hz * columns), azimuth 2 pi c / columns\n"
      << "  # (counter-clockwise about z_L from x_L); beam 0 is the highest elevation.\n"
-     << "board:\n  cols: " << s.board.cols << "\n  rows: " << s.board.rows
-     << "\n  spacing_m: " << G(s.board.spacing_m) << "\n  margin_m: " << G(s.board.margin_m)
+     << "board:\n  type: " << s.board.type << "\n  cols: " << s.board.cols << "\n  rows: " << s.board.rows
+     << "\n  spacing_m: " << G(s.board.spacing_m) << "\n  tag_cols: " << s.board.tag_cols
+     << "\n  tag_rows: " << s.board.tag_rows << "\n  tag_size_m: " << G(s.board.tag_size_m)
+     << "\n  tag_spacing: " << G(s.board.tag_spacing) << "\n  margin_m: " << G(s.board.margin_m)
      << "\n  # extent in B: x in [x_min, x_max], y in [y_min, y_max], z = 0\n  extent_m: "
      << List({scene.board_x_min(), scene.board_x_max(), scene.board_y_min(), scene.board_y_max()})
      << "\n  T_W_B:" << Matrix4(scene.T_W_B(), "    ") << "\n";

@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "lvicalib/frontend/aprilgrid_pattern.h"
 #include "lvicalib/units.h"
 
 namespace lvicalib::sim {
@@ -72,15 +73,48 @@ Scene::Scene(const Scenario& s) : cfg_(s.scene) {
   const Vec3 origin = b.center_W - 0.5 * (b.cols - 1) * b.spacing_m * R_W_B.col(0) -
                       0.5 * (b.rows - 1) * b.spacing_m * R_W_B.col(1);
   T_W_B_ = Pose(R_W_B, origin);
-  T_B_W_ = T_W_B_.Inverse();
   x_min_ = -b.spacing_m - b.margin_m;
   x_max_ = b.cols * b.spacing_m + b.margin_m;
   y_min_ = -b.spacing_m - b.margin_m;
   y_max_ = b.rows * b.spacing_m + b.margin_m;
+  if (b.IsAprilGrid()) {
+    // Kalibr's frame: y up the print, z towards the rig.
+    Mat3 R_W_K = R_W_B;
+    R_W_K.col(1) = -R_W_B.col(1);
+    R_W_K.col(2) = -R_W_B.col(2);
+    tag_cols_ = b.tag_cols;
+    tag_rows_ = b.tag_rows;
+    tag_size_ = b.tag_size_m;
+    tag_gap_ = b.tag_spacing * b.tag_size_m;
+    const double pitch = tag_size_ + tag_gap_;
+    const double w = tag_cols_ * pitch - tag_gap_, h = tag_rows_ * pitch - tag_gap_;
+    T_W_B_ = Pose(R_W_K, b.center_W - 0.5 * w * R_W_K.col(0) - 0.5 * h * R_W_K.col(1));
+    x_min_ = -tag_gap_ - b.margin_m;
+    x_max_ = tag_cols_ * pitch + b.margin_m;
+    y_min_ = -tag_gap_ - b.margin_m;
+    y_max_ = tag_rows_ * pitch + b.margin_m;
+    for (int k = 0; k < tag_cols_ * tag_rows_; ++k) tag_cells_.push_back(KalibrTag36h11Cells(k));
+  }
+  T_B_W_ = T_W_B_.Inverse();
   // The pole stands 3 cm behind the board centre, up to the board's lower edge.
   stand_xy_ = b.center_W + 0.03 * R_W_B.col(2);
   stand_radius_ = b.stand_radius_m;
   stand_top_z_ = (T_W_B_ * Vec3(0.5 * (x_min_ + x_max_), y_max_, 0.0)).z();
+}
+
+BoardRegion Scene::AprilGridRegionAt(double x, double y) const {
+  // Shifted by one gap, each pitch starts with a gap and ends with a tag.
+  const double pitch = tag_size_ + tag_gap_;
+  const double xs = x + tag_gap_, ys = y + tag_gap_;
+  if (xs < 0 || ys < 0) return BoardRegion::kWhite;
+  const int i = static_cast<int>(std::floor(xs / pitch)), j = static_cast<int>(std::floor(ys / pitch));
+  const double u = xs - i * pitch - tag_gap_, v = ys - j * pitch - tag_gap_;  // < 0: in the gap
+  if (i > tag_cols_ || j > tag_rows_) return BoardRegion::kWhite;
+  if (u < 0 && v < 0) return BoardRegion::kBlack;  // a corner square
+  if (u < 0 || v < 0 || i == tag_cols_ || j == tag_rows_) return BoardRegion::kWhite;
+  const int c = std::min(9, static_cast<int>(u / tag_size_ * 10)), r = 9 - std::min(9, static_cast<int>(v / tag_size_ * 10));
+  return tag_cells_[static_cast<size_t>(j * tag_cols_ + i)][static_cast<size_t>(r * 10 + c)] ? BoardRegion::kBlack
+                                                                                              : BoardRegion::kWhite;
 }
 
 std::vector<Vec3> Scene::BoardOutline() const {

@@ -26,7 +26,7 @@ struct Suite {
   std::string dir;
   std::unique_ptr<SensorSource> source;
   CameraChain chain;
-  CheckerboardTarget target;
+  BoardTarget target;
   CalibrationInputs inputs;
 };
 

@@ -172,8 +172,11 @@ TEST(TargetConfig, CheckerboardAndRefusals) {
   auto april = LoadTargetConfig(Write(dir, "april.yaml",
                                       "target_type: 'aprilgrid'\ntagCols: 6\ntagRows: 6\n"
                                       "tagSize: 0.088\ntagSpacing: 0.3\n"));
-  ASSERT_FALSE(april.ok());
-  EXPECT_NE(april.status().message().find("'aprilgrid' is not supported yet"), std::string::npos);
+  ASSERT_TRUE(april.ok()) << april.status().message();
+  EXPECT_EQ(april->NumCorners(), 144);
+  auto circles = LoadTargetConfig(Write(dir, "circles.yaml", "target_type: circlegrid\n"));
+  ASSERT_FALSE(circles.ok());
+  EXPECT_NE(circles.status().message().find("'circlegrid' is not supported"), std::string::npos);
   auto april_bad = LoadTargetConfig(Write(dir, "april2.yaml", "target_type: aprilgrid\ntagCols: 6\n"));
   EXPECT_NE(april_bad.status().message().find("missing key 'tagRows'"), std::string::npos);
   std::string zero = kTarget;

@@ -26,8 +26,8 @@ namespace {
 const std::string kConfigs = std::string(LVICALIB_SOURCE_DIR) + "/configs/sim/";
 const std::string kReal = std::string(LVICALIB_TEST_DATA_DIR) + "/real/";
 
-CheckerboardTarget TargetOf(const sim::Scenario& s) {
-  CheckerboardTarget t;
+BoardTarget TargetOf(const sim::Scenario& s) {
+  BoardTarget t;
   t.cols = s.board.cols;
   t.rows = s.board.rows;
   t.col_spacing_m = t.row_spacing_m = s.board.spacing_m;
@@ -152,7 +152,7 @@ TEST(CameraFrontend, RealOpenCvStereoBoardsAndStoredPoses) {
                                      {D.at<double>(0), D.at<double>(1), D.at<double>(2), D.at<double>(3)},
                                      640, 480};
   cam.intrinsics.radtan_k3 = D.at<double>(4);
-  CheckerboardTarget target;
+  BoardTarget target;
   target.cols = 9;
   target.rows = 6;
   target.col_spacing_m = target.row_spacing_m = static_cast<double>(fs["square_size"]);
@@ -206,7 +206,7 @@ TEST(CameraFrontend, RealOpenCvStereoBoardsAndStoredPoses) {
 
 std::vector<std::string> DetectAll(const std::vector<std::string>& files, int cols, int rows,
                                    int width, int height) {
-  CheckerboardTarget target;
+  BoardTarget target;
   target.cols = cols;
   target.rows = rows;
   target.col_spacing_m = target.row_spacing_m = 0.05;
@@ -246,7 +246,7 @@ TEST(CameraFrontend, RealWideAngleAndSmallBoards) {
 }
 
 TEST(CameraFrontend, AmbiguousBoardsAreRefusedForCalibration) {
-  CheckerboardTarget t;
+  BoardTarget t;
   t.path = "target.yaml";
   t.cols = 7;
   t.rows = 5;

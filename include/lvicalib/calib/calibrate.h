@@ -48,7 +48,7 @@ struct CalibrationInputs {
   /// and its topic in `source`.
   const CameraConfig* camera = nullptr;
   std::string camchain_path;  ///< for messages
-  const CheckerboardTarget* target = nullptr;
+  const BoardTarget* target = nullptr;
   std::string camera_topic;
   /// Modes with the LiDAR: its PointCloud2 topic in `source`.
   std::string lidar_topic;

@@ -30,16 +30,20 @@ struct BoardPose {
 
 /// Plane of the board z_B = 0 in C as n^T x + d = 0 with the unit normal
 /// pointing towards the camera, so d > 0 is the camera's distance to it
-/// (DESIGN.md section 2). The board's z axis points away from the camera.
+/// (DESIGN.md section 2). A checkerboard's z axis points away from the
+/// camera, an AprilGrid's (Kalibr's frame) towards it: n_C = -+z_B, whichever
+/// makes d_C > 0.
 inline void BoardPlaneInCamera(const Pose& T_C_B, Vec3* n_C, double* d_C) {
   const Vec3 z_B_in_C = T_C_B.R().col(2);
-  *n_C = -z_B_in_C;
-  *d_C = z_B_in_C.dot(T_C_B.t);
+  const double s = z_B_in_C.dot(T_C_B.t) >= 0 ? 1.0 : -1.0;
+  *n_C = -s * z_B_in_C;
+  *d_C = s * z_B_in_C.dot(T_C_B.t);
 }
 
 /// The covariance of the board plane [n_C, d_C] from the covariance of the
 /// board pose (6x6 [dtheta; dt], perturbation above): with R = R_C_B,
-/// t = t_C_B, e3 = z_B,
+/// t = t_C_B, e3 = z_B (for z_B towards the camera, n and d both change
+/// sign, and so does J, which leaves J P J^T as it is),
 ///   d n_C = R [e3]x dtheta,   d d_C = -t^T R [e3]x dtheta + (R e3)^T dt,
 /// so the tilt-distance correlation of the pose carries over.
 inline PlaneCovariance BoardPlaneCovarianceInCamera(const Pose& T_C_B, const Mat6& covariance) {

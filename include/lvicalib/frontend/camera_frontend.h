@@ -31,12 +31,18 @@ std::string FrameVerdictName(FrameVerdict v);
 struct CameraFrame {
   int64_t stamp_ns = 0;
   FrameVerdict verdict = FrameVerdict::kNoBoard;
-  std::vector<Eigen::Vector2d> corners_px;  ///< by corner id (when detected)
+  std::vector<Eigen::Vector2d> corners_px;  ///< the corners found (when detected)
+  std::vector<int> corner_ids;              ///< the target's id of each, ascending
   BoardPose board;                          ///< T_C_B, RMS, covariance (when detected)
   Vec3 n_C = Vec3::Zero();                  ///< board plane in C, normal towards the camera
   double d_C = 0.0;                         ///< distance of the plane from the camera, m
   std::string error;                        ///< decode error, if any
 };
+
+/// The target's id of corner i of a frame (no ids: a full board, id i).
+inline int CornerId(const CameraFrame& f, size_t i) {
+  return f.corner_ids.empty() ? static_cast<int>(i) : f.corner_ids[i];
+}
 
 /// The frame of `frames` (sorted by stamp) nearest to t_ns and at most
 /// max_dt_ns away from it, or nullptr.
@@ -47,6 +53,11 @@ struct CameraFrontendOptions {
   int every_nth = 1;           ///< keep every Nth frame
   double max_rate_hz = 0.0;    ///< keep at most this many frames per second (0: all)
   double max_reproj_rms_px = 1.0;
+  /// AprilGrid: a corner whose PnP reprojection error exceeds this many
+  /// sigma (sigma from the frame's median corner error) is dropped and the
+  /// pose solved again; 0: keep all. 5: a Gaussian corner is dropped once
+  /// in 270000 (exp(-5^2 / 2) for the norm of a 2-D error).
+  double corner_outlier_sigmas = 5.0;
   int threads = 0;             ///< 0: all cores
   std::string cache_dir;       ///< empty: no cache
   bool progress = true;
@@ -68,7 +79,7 @@ class CameraFrontend {
   /// Validates the target for calibration (its corner order must be fixed by
   /// its colours: BoardOrderIsUnambiguous) unless `allow_ambiguous_order`.
   static StatusOr<CameraFrontend> Create(const CameraConfig& camera,
-                                         const CheckerboardTarget& target,
+                                         const BoardTarget& target,
                                          const CameraFrontendOptions& options,
                                          bool allow_ambiguous_order = false);
 
@@ -80,15 +91,15 @@ class CameraFrontend {
                                                       const std::string& topic,
                                                       CameraFrontendSummary* summary) const;
 
-  const CheckerboardTarget& target() const { return target_; }
+  const BoardTarget& target() const { return target_; }
   const CameraModel& camera() const { return camera_; }
 
  private:
-  CameraFrontend(const CameraConfig& c, const CheckerboardTarget& t, const CameraFrontendOptions& o);
+  CameraFrontend(const CameraConfig& c, const BoardTarget& t, const CameraFrontendOptions& o);
   std::string CacheKey(const SensorSource& source, const std::string& topic) const;
 
   CameraConfig config_;
-  CheckerboardTarget target_;
+  BoardTarget target_;
   CameraFrontendOptions options_;
   CameraModel camera_;
   BoardDetector detector_;

@@ -11,6 +11,6 @@ namespace lvicalib {
 
 /// The overlay as PNG bytes; errors name `name` (the file it is meant for).
 StatusOr<std::string> RenderCornerOverlayPng(const ImageMessage& msg, const CameraFrame& frame,
-                                             const CheckerboardTarget& target, const std::string& name);
+                                             const BoardTarget& target, const std::string& name);
 
 }  // namespace lvicalib

@@ -63,6 +63,15 @@ struct CameraSimConfig {
 };
 
 struct BoardConfig {
+  /// "checkerboard", or "aprilgrid": Kalibr's grid of tag36h11 tags with a
+  /// two-bit border and black squares at the tag corners (tag_* below;
+  /// cols, rows and spacing_m are then unused).
+  std::string type = "checkerboard";
+  int tag_cols = 6;
+  int tag_rows = 6;
+  double tag_size_m = 0.088;   ///< a tag's black square, edge to edge
+  double tag_spacing = 0.3;    ///< gap between tags over tag_size_m
+  bool IsAprilGrid() const { return type == "aprilgrid"; }
   int cols = 11;               ///< inner corners along the board x axis
   int rows = 8;                ///< inner corners along the board y axis
   double spacing_m = 0.08;     ///< square size

@@ -1,10 +1,14 @@
 // The simulated room: walls/floor/ceiling (seen from inside), boxes,
 // pillars, the board (a finite rectangle) and its stand, with ray casting.
 //
-// Board frame B (DESIGN.md section 2): origin at the first inner corner, x
-// along a row of corners, y along a column, z = x cross y pointing away from
-// the rig (the printed side faces -z). With board yaw 0 the board faces the
-// room's -x: x_B = -y_W, y_B = -z_W, z_B = +x_W.
+// Board frame B (DESIGN.md section 2), as the target YAML defines it.
+//  - Checkerboard: origin at the first inner corner, x along a row of
+//    corners, y along a column, z = x cross y pointing away from the rig
+//    (the printed side faces -z). With board yaw 0 the board faces the
+//    room's -x: x_B = -y_W, y_B = -z_W, z_B = +x_W.
+//  - AprilGrid: Kalibr's frame (target_config.h), origin at tag 0's lower
+//    left corner, x to the right and y up on the print, z towards the rig:
+//    x_B = -y_W, y_B = +z_W, z_B = -x_W at yaw 0.
 #pragma once
 
 #include <limits>
@@ -39,6 +43,7 @@ class Scene {
   /// Region of the board plane at (x, y) in B.
   BoardRegion RegionAt(double x, double y) const {
     if (x < x_min_ || x > x_max_ || y < y_min_ || y > y_max_) return BoardRegion::kOff;
+    if (!tag_cells_.empty()) return AprilGridRegionAt(x, y);
     const double s = spacing_;
     if (x < -s || x >= cols_ * s || y < -s || y >= rows_ * s) return BoardRegion::kWhite;
     const int i = static_cast<int>(std::floor(x / s)) + 1;
@@ -47,7 +52,12 @@ class Scene {
   }
 
  private:
+  BoardRegion AprilGridRegionAt(double x, double y) const;
+
   SceneConfig cfg_;
+  std::vector<std::vector<bool>> tag_cells_;  ///< AprilGrid: 10x10 cells per tag, row 0 at the top
+  int tag_cols_ = 0, tag_rows_ = 0;
+  double tag_size_ = 0, tag_gap_ = 0;
   Pose T_W_B_, T_B_W_;
   double x_min_, x_max_, y_min_, y_max_;
   double spacing_;

@@ -7,6 +7,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "aprilgrid_detector.h"
 #include "lvicalib/frontend/board_pose.h"
 
 namespace lvicalib {
@@ -25,7 +26,8 @@ std::string DetectionOutcomeName(DetectionOutcome o) {
   return "?";
 }
 
-bool BoardOrderIsUnambiguous(const CheckerboardTarget& t, std::string* why) {
+bool BoardOrderIsUnambiguous(const BoardTarget& t, std::string* why) {
+  if (t.IsAprilGrid()) return true;
   if (t.cols == t.rows) {
     if (why) {
       *why = "a square grid of " + std::to_string(t.cols) + "x" + std::to_string(t.rows) +
@@ -46,16 +48,21 @@ bool BoardOrderIsUnambiguous(const CheckerboardTarget& t, std::string* why) {
 }
 
 struct BoardDetector::Impl {
-  CheckerboardTarget target;
+  BoardTarget target;
   CameraModel camera;
   BoardDetectorOptions options;
   bool unambiguous;
+  std::unique_ptr<internal::AprilGridDetector> aprilgrid;  ///< for AprilGrid targets
 };
 
-BoardDetector::BoardDetector(const CheckerboardTarget& target, const CameraModel& camera,
+BoardDetector::BoardDetector(const BoardTarget& target, const CameraModel& camera,
                              const BoardDetectorOptions& options)
-    : impl_(std::make_unique<Impl>(Impl{target, camera, options,
-                                        BoardOrderIsUnambiguous(target, nullptr)})) {}
+    : impl_(std::make_unique<Impl>(Impl{target, camera, options, BoardOrderIsUnambiguous(target, nullptr),
+                                        nullptr})) {
+  if (target.IsAprilGrid()) {
+    impl_->aprilgrid = std::make_unique<internal::AprilGridDetector>(target, options.aprilgrid);
+  }
+}
 BoardDetector::~BoardDetector() = default;
 BoardDetector::BoardDetector(BoardDetector&&) noexcept = default;
 
@@ -86,6 +93,7 @@ BoardDetection BoardDetector::Detect(const Image& image) const {
                    const_cast<uint8_t*>(image.data.data()));
   }
   if (gray.channels() == 3) cv::cvtColor(gray, gray, cv::COLOR_BGR2GRAY);
+  if (m.aprilgrid) return m.aprilgrid->Detect(gray.isContinuous() ? gray : gray.clone());
 
   const cv::Size pattern(m.target.cols, m.target.rows);
   double scale = 1.0;
@@ -156,6 +164,8 @@ BoardDetection BoardDetector::Detect(const Image& image) const {
   }
   out.corners_px.resize(corners.size());
   for (size_t i = 0; i < corners.size(); ++i) out.corners_px[i] = Eigen::Vector2d(corners[i].x, corners[i].y);
+  out.corner_ids.resize(corners.size());
+  for (size_t i = 0; i < corners.size(); ++i) out.corner_ids[i] = static_cast<int>(i);
 
   // (2) 180 degrees: compare the square at (-s/2, -s/2), black by convention,
   // with its white neighbour at (+s/2, -s/2).

@@ -23,7 +23,8 @@
 namespace lvicalib {
 namespace {
 
-constexpr int kCacheVersion = 3;  // 2: corners and covariance written exactly; 3: the frame id
+// 2: corners and covariance written exactly; 3: the frame id; 4: corner ids
+constexpr int kCacheVersion = 4;
 
 uint64_t Fnv(const std::string& s, uint64_t h = 1469598103934665603ull) {
   for (unsigned char c : s) {
@@ -81,6 +82,7 @@ bool WriteCache(const std::string& path, const std::vector<CameraFrame>& frames,
                  static_cast<long long>(fr.stamp_ns), static_cast<int>(fr.verdict), fr.board.rms_px,
                  fr.board.iterations, T.q.x(), T.q.y(), T.q.z(), T.q.w(), T.t.x(), T.t.y(), T.t.z(),
                  fr.corners_px.size());
+    for (int id : fr.corner_ids) std::fprintf(f, " %d", id);
     // %.17g: every double reads back bit for bit, so a run from the cache
     // is the run that detected (9 digits moved the corners by 1e-6 px and
     // the smoothed T_I_L by 1e-7 between the first run and the next).
@@ -133,13 +135,22 @@ bool ReadCache(const std::string& path, int board_corners, int64_t max_frames, s
       *why = "frame " + std::to_string(i) + " has verdict " + std::to_string(verdict) + ", out of range";
       return false;
     }
-    if (nc != 0 && nc != board_corners) {
+    if (nc < 0 || nc > board_corners) {
       *why = "frame " + std::to_string(i) + " has " + std::to_string(nc) + " corners, the board " +
              std::to_string(board_corners);
       return false;
     }
     fr.stamp_ns = stamp;
     fr.verdict = static_cast<FrameVerdict>(verdict);
+    fr.corner_ids.resize(static_cast<size_t>(nc));
+    for (size_t k = 0; k < fr.corner_ids.size(); ++k) {
+      in >> fr.corner_ids[k];
+      if (!in || fr.corner_ids[k] < 0 || fr.corner_ids[k] >= board_corners ||
+          (k > 0 && fr.corner_ids[k] <= fr.corner_ids[k - 1])) {
+        *why = "frame " + std::to_string(i) + " has corner ids that are not the board's, ascending";
+        return false;
+      }
+    }
     fr.corners_px.resize(static_cast<size_t>(nc));
     for (auto& c : fr.corners_px) in >> c.x() >> c.y();
     for (int k = 0; k < 36; ++k) in >> fr.board.covariance.data()[k];
@@ -210,12 +221,12 @@ std::string CameraFrontendSummary::Describe() const {
   return os.str() + buf;
 }
 
-CameraFrontend::CameraFrontend(const CameraConfig& c, const CheckerboardTarget& t,
+CameraFrontend::CameraFrontend(const CameraConfig& c, const BoardTarget& t,
                                const CameraFrontendOptions& o)
     : config_(c), target_(t), options_(o), camera_(c.intrinsics), detector_(t, camera_, o.detector) {}
 
 StatusOr<CameraFrontend> CameraFrontend::Create(const CameraConfig& camera,
-                                                const CheckerboardTarget& target,
+                                                const BoardTarget& target,
                                                 const CameraFrontendOptions& options,
                                                 bool allow_ambiguous_order) {
   std::string why;
@@ -266,7 +277,7 @@ CameraFrame CameraFrontend::ProcessFrame(const ImageMessage& msg) const {
       break;
   }
   std::vector<Vec3> X(det.corners_px.size());
-  for (size_t i = 0; i < X.size(); ++i) X[i] = target_.CornerInBoard(static_cast<int>(i));
+  for (size_t i = 0; i < X.size(); ++i) X[i] = target_.CornerInBoard(det.corner_ids[i]);
   auto pose = SolveBoardPose(camera_, X, det.corners_px);
   if (!pose.ok()) {
     out.verdict = FrameVerdict::kPoseFailed;
@@ -274,6 +285,47 @@ CameraFrame CameraFrontend::ProcessFrame(const ImageMessage& msg) const {
     return out;
   }
   out.corners_px = det.corners_px;
+  out.corner_ids = det.corner_ids;
+  if (target_.IsAprilGrid() && options_.corner_outlier_sigmas > 0) {
+    // A partial target can lose a corner without losing the frame: a corner
+    // whose refinement locked onto another junction (seen: 4.6 px off,
+    // among 0.05 px RMS) is dropped against the spread of the others,
+    // sigma from their median error (the median of a 2-D Gaussian's norm is
+    // 1.177 sigma), and the pose solved again.
+    std::vector<double> err(X.size());
+    for (size_t i = 0; i < X.size(); ++i) {
+      Eigen::Vector2d uv;
+      err[i] = camera_.Project(pose->T_C_B * X[i], &uv) ? (uv - out.corners_px[i]).norm() : 1e30;
+    }
+    std::vector<double> sorted = err;
+    std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+    const double sigma = sorted[sorted.size() / 2] / 1.177;
+    const double gate = options_.corner_outlier_sigmas * sigma;
+    std::vector<Vec3> X_kept;
+    std::vector<Eigen::Vector2d> z_kept;
+    std::vector<int> id_kept;
+    for (size_t i = 0; i < X.size(); ++i) {
+      if (err[i] > gate) continue;
+      X_kept.push_back(X[i]);
+      z_kept.push_back(out.corners_px[i]);
+      id_kept.push_back(out.corner_ids[i]);
+    }
+    if (X_kept.size() < X.size()) {
+      if (static_cast<int>(X_kept.size()) < 4 * options_.detector.aprilgrid.min_tags) {
+        out.verdict = FrameVerdict::kNoBoard;
+        return out;
+      }
+      auto again = SolveBoardPose(camera_, X_kept, z_kept);
+      if (!again.ok()) {
+        out.verdict = FrameVerdict::kPoseFailed;
+        out.error = again.status().message();
+        return out;
+      }
+      pose = std::move(again);
+      out.corners_px = std::move(z_kept);
+      out.corner_ids = std::move(id_kept);
+    }
+  }
   out.board = *pose;
   BoardPlaneInCamera(pose->T_C_B, &out.n_C, &out.d_C);
   out.verdict = pose->rms_px <= options_.max_reproj_rms_px ? FrameVerdict::kAccepted
@@ -311,7 +363,12 @@ std::string CameraFrontend::CacheKey(const SensorSource& source, const std::stri
                 topic.c_str(), k.fu, k.fv, k.cu, k.cv, static_cast<int>(k.distortion), k.coeffs[0],
                 k.coeffs[1], k.coeffs[2], k.coeffs[3], k.radtan_k3, target_.cols, target_.rows,
                 target_.col_spacing_m, target_.row_spacing_m);
-  os << buf << "|" << static_cast<int>(options_.detector.method) << ","
+  const AprilGridOptions& a = options_.detector.aprilgrid;
+  os << buf << "|" << target_.Describe() << "|" << a.min_tags << "," << a.quad_decimate << ","
+     << a.min_tag_side_px_per_decimation << "," << a.tone_gamma << "," << a.max_bits_corrected << ","
+     << a.subpix_window_fraction << "," << a.max_subpix_half_window_px << "," << a.max_subpix_shift_px << ","
+     << options_.corner_outlier_sigmas;
+  os << "|" << static_cast<int>(options_.detector.method) << ","
      << options_.detector.detection_max_width << "," << options_.every_nth << ","
      << options_.max_rate_hz << "," << options_.max_reproj_rms_px << "|v" << kCacheVersion;
   char hex[32];

@@ -10,7 +10,7 @@
 namespace lvicalib {
 
 StatusOr<std::string> RenderCornerOverlayPng(const ImageMessage& msg, const CameraFrame& frame,
-                          const CheckerboardTarget& target, const std::string& path) {
+                          const BoardTarget& target, const std::string& path) {
   Image img;
   LVICALIB_RETURN_IF_ERROR(DecodeImage(msg, ImageColor::kGray, &img));
   cv::Mat gray(img.height, img.width, img.bytes_per_channel == 2 ? CV_16UC1 : CV_8UC1, img.data.data());
@@ -24,8 +24,18 @@ StatusOr<std::string> RenderCornerOverlayPng(const ImageMessage& msg, const Came
     const cv::Point2d p(frame.corners_px[i].x(), frame.corners_px[i].y());
     cv::circle(bgr, p, r, colour, 1, cv::LINE_AA);
   }
-  if (frame.corners_px.size() == static_cast<size_t>(target.NumCorners())) {
-    const auto pt = [&](int id) { return cv::Point2d(frame.corners_px[id].x(), frame.corners_px[id].y()); };
+  // Corner 0 and the board's x and y axes, when their end corners were seen.
+  std::vector<int> index(static_cast<size_t>(target.NumCorners()), -1);
+  for (size_t i = 0; i < frame.corners_px.size(); ++i) {
+    const int id = CornerId(frame, i);
+    if (id >= 0 && id < target.NumCorners()) index[static_cast<size_t>(id)] = static_cast<int>(i);
+  }
+  const int x_end = target.cols - 1, y_end = (target.rows - 1) * target.cols;
+  if (target.NumCorners() > 0 && index[0] >= 0 && index[x_end] >= 0 && index[y_end] >= 0) {
+    const auto pt = [&](int id) {
+      const auto& c = frame.corners_px[static_cast<size_t>(index[id])];
+      return cv::Point2d(c.x(), c.y());
+    };
     cv::circle(bgr, pt(0), 3 * r, cv::Scalar(255, 0, 0), 2, cv::LINE_AA);
     cv::line(bgr, pt(0), pt(target.cols - 1), cv::Scalar(0, 0, 255), 1, cv::LINE_AA);             // x
     cv::line(bgr, pt(0), pt((target.rows - 1) * target.cols), cv::Scalar(0, 255, 0), 1, cv::LINE_AA);  // y
