@@ -403,6 +403,39 @@ TEST(CalibrateCommand, SparseVelodyneLayoutAndCompressedImages) {
   EXPECT_LT(e_C.translation_m, 3e-3);
 }
 
+TEST(CalibrateCommand, KalibrAprilGridEndToEnd) {
+  // Kalibr's AprilGrid (6x6 tag36h11, configs/sim/short_aprilgrid.yaml),
+  // with the rig YAML's board_extent_m taken out: the camera-LiDAR planes
+  // then use the grid's own area. The bounds are the checkerboard's on the
+  // same suite (JointAndIndividualModesOnTheShortSuite).
+  const std::string dir = testing::TempDir("calibrate_aprilgrid");
+  const std::string args =
+      Simulate(dir + "/sim", std::string(LVICALIB_SOURCE_DIR) + "/configs/sim/short_aprilgrid.yaml");
+  {
+    std::ifstream in(dir + "/sim/rig.yaml");
+    std::stringstream kept;
+    for (std::string line; std::getline(in, line);) {
+      if (line.rfind("board_extent_m", 0) != 0) kept << line << "\n";
+    }
+    std::ofstream(dir + "/sim/rig.yaml") << kept.str();
+  }
+  CliRun c = RunCli("calibrate " + args + " --out " + dir + "/out --ground-truth " + dir + "/sim/gt.yaml --no-report");
+  ASSERT_EQ(c.exit_code, 0) << c.output;
+  EXPECT_NE(c.output.find("the AprilGrid's own area"), std::string::npos) << c.output;
+  auto gt = LoadGroundTruth(dir + "/sim/gt.yaml");
+  ASSERT_TRUE(gt.ok());
+  const YAML::Node y = YAML::LoadFile(dir + "/out/results.yaml");
+  const PoseError e_L = ErrorOf(PoseOf(y["smoothed"]["T_I_L"]), gt->T_I_L);
+  const PoseError e_C = ErrorOf(PoseOf(y["smoothed"]["T_I_C"]), gt->T_I_C);
+  std::printf("AprilGrid, short suite, joint smoothed: T_I_L %.4f deg %.2f mm, T_I_C %.4f deg %.2f mm\n",
+              e_L.rotation_deg, 1e3 * e_L.translation_m, e_C.rotation_deg, 1e3 * e_C.translation_m);
+  EXPECT_LT(e_C.rotation_deg, 0.05);
+  EXPECT_LT(e_C.translation_m, 3e-3);
+  EXPECT_LT(e_L.rotation_deg, 0.05);
+  EXPECT_LT(e_L.translation_m, 4e-3);
+  EXPECT_GT(y["filtered"]["updates"]["planes"].as<int>(), 20) << "the plane family should be on";
+}
+
 TEST(CalibrateCommand, LowExcitationFlagsTheWeakDirections) {
   // Yaw only, no translation: hand-eye cannot give the rotations, so the rig
   // YAML carries rough priors (2 degrees and 5 cm off the truth, sigma 3
