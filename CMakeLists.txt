@@ -172,6 +172,7 @@ add_library(lvicalib_frontend
   src/frontend/camera/board_detector.cc
   src/frontend/camera/aprilgrid_detector.cc
   src/frontend/camera/aprilgrid_pattern.cc
+  src/frontend/camera/board_order.cc
   src/frontend/camera/camera_frontend.cc
   src/frontend/camera/overlay.cc
   src/frontend/lidar/scan_preprocess.cc

@@ -12,6 +12,7 @@
 #include "lvicalib/calib/extrinsic_init.h"
 #include "lvicalib/calib/imu_gaps.h"
 #include "lvicalib/calib/time_offset_init.h"
+#include "lvicalib/frontend/board_order.h"
 #include "lvicalib/frontend/camera_frontend.h"
 #include "lvicalib/imu_integration.h"
 #include "lvicalib/io/sweep_store.h"
@@ -238,6 +239,28 @@ StatusOr<CalibrationResult> Calibrate(const CalibrationInputs& in, const Calibra
     result.report.sensors.camera_frame_id = summary.frame_id;
     clock.Lap("camera");
     frames = std::move(fr).value();
+    if (!in.target->IsAprilGrid() && !BoardOrderIsUnambiguous(*in.target, nullptr)) {
+      // The IMU's turn between two frames, for the board's 180-degree turn
+      // (board_order.h). Its sigma: the gyro's white noise over the interval,
+      // and the camera's unknown clock offset (up to --max-time-offset): the
+      // turn over the shifted interval lies within w_max dt of it, w_max the
+      // fastest rate measured around the interval.
+      const int64_t reach = SecondsToNs(o.max_time_offset_s);
+      ImuAngleFn angle = [&](int64_t t0, int64_t t1) -> std::optional<ImuAngle> {
+        if (!gyro->Covers(t0) || !gyro->Covers(t1)) return std::nullopt;
+        const auto by_time = [](const ImuSample& a, int64_t t) { return a.t_ns < t; };
+        auto it = std::lower_bound(imu.begin(), imu.end(), t0 - reach, by_time);
+        double w_max = 0.0;
+        for (; it != imu.end() && it->t_ns <= t1 + reach; ++it) w_max = std::max(w_max, (it->omega_I - still->b_g).norm());
+        const double dt = NsToSeconds(t1 - t0);
+        ImuAngle a;
+        a.angle_rad = AngleBetween(gyro->At(t0).q, gyro->At(t1).q);
+        a.sigma_rad = in.imu.gyroscope_noise_density * std::sqrt(dt) + w_max * dt;
+        return a;
+      };
+      const BoardOrderSummary order = ResolveBoardOrder(*in.target, angle, BoardOrderOptions{}, &frames);
+      note("camera '%s': %s", in.camera_topic.c_str(), order.Describe().c_str());
+    }
     for (const auto& f : frames) {
       if (f.verdict == FrameVerdict::kAccepted) data.frames.push_back(&f);
     }
@@ -261,7 +284,7 @@ StatusOr<CalibrationResult> Calibrate(const CalibrationInputs& in, const Calibra
     if (static_cast<int>(data.frames.size()) < o.min_accepted_frames) {
       return Status::Error(cam_where + ": only " + std::to_string(data.frames.size()) + " of " +
                            std::to_string(frames.size()) +
-                           " frames show the whole board: the camera cannot be calibrated" +
+                           " frames show the board: the camera cannot be calibrated" +
                            (UsesLidar(mode) ? " (--mode lidar-imu calibrates the LiDAR alone)" : ""));
     }
     // dt_I_C: the camchain's timeshift_cam_imu as the prior, else rate correlation.

@@ -13,6 +13,7 @@
 #include "lvicalib/config/imu_config.h"
 #include "lvicalib/config/rig_config.h"
 #include "lvicalib/config/target_config.h"
+#include "lvicalib/frontend/board_order.h"
 #include "lvicalib/frontend/camera_frontend.h"
 #include "lvicalib/frontend/board_plane.h"
 #include "lvicalib/frontend/overlay.h"
@@ -265,6 +266,11 @@ int RunDetect() {
   CameraFrontendSummary summary;
   auto frames = fe->ProcessRecording(source, topic, &summary);
   if (!frames.ok()) return Fail(frames.status());
+  if (!target.IsAprilGrid() && !BoardOrderIsUnambiguous(target, nullptr)) {
+    // No IMU here: the camera's own continuity (board_order.h).
+    const BoardOrderSummary order = ResolveBoardOrder(target, nullptr, BoardOrderOptions{}, &*frames);
+    std::printf("camera '%s': %s\n", topic.c_str(), order.Describe().c_str());
+  }
   PendingOutputs pending;
   Status st = WriteCameraOutputs(*frames, &pending);
   if (!st.ok()) return Fail(st);

@@ -126,7 +126,7 @@ TEST(Calibrate, RefusesWithTheCauseAndTheFigures) {
     o.min_accepted_frames = 100000;
     auto r = Calibrate(s->inputs, o);
     ASSERT_FALSE(r.ok());
-    EXPECT_NE(r.status().message().find("frames show the whole board: the camera cannot be calibrated"),
+    EXPECT_NE(r.status().message().find("frames show the board: the camera cannot be calibrated"),
               std::string::npos)
         << r.status().message();
     EXPECT_NE(r.status().message().find(s->inputs.camera_topic), std::string::npos) << r.status().message();

@@ -334,7 +334,7 @@ TEST(CalibrateCommand, DegenerateAndBadInputsSayWhatIsMissing) {
         with_rig("rig_strict.yaml", "  calibrate:\n    min_accepted_frames: 100000\n    camera_rate_hz: 2\n");
     CliRun e = RunCli("calibrate " + strict + " --out " + dir + "/o_est --camera-rate 5");
     EXPECT_EQ(e.exit_code, 1) << e.output;
-    const size_t at = e.output.find(" frames show the whole board");
+    const size_t at = e.output.find(" frames show the board");
     ASSERT_NE(at, std::string::npos) << e.output;
     // "only N of M frames ...": M from the flag's 5 Hz over the 12 s suite,
     // not the YAML's 2 Hz.
@@ -434,6 +434,29 @@ TEST(CalibrateCommand, KalibrAprilGridEndToEnd) {
   EXPECT_LT(e_L.rotation_deg, 0.05);
   EXPECT_LT(e_L.translation_m, 4e-3);
   EXPECT_GT(y["filtered"]["updates"]["planes"].as<int>(), 20) << "the plane family should be on";
+}
+
+TEST(CalibrateCommand, EvenCheckerboardEndToEnd) {
+  // A 10x8 board (cols + rows even: it looks the same turned by 180
+  // degrees), once refused: its frames' order is resolved across frames
+  // against the IMU's turn, and the run holds the short suite's bounds.
+  const std::string dir = testing::TempDir("calibrate_even");
+  const std::string args = Simulate(dir + "/sim", Variant(dir + "/cfg", {{"  cols: 11 ", "  cols: 10 "}}));
+  CliRun c = RunCli("calibrate " + args + " --out " + dir + "/out --no-report --outer-iterations 1");
+  ASSERT_EQ(c.exit_code, 0) << c.output;
+  EXPECT_NE(c.output.find("board order (cols + rows even): "), std::string::npos) << c.output;
+  EXPECT_NE(c.output.find(", 0 refused as too close to call"), std::string::npos) << c.output;
+  auto gt = LoadGroundTruth(dir + "/sim/gt.yaml");
+  ASSERT_TRUE(gt.ok());
+  const YAML::Node y = YAML::LoadFile(dir + "/out/results.yaml");
+  const PoseError e_L = ErrorOf(PoseOf(y["smoothed"]["T_I_L"]), gt->T_I_L);
+  const PoseError e_C = ErrorOf(PoseOf(y["smoothed"]["T_I_C"]), gt->T_I_C);
+  std::printf("10x8 board, short suite, joint smoothed: T_I_L %.4f deg %.2f mm, T_I_C %.4f deg %.2f mm\n",
+              e_L.rotation_deg, 1e3 * e_L.translation_m, e_C.rotation_deg, 1e3 * e_C.translation_m);
+  EXPECT_LT(e_C.rotation_deg, 0.05);
+  EXPECT_LT(e_C.translation_m, 3e-3);
+  EXPECT_LT(e_L.rotation_deg, 0.05);
+  EXPECT_LT(e_L.translation_m, 4e-3);
 }
 
 TEST(CalibrateCommand, LowExcitationFlagsTheWeakDirections) {

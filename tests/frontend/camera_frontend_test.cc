@@ -1,5 +1,6 @@
 // The camera front-end on simulated frames (against the truth), on real
 // images from tests/data/real, and on bad frames.
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <fstream>
@@ -12,6 +13,7 @@
 #include <opencv2/core.hpp>
 
 #include "io/test_bags.h"
+#include "lvicalib/frontend/board_order.h"
 #include "lvicalib/frontend/camera_frontend.h"
 #include "lvicalib/io/bag_writer.h"
 #include "lvicalib/io/image_decode.h"
@@ -245,7 +247,7 @@ TEST(CameraFrontend, RealWideAngleAndSmallBoards) {
   EXPECT_TRUE(small_missed.empty()) << s;
 }
 
-TEST(CameraFrontend, AmbiguousBoardsAreRefusedForCalibration) {
+TEST(CameraFrontend, SquareBoardsAreRefusedEvenOnesAccepted) {
   BoardTarget t;
   t.path = "target.yaml";
   t.cols = 7;
@@ -253,14 +255,82 @@ TEST(CameraFrontend, AmbiguousBoardsAreRefusedForCalibration) {
   t.col_spacing_m = t.row_spacing_m = 0.05;
   CameraConfig cam;
   cam.intrinsics = PinholeIntrinsics{500, 500, 320, 240, DistortionModel::kNone, {0, 0, 0, 0}, 640, 480};
+  EXPECT_TRUE(CameraFrontend::Create(cam, t, CameraFrontendOptions{}).ok());
+  t.cols = t.rows = 6;
   auto fe = CameraFrontend::Create(cam, t, CameraFrontendOptions{});
   ASSERT_FALSE(fe.ok());
-  EXPECT_NE(fe.status().message().find("target.yaml: a board of 7x5 inner corners (cols + rows even)"),
+  EXPECT_NE(fe.status().message().find("target.yaml: a square grid of 6x6 inner corners looks the same turned by "
+                                       "90 degrees"),
             std::string::npos)
       << fe.status().message();
-  t.cols = t.rows = 6;
-  EXPECT_NE(CameraFrontend::Create(cam, t, CameraFrontendOptions{}).status().message().find("90 degrees"),
-            std::string::npos);
+}
+
+// A board with cols + rows even (10x8) along the short suite's motion: the
+// detector cannot tell the 180-degree turn, ResolveBoardOrder must give
+// every frame one order (the first frame's), from the IMU's turn and from
+// the camera's continuity alone, and refuse frames too far apart to call.
+// Every other frame is turned by hand first, so both orders occur.
+TEST(CameraFrontend, EvenBoardsOrderResolvedAcrossFrames) {
+  auto s = sim::LoadScenario(kConfigs + "short_test.yaml");
+  ASSERT_TRUE(s.ok());
+  s->board.cols = 10;
+  const sim::Timeline tl(*s);
+  const sim::RigMotion motion(*s);
+  const sim::Scene scene(*s);
+  const sim::CameraRenderer renderer(*s, scene);
+  const BoardTarget t = TargetOf(*s);
+  auto fe = CameraFrontend::Create(CameraOf(*s), t, CameraFrontendOptions{});
+  ASSERT_TRUE(fe.ok()) << fe.status().message();
+  const Pose F(ExpQuat<double>(Vec3(0, 0, M_PI)), Vec3((t.cols - 1) * t.col_spacing_m, (t.rows - 1) * t.row_spacing_m, 0));
+  std::vector<CameraFrame> frames;
+  std::vector<Pose> truth;
+  for (int j = 0; j < tl.images; j += 3) {
+    const Pose T_W_C = motion.At(tl.ImageTime(j)).T_W_I * s->T_I_C();
+    CameraFrame f = fe->ProcessFrame(AsMessage(renderer.Render(T_W_C, sim::FrameSeed(s->seed, 2, j)),
+                                               tl.t0_ns + SecondsToNs(tl.ImageTime(j))));
+    if (f.verdict != FrameVerdict::kAccepted) continue;
+    EXPECT_FALSE(f.order_resolved);
+    if (frames.size() % 2 == 1) {
+      std::reverse(f.corners_px.begin(), f.corners_px.end());
+      f.board.T_C_B = f.board.T_C_B * F;
+    }
+    frames.push_back(f);
+    truth.push_back(T_W_C.Inverse() * scene.T_W_B());
+  }
+  ASSERT_GT(frames.size(), 40u);
+  // Which order a frame is in: the truth's, or turned.
+  auto turned = [&](const CameraFrame& f, const Pose& T) {
+    return AngleBetween(f.board.T_C_B.q, (T * F).q) < AngleBetween(f.board.T_C_B.q, T.q);
+  };
+  const ImuAngleFn imu = [&](int64_t t0, int64_t t1) -> std::optional<ImuAngle> {
+    const double a = AngleBetween(motion.At(NsToSeconds(t0 - tl.t0_ns)).T_W_I.q, motion.At(NsToSeconds(t1 - tl.t0_ns)).T_W_I.q);
+    return ImuAngle{a, s->imu.gyroscope_noise_density * std::sqrt(NsToSeconds(t1 - t0))};
+  };
+  for (const bool with_imu : {true, false}) {
+    std::vector<CameraFrame> fs = frames;
+    const BoardOrderSummary sum = ResolveBoardOrder(t, with_imu ? imu : ImuAngleFn(), BoardOrderOptions{}, &fs);
+    std::printf("%s: %s\n", with_imu ? "IMU" : "continuity", sum.Describe().c_str());
+    EXPECT_EQ(sum.frames, static_cast<int>(fs.size()));
+    EXPECT_EQ(sum.refused, 0);
+    EXPECT_GE(sum.flipped, static_cast<int>(fs.size()) / 2 - 1);
+    const bool first = turned(fs.front(), truth.front());
+    for (size_t i = 0; i < fs.size(); ++i) {
+      ASSERT_EQ(fs[i].verdict, FrameVerdict::kAccepted) << i;
+      EXPECT_TRUE(fs[i].order_resolved);
+      EXPECT_EQ(turned(fs[i], truth[i]), first) << "frame " << i;
+      // The corners follow the pose: corner 0 reprojects onto corners_px[0].
+      Eigen::Vector2d uv;
+      fe->camera().Project(fs[i].board.T_C_B * t.CornerInBoard(0), &uv);
+      EXPECT_LT((uv - fs[i].corners_px[0]).norm(), 1.0) << "frame " << i;
+    }
+  }
+  // Frames 4 s apart and no IMU: a turn a second could be anything, so
+  // every frame after the first is refused.
+  std::vector<CameraFrame> sparse;
+  for (size_t i = 0; i < frames.size(); i += 20) sparse.push_back(frames[i]);
+  ASSERT_GE(sparse.size(), 2u);
+  const BoardOrderSummary sum = ResolveBoardOrder(t, ImuAngleFn(), BoardOrderOptions{}, &sparse);
+  EXPECT_EQ(sum.refused, static_cast<int>(sparse.size()) - 1) << sum.Describe();
 }
 
 // A folder recording (here a rosbag2 folder) whose database is rewritten in

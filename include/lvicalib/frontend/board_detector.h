@@ -7,7 +7,9 @@
 //
 // Checkerboard: the full board only, corner id = row * cols + col at
 // (col * spacing, row * spacing, 0) in B, the board's z axis pointing away
-// from the camera.
+// from the camera. On a board with cols + rows even the colours cannot fix
+// the 180-degree turn (order_resolved false): board_order.h resolves it
+// across frames.
 //
 // OpenCV returns the grid in one of several orders (any start corner, either
 // handedness). The order is fixed in two steps: (1) handedness: seen from the
@@ -16,7 +18,9 @@
 // diagonally before corner 0, at (-s/2, -s/2) in B, is black by this
 // project's convention. Step 2 needs a board whose 180-degree turn swaps the
 // square colours, i.e. cols + rows odd; on other boards the order stays
-// ambiguous and the detection says so (the calibration refuses such boards).
+// ambiguous and the detection says so (order_resolved false), and
+// board_order.h resolves it across frames (square boards, which also look
+// the same turned by 90 degrees, are refused for calibration).
 #pragma once
 
 #include <memory>

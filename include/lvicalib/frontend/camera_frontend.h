@@ -33,6 +33,9 @@ struct CameraFrame {
   FrameVerdict verdict = FrameVerdict::kNoBoard;
   std::vector<Eigen::Vector2d> corners_px;  ///< the corners found (when detected)
   std::vector<int> corner_ids;              ///< the target's id of each, ascending
+  /// False on a checkerboard with cols + rows even until ResolveBoardOrder
+  /// (board_order.h) has fixed the 180-degree turn against other frames.
+  bool order_resolved = true;
   BoardPose board;                          ///< T_C_B, RMS, covariance (when detected)
   Vec3 n_C = Vec3::Zero();                  ///< board plane in C, normal towards the camera
   double d_C = 0.0;                         ///< distance of the plane from the camera, m
@@ -76,8 +79,10 @@ struct CameraFrontendSummary {
 
 class CameraFrontend {
  public:
-  /// Validates the target for calibration (its corner order must be fixed by
-  /// its colours: BoardOrderIsUnambiguous) unless `allow_ambiguous_order`.
+  /// Validates the target for calibration unless `allow_ambiguous_order`:
+  /// a square checkerboard (cols == rows) is refused, as it looks the same
+  /// turned by 90 degrees; one with cols + rows even is accepted, its
+  /// frames' 180-degree turn left to ResolveBoardOrder (board_order.h).
   static StatusOr<CameraFrontend> Create(const CameraConfig& camera,
                                          const BoardTarget& target,
                                          const CameraFrontendOptions& options,

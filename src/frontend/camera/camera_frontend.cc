@@ -78,9 +78,9 @@ bool WriteCache(const std::string& path, const std::vector<CameraFrame>& frames,
   std::fprintf(f, "frame_id %s\n", one_line ? frame_id.c_str() : "");
   for (const auto& fr : frames) {
     const Pose& T = fr.board.T_C_B;
-    std::fprintf(f, "%lld %d %.17g %d %.17g %.17g %.17g %.17g %.17g %.17g %.17g %zu",
-                 static_cast<long long>(fr.stamp_ns), static_cast<int>(fr.verdict), fr.board.rms_px,
-                 fr.board.iterations, T.q.x(), T.q.y(), T.q.z(), T.q.w(), T.t.x(), T.t.y(), T.t.z(),
+    std::fprintf(f, "%lld %d %d %.17g %d %.17g %.17g %.17g %.17g %.17g %.17g %.17g %zu",
+                 static_cast<long long>(fr.stamp_ns), static_cast<int>(fr.verdict), fr.order_resolved ? 1 : 0,
+                 fr.board.rms_px, fr.board.iterations, T.q.x(), T.q.y(), T.q.z(), T.q.w(), T.t.x(), T.t.y(), T.t.z(),
                  fr.corners_px.size());
     for (int id : fr.corner_ids) std::fprintf(f, " %d", id);
     // %.17g: every double reads back bit for bit, so a run from the cache
@@ -123,10 +123,10 @@ bool ReadCache(const std::string& path, int board_corners, int64_t max_frames, s
   for (long long i = 0; i < n; ++i) {
     CameraFrame fr;
     long long stamp;
-    int verdict;
+    int verdict, resolved;
     double q[4], t[3];
     long long nc;
-    if (!(in >> stamp >> verdict >> fr.board.rms_px >> fr.board.iterations >> q[0] >> q[1] >> q[2] >>
+    if (!(in >> stamp >> verdict >> resolved >> fr.board.rms_px >> fr.board.iterations >> q[0] >> q[1] >> q[2] >>
           q[3] >> t[0] >> t[1] >> t[2] >> nc)) {
       *why = "frame " + std::to_string(i) + " is truncated or not numeric";
       return false;
@@ -142,6 +142,7 @@ bool ReadCache(const std::string& path, int board_corners, int64_t max_frames, s
     }
     fr.stamp_ns = stamp;
     fr.verdict = static_cast<FrameVerdict>(verdict);
+    fr.order_resolved = resolved != 0;
     fr.corner_ids.resize(static_cast<size_t>(nc));
     for (size_t k = 0; k < fr.corner_ids.size(); ++k) {
       in >> fr.corner_ids[k];
@@ -230,7 +231,8 @@ StatusOr<CameraFrontend> CameraFrontend::Create(const CameraConfig& camera,
                                                 const CameraFrontendOptions& options,
                                                 bool allow_ambiguous_order) {
   std::string why;
-  if (!allow_ambiguous_order && !BoardOrderIsUnambiguous(target, &why)) {
+  if (!allow_ambiguous_order && !target.IsAprilGrid() && target.cols == target.rows &&
+      !BoardOrderIsUnambiguous(target, &why)) {
     return Status::Error(target.path + ": " + why +
                          ". The camera-IMU residuals need the same corner order in every frame.");
   }
@@ -286,6 +288,7 @@ CameraFrame CameraFrontend::ProcessFrame(const ImageMessage& msg) const {
   }
   out.corners_px = det.corners_px;
   out.corner_ids = det.corner_ids;
+  out.order_resolved = det.order_resolved;
   if (target_.IsAprilGrid() && options_.corner_outlier_sigmas > 0) {
     // A partial target can lose a corner without losing the frame: a corner
     // whose refinement locked onto another junction (seen: 4.6 px off,
