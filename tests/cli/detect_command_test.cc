@@ -159,12 +159,14 @@ TEST(DetectCommand, BadArgumentsAndAmbiguousBoards) {
   std::ofstream(dir + "/cam.yaml") << "cam0:\n  camera_model: pinhole\n  intrinsics: [30, 30, 20, 15]\n"
                                       "  distortion_model: none\n  resolution: [40, 30]\n"
                                       "  rostopic: /cam0/image_raw\n";
-  std::ofstream(dir + "/t7x5.yaml") << "target_type: checkerboard\ntargetCols: 7\ntargetRows: 5\n"
+  // A square board is refused (alike under 90 degrees); one with cols +
+  // rows even is taken (its order is resolved across frames).
+  std::ofstream(dir + "/t6x6.yaml") << "target_type: checkerboard\ntargetCols: 6\ntargetRows: 6\n"
                                        "rowSpacingMeters: 0.05\ncolSpacingMeters: 0.05\n";
   CliRun amb = RunCli("detect --bag " + dir + "/t.bag --cam " + dir + "/cam.yaml --target " + dir +
-                      "/t7x5.yaml --out " + dir + "/o");
+                      "/t6x6.yaml --out " + dir + "/o");
   EXPECT_EQ(amb.exit_code, 1);
-  EXPECT_NE(amb.output.find("cols + rows even"), std::string::npos) << amb.output;
+  EXPECT_NE(amb.output.find("looks the same turned by 90 degrees"), std::string::npos) << amb.output;
   std::ofstream(dir + "/t7x6.yaml") << "target_type: checkerboard\ntargetCols: 7\ntargetRows: 6\n"
                                        "rowSpacingMeters: 0.05\ncolSpacingMeters: 0.05\n";
   // No board anywhere in the test images: not fatal, a warning.

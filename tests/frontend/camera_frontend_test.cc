@@ -479,9 +479,9 @@ TEST(CameraFrontend, BadFramesAreCountedAndTheSequenceIsCached) {
       const size_t second_space = corrupt.find(' ', first_space + 1);
       corrupt.replace(first_space, second_space - first_space + 1, bad);  // the verdict
     } else {
-      // The corner count: the 12th field of the first frame.
+      // The corner count: the 13th field of the first frame.
       size_t at = line2;
-      for (int k = 0; k < 11; ++k) at = corrupt.find(' ', at) + 1;
+      for (int k = 0; k < 12; ++k) at = corrupt.find(' ', at) + 1;
       const size_t end = corrupt.find(' ', at);
       corrupt.replace(at - 1, end - at + 1, bad);
     }
