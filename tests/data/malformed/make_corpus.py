@@ -396,8 +396,8 @@ def yaml_files():
     bad("imu_rate_text.yaml", IMU.replace("update_rate: 200.0", "update_rate: fast"), "update_rate", flag="imu",
         commands="calibrate")
     bad("imu_duplicate_key.yaml", IMU + "rostopic: /imu1\n", "appears twice", flag="imu", commands="calibrate")
-    bad("target_aprilgrid.yaml", "target_type: 'aprilgrid'\ntagCols: 6\ntagRows: 6\ntagSize: 0.088\ntagSpacing: 0.3\n",
-        "aprilgrid", flag="target")
+    bad("target_aprilgrid_spacing.yaml", "target_type: 'aprilgrid'\ntagCols: 6\ntagRows: 6\ntagSize: 0.088\ntagSpacing: 1.5\n",
+        "tagSpacing", flag="target")
     bad("target_zero_spacing.yaml", TARGET.replace("rowSpacingMeters: 0.06", "rowSpacingMeters: 0"), "rowSpacingMeters",
         flag="target")
     bad("target_even_board.yaml", TARGET.replace("targetRows: 7", "targetRows: 6"), "target_even_board.yaml",
