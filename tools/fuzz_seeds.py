@@ -257,6 +257,20 @@ def mcap_seeds(out):
                 write(f"{out}/mcap_fuzzer/{name}", f.read())
 
 
+def mcap_chunk_seeds(out):
+    """mcap_chunk_fuzzer's input: a compression byte (0 none, 1 zstd, 2 lz4),
+    then Message records on the harness's channels 1-3 (/imu, /points, /cam)
+    carrying valid CDR."""
+    records = b""
+    for k in range(3):
+        for channel, m in enumerate(ros2_messages(k)[:3], start=1):
+            t = 1000000000 + 10000000 * (k + 1)
+            body = struct.pack("<HIQQ", channel, k, t, t) + m
+            records += struct.pack("<BQ", 0x05, len(body)) + body
+    for c in range(3):
+        write(f"{out}/mcap_chunk_fuzzer/seed_{c}", bytes([c]) + records)
+
+
 def folder_seeds(out):
     # FuzzedDataProvider: strings from the front, each ended by a backslash
     # and another byte; the presence flags from the back, last file first.
@@ -323,6 +337,7 @@ def main():
     bag_seeds(out)
     ros2_seeds(out)
     mcap_seeds(out)
+    mcap_chunk_seeds(out)
     folder_seeds(out)
     image_seeds(out)
     pointcloud_seeds(out)
