@@ -19,11 +19,6 @@ extern "C" int LLVMFuzzerInitialize(int*, char***) {
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace lvicalib;
   const std::string path = fuzz::WriteScratch("input.bag", data, size);
-  auto source = OpenBag(path);
-  if (!source.ok()) {
-    if (source.status().message().find(path) == std::string::npos) std::abort();
-    return 0;
-  }
-  fuzz::ReadEverything(**source);
+  fuzz::OpenAndReadEverything(path, [](const std::string& p) { return OpenBag(p); });
   return 0;
 }

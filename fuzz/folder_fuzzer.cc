@@ -30,11 +30,6 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       fuzz::WriteScratch(name, reinterpret_cast<const uint8_t*>(text.data()), text.size());
     }
   }
-  auto source = OpenFolder(dir);
-  if (!source.ok()) {
-    if (source.status().message().find(dir) == std::string::npos) std::abort();
-    return 0;
-  }
-  fuzz::ReadEverything(**source);
+  fuzz::OpenAndReadEverything(dir, [](const std::string& p) { return OpenFolder(p); });
   return 0;
 }

@@ -113,11 +113,6 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   file.insert(file.end(), kMagic, kMagic + 8);
 
   const std::string path = fuzz::WriteScratch("input.mcap", file.data(), file.size());
-  auto source = OpenMcap(path);
-  if (!source.ok()) {
-    if (source.status().message().find(path) == std::string::npos) std::abort();
-    return 0;
-  }
-  fuzz::ReadEverything(**source);
+  fuzz::OpenAndReadEverything(path, [](const std::string& p) { return OpenMcap(p); });
   return 0;
 }

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdlib>
+#include <string>
 
 #include "lvicalib/io/sensor_source.h"
 
@@ -34,6 +35,18 @@ inline void ReadEverything(SensorSource& source) {
   handlers.on_image = [&](ImageMessage&&) {};
   StreamReport report;
   (void)source.Read(request, handlers, &report);
+}
+
+/// Opens `path` with `open` (OpenBag, OpenMcap, ...): a refusal must name
+/// the path, an opened recording is read whole.
+template <typename Open>
+void OpenAndReadEverything(const std::string& path, Open open) {
+  auto source = open(path);
+  if (!source.ok()) {
+    if (source.status().message().find(path) == std::string::npos) std::abort();
+    return;
+  }
+  ReadEverything(**source);
 }
 
 }  // namespace lvicalib::fuzz

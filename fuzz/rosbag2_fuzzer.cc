@@ -17,11 +17,6 @@ extern "C" int LLVMFuzzerInitialize(int*, char***) {
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace lvicalib;
   const std::string path = fuzz::WriteScratch("input.db3", data, size);
-  auto source = OpenRosbag2(path);
-  if (!source.ok()) {
-    if (source.status().message().find(path) == std::string::npos) std::abort();
-    return 0;
-  }
-  fuzz::ReadEverything(**source);
+  fuzz::OpenAndReadEverything(path, [](const std::string& p) { return OpenRosbag2(p); });
   return 0;
 }

@@ -380,6 +380,26 @@ TEST(CalibrateCommand, DegenerateAndBadInputsSayWhatIsMissing) {
   EXPECT_EQ(y.output.find("nan"), std::string::npos);
 }
 
+// The joint smoothed errors of the run in out_dir against the truth in
+// sim_dir, printed under `label` and held to the bounds (degrees, metres).
+struct Bounds {
+  double rot_L_deg, trans_L_m, rot_C_deg, trans_C_m;
+};
+void ExpectSmoothedWithin(const std::string& sim_dir, const std::string& out_dir, const std::string& label,
+                          const Bounds& b) {
+  auto gt = LoadGroundTruth(sim_dir + "/gt.yaml");
+  ASSERT_TRUE(gt.ok());
+  const YAML::Node y = YAML::LoadFile(out_dir + "/results.yaml");
+  const PoseError e_L = ErrorOf(PoseOf(y["smoothed"]["T_I_L"]), gt->T_I_L);
+  const PoseError e_C = ErrorOf(PoseOf(y["smoothed"]["T_I_C"]), gt->T_I_C);
+  std::printf("%s, joint smoothed: T_I_L %.4f deg %.2f mm, T_I_C %.4f deg %.2f mm\n", label.c_str(),
+              e_L.rotation_deg, 1e3 * e_L.translation_m, e_C.rotation_deg, 1e3 * e_C.translation_m);
+  EXPECT_LT(e_L.rotation_deg, b.rot_L_deg) << label;
+  EXPECT_LT(e_L.translation_m, b.trans_L_m) << label;
+  EXPECT_LT(e_C.rotation_deg, b.rot_C_deg) << label;
+  EXPECT_LT(e_C.translation_m, b.trans_C_m) << label;
+}
+
 TEST(CalibrateCommand, SparseVelodyneLayoutAndCompressedImages) {
   // The VLP-16 variant (16 rings, unorganized Velodyne cloud with `time`,
   // 640x480 PNG CompressedImage): every sweep must match (the 1 m cells of
@@ -390,17 +410,7 @@ TEST(CalibrateCommand, SparseVelodyneLayoutAndCompressedImages) {
   CliRun c = RunCli("calibrate " + args + " --out " + dir + "/out --outer-iterations 2");
   ASSERT_EQ(c.exit_code, 0) << c.output;
   EXPECT_NE(c.output.find("199 of 199 sweeps matched"), std::string::npos) << c.output;
-  auto gt = LoadGroundTruth(dir + "/sim/gt.yaml");
-  ASSERT_TRUE(gt.ok());
-  const YAML::Node y = YAML::LoadFile(dir + "/out/results.yaml");
-  const PoseError e_L = ErrorOf(PoseOf(y["smoothed"]["T_I_L"]), gt->T_I_L);
-  const PoseError e_C = ErrorOf(PoseOf(y["smoothed"]["T_I_C"]), gt->T_I_C);
-  std::printf("VLP-16 variant, 20 s, joint smoothed: T_I_L %.4f deg %.2f mm, T_I_C %.4f deg %.2f mm\n",
-              e_L.rotation_deg, 1e3 * e_L.translation_m, e_C.rotation_deg, 1e3 * e_C.translation_m);
-  EXPECT_LT(e_L.rotation_deg, 0.15);
-  EXPECT_LT(e_L.translation_m, 5e-3);
-  EXPECT_LT(e_C.rotation_deg, 0.05);
-  EXPECT_LT(e_C.translation_m, 3e-3);
+  ExpectSmoothedWithin(dir + "/sim", dir + "/out", "VLP-16 variant, 20 s", {0.15, 5e-3, 0.05, 3e-3});
 }
 
 TEST(CalibrateCommand, KalibrAprilGridEndToEnd) {
@@ -422,17 +432,8 @@ TEST(CalibrateCommand, KalibrAprilGridEndToEnd) {
   CliRun c = RunCli("calibrate " + args + " --out " + dir + "/out --ground-truth " + dir + "/sim/gt.yaml --no-report");
   ASSERT_EQ(c.exit_code, 0) << c.output;
   EXPECT_NE(c.output.find("the AprilGrid's own area"), std::string::npos) << c.output;
-  auto gt = LoadGroundTruth(dir + "/sim/gt.yaml");
-  ASSERT_TRUE(gt.ok());
+  ExpectSmoothedWithin(dir + "/sim", dir + "/out", "AprilGrid, short suite", {0.05, 4e-3, 0.05, 3e-3});
   const YAML::Node y = YAML::LoadFile(dir + "/out/results.yaml");
-  const PoseError e_L = ErrorOf(PoseOf(y["smoothed"]["T_I_L"]), gt->T_I_L);
-  const PoseError e_C = ErrorOf(PoseOf(y["smoothed"]["T_I_C"]), gt->T_I_C);
-  std::printf("AprilGrid, short suite, joint smoothed: T_I_L %.4f deg %.2f mm, T_I_C %.4f deg %.2f mm\n",
-              e_L.rotation_deg, 1e3 * e_L.translation_m, e_C.rotation_deg, 1e3 * e_C.translation_m);
-  EXPECT_LT(e_C.rotation_deg, 0.05);
-  EXPECT_LT(e_C.translation_m, 3e-3);
-  EXPECT_LT(e_L.rotation_deg, 0.05);
-  EXPECT_LT(e_L.translation_m, 4e-3);
   EXPECT_GT(y["filtered"]["updates"]["planes"].as<int>(), 20) << "the plane family should be on";
 }
 
@@ -446,17 +447,7 @@ TEST(CalibrateCommand, EvenCheckerboardEndToEnd) {
   ASSERT_EQ(c.exit_code, 0) << c.output;
   EXPECT_NE(c.output.find("board order (cols + rows even): "), std::string::npos) << c.output;
   EXPECT_NE(c.output.find(", 0 refused as too close to call"), std::string::npos) << c.output;
-  auto gt = LoadGroundTruth(dir + "/sim/gt.yaml");
-  ASSERT_TRUE(gt.ok());
-  const YAML::Node y = YAML::LoadFile(dir + "/out/results.yaml");
-  const PoseError e_L = ErrorOf(PoseOf(y["smoothed"]["T_I_L"]), gt->T_I_L);
-  const PoseError e_C = ErrorOf(PoseOf(y["smoothed"]["T_I_C"]), gt->T_I_C);
-  std::printf("10x8 board, short suite, joint smoothed: T_I_L %.4f deg %.2f mm, T_I_C %.4f deg %.2f mm\n",
-              e_L.rotation_deg, 1e3 * e_L.translation_m, e_C.rotation_deg, 1e3 * e_C.translation_m);
-  EXPECT_LT(e_C.rotation_deg, 0.05);
-  EXPECT_LT(e_C.translation_m, 3e-3);
-  EXPECT_LT(e_L.rotation_deg, 0.05);
-  EXPECT_LT(e_L.translation_m, 4e-3);
+  ExpectSmoothedWithin(dir + "/sim", dir + "/out", "10x8 board, short suite", {0.05, 4e-3, 0.05, 3e-3});
 }
 
 TEST(CalibrateCommand, LowExcitationFlagsTheWeakDirections) {
