@@ -303,7 +303,8 @@ CameraFrame CameraFrontend::ProcessFrame(const ImageMessage& msg) const {
     std::vector<double> sorted = err;
     std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
     const double sigma = sorted[sorted.size() / 2] / 1.177;
-    const double gate = options_.corner_outlier_sigmas * sigma;
+    // sigma 0 (an exact fit) leaves nothing to judge by.
+    const double gate = sigma > 0 ? options_.corner_outlier_sigmas * sigma : 1e30;
     std::vector<Vec3> X_kept;
     std::vector<Eigen::Vector2d> z_kept;
     std::vector<int> id_kept;
