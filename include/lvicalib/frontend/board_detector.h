@@ -60,7 +60,7 @@ struct AprilGridOptions {
   /// 17 ms at 3, 61 % in 11 ms at 4, 100 % in ~90 ms at 1. A pass at half
   /// the factor while the grid is incomplete and the tags found are smaller
   /// than min_tag_side_px_per_decimation times the factor, or fewer than
-  /// min_tags were found; down to 1.
+  /// min_tags (but at least one) were found; down to 1.
   float quad_decimate = 1.5f;
   /// A tag is 12 cells wide with its white ring (two border bits each side,
   /// 6 data bits); the quad search needs about one decimated pixel a cell.

@@ -124,14 +124,18 @@ BoardDetection AprilGridDetector::Detect(const cv::Mat& gray) const {
   std::unique_ptr<Slot> slot = m.Acquire();
   std::vector<TagSeen> tags;
   // Coarse first, finer while the grid is not complete and the tags found
-  // are small for the decimation (or too few were found to judge).
+  // are small for the decimation (or too few were found to judge). A pass
+  // that finds no tag of the grid ends the search: a frame without the
+  // board would otherwise run every pass (~100 ms at 1600x1200, against
+  // 14 ms), and a grid whose tags are all too small for the first pass
+  // (under 15 px at 1.5) would give corners too coarse to use.
   for (float dec = std::max(1.0f, o.quad_decimate); ; dec = std::max(1.0f, dec / 2)) {
     std::vector<TagSeen> pass = RunPass(*slot, toned, dec, t);
     for (const TagSeen& s : pass) {
       const auto it = std::find_if(tags.begin(), tags.end(), [&](const TagSeen& a) { return a.tag == s.tag; });
       if (it == tags.end()) tags.push_back(s);
     }
-    if (dec <= 1.0f || static_cast<int>(tags.size()) == t.NumTags()) break;
+    if (dec <= 1.0f || tags.empty() || static_cast<int>(tags.size()) == t.NumTags()) break;
     std::vector<double> sides;
     for (const TagSeen& s : tags) sides.push_back(s.side_px);
     double median = 0;
