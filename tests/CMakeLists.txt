@@ -91,7 +91,7 @@ set_tests_properties(lie_test pointcloud_test image_decode_test bag_io_test swee
 
 # The inputs the fuzzers found (tests/data/fuzz_regressions/<target>/),
 # replayed through the fuzz targets' own code with fuzz/replay_main.cc in
-# the ordinary build: each failed once (crash, UB or out-of-memory) and must
+# the ordinary build: each failed once (crash, UB, out-of-memory or timeout) and must
 # now run clean. FuzzedDataProvider.h comes with clang's libclang-rt-14-dev
 # (tools/install_deps.sh installs it).
 file(GLOB LVICALIB_CLANG_INCLUDE_DIRS /usr/lib/llvm-*/lib/clang/*/include)
@@ -107,7 +107,7 @@ set(LVICALIB_REPLAYS "")
 # (LVICALIB_FUZZ_LOADER: 1 camchain, 2 imu, 3 target, 4 rig, 5 ground truth).
 set(LVICALIB_LOADER_camchain_yaml 1)
 set(LVICALIB_LOADER_rig_yaml 4)
-foreach(target bag pcd pointcloud image camchain_yaml rig_yaml)
+foreach(target bag pcd pointcloud image ros2_message camchain_yaml rig_yaml)
   if(DEFINED LVICALIB_LOADER_${target})
     set(source config_fuzzer.cc)
   else()
@@ -124,7 +124,9 @@ foreach(target bag pcd pointcloud image camchain_yaml rig_yaml)
            COMMAND ${target}_replay ${CMAKE_CURRENT_SOURCE_DIR}/data/fuzz_regressions/${target}_fuzzer)
   list(APPEND LVICALIB_REPLAYS fuzz_regression_${target})
 endforeach()
-set_tests_properties(${LVICALIB_REPLAYS} PROPERTIES LABELS sanitize)
+# A timeout the fuzzer found must now end in time, too (60 s: the replays
+# take well under a second, under ASan too).
+set_tests_properties(${LVICALIB_REPLAYS} PROPERTIES LABELS sanitize TIMEOUT 60)
 
 # cmake --install and the .deb (CPack): the installed binary runs elsewhere,
 # and the package declares its Debian dependencies.

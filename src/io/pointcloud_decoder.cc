@@ -360,8 +360,12 @@ Status PointCloudDecoder::Decode(const uint8_t* data,
   scan->width = width;
   scan->height = height;
   scan->points.clear();
-  scan->points.reserve(static_cast<size_t>(width) * height);
   scan->dropped = ScanDropCounts{};
+  // A cloud of no points: with width 0 the checks above hold for any
+  // height, and walking 4e9 empty rows took the ros2_message_fuzzer past
+  // its timeout (tests/data/fuzz_regressions/ros2_message_fuzzer/).
+  if (width == 0 || height == 0) return Status::Ok();
+  scan->points.reserve(static_cast<size_t>(width) * height);
 
   const bool swap = swap_bytes_;
   const bool xyz_f32 = x_.type == 7 && y_.type == 7 && z_.type == 7;
