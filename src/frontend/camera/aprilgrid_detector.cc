@@ -36,6 +36,7 @@ struct Slot {
 struct AprilGridDetector::Impl {
   BoardTarget target;
   AprilGridOptions options;
+  cv::Mat tone_lut;  ///< 255 (v / 255)^tone_gamma, built once; empty for gamma 1
   mutable std::mutex mu;
   mutable std::vector<std::unique_ptr<Slot>> free_slots;
 
@@ -56,6 +57,12 @@ AprilGridDetector::AprilGridDetector(const BoardTarget& target, const AprilGridO
     : impl_(std::make_unique<Impl>()) {
   impl_->target = target;
   impl_->options = options;
+  if (options.tone_gamma != 1.0) {
+    impl_->tone_lut = cv::Mat(1, 256, CV_8U);
+    for (int i = 0; i < 256; ++i) {
+      impl_->tone_lut.at<uint8_t>(i) = cv::saturate_cast<uint8_t>(255.0 * std::pow(i / 255.0, options.tone_gamma));
+    }
+  }
 }
 AprilGridDetector::~AprilGridDetector() = default;
 
@@ -113,13 +120,11 @@ BoardDetection AprilGridDetector::Detect(const cv::Mat& gray) const {
   // threshold (the mean of the transformed extremes), so the junctions turn
   // white and the rings stay whole; the edges move by a fraction of a
   // pixel, which cornerSubPix on the original image takes out.
-  cv::Mat toned;
-  if (o.tone_gamma != 1.0) {
-    cv::Mat lut(1, 256, CV_8U);
-    for (int i = 0; i < 256; ++i) lut.at<uint8_t>(i) = cv::saturate_cast<uint8_t>(255.0 * std::pow(i / 255.0, o.tone_gamma));
-    cv::LUT(gray, lut, toned);
-  } else {
+  cv::Mat toned;  // its own pixels: cornerSubPix below refines on `gray` as it came
+  if (m.tone_lut.empty()) {
     toned = gray;
+  } else {
+    cv::LUT(gray, m.tone_lut, toned);
   }
   std::unique_ptr<Slot> slot = m.Acquire();
   std::vector<TagSeen> tags;
