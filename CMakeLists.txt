@@ -229,6 +229,7 @@ add_library(lvicalib_calib
   src/calib/filter_driver.cc
   src/calib/extrinsic_filter_run.cc
   src/calib/calibration_report.cc
+  src/calib/truth_consistency.cc
   src/calib/sweep_rematch.cc
   src/calib/batch_problem.cc
   src/calib/batch_marginals.cc

@@ -35,6 +35,11 @@ ReportedSolution Combine(const Solution& camera_imu, const Solution& lidar_imu) 
   r.covariance_with_offsets.topLeftCorner<12, 12>() = r.covariance;
   r.covariance_with_offsets(12, 12) = camera_imu.covariance_with_offsets(12, 12);
   r.covariance_with_offsets(13, 13) = lidar_imu.covariance_with_offsets(13, 13);
+  // Each offset's correlation with its own sensor's extrinsic.
+  r.covariance_with_offsets.block<1, 6>(12, 0) = camera_imu.covariance_with_offsets.template block<1, 6>(12, 0);
+  r.covariance_with_offsets.block<6, 1>(0, 12) = camera_imu.covariance_with_offsets.template block<6, 1>(0, 12);
+  r.covariance_with_offsets.block<1, 6>(13, 6) = lidar_imu.covariance_with_offsets.template block<1, 6>(13, 6);
+  r.covariance_with_offsets.block<6, 1>(6, 13) = lidar_imu.covariance_with_offsets.template block<6, 1>(6, 13);
   return r;
 }
 

@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <sstream>
 
+#include "lvicalib/calib/truth_consistency.h"
 #include "lvicalib/output_files.h"
 #include "lvicalib/units.h"
 
@@ -141,6 +142,15 @@ void WriteSolution(std::ostream& y, const std::string& indent, const ReportedSol
     }
     if (s.has_I_C) y << indent << "  dt_I_C_s: " << s.dt_I_C_s - truth->dt_I_C_s << "\n";
     if (s.has_I_L) y << indent << "  dt_I_L_s: " << s.dt_I_L_s - truth->dt_I_L_s << "\n";
+    const TruthConsistency c = ConsistencyOf(s, *truth);
+    auto number = [](double v) { return std::isfinite(v) ? std::to_string(v) : std::string(".inf"); };
+    y << indent << "  # e^T P^-1 e of the error against the truth over the DoF estimated, and over the\n"
+      << indent << "  # extrinsics' alone (a consistent covariance: the DoF on average over noise draws)\n"
+      << indent << "  nees: {value: " << number(c.nees) << ", dof: " << c.dof
+      << ", extrinsics: " << number(c.nees_extrinsics) << ", extrinsics_dof: " << c.dof_extrinsics << "}\n"
+      << indent << "  # (truth - estimate) / sigma per DoF, in the order of covariance_with_offsets; 0: not estimated\n"
+      << indent << "  normalized_error: [";
+    for (int i = 0; i < kSolutionDof; ++i) y << c.normalized_error[i] << (i + 1 < kSolutionDof ? ", " : "]\n");
   }
 }
 

@@ -1,0 +1,33 @@
+#!/usr/bin/env bash
+# One noise draw of tools/consistency.sh: simulate SEED (of RIG, if given),
+# calibrate it with --compare-individual against its truth, write
+# OUT/SEED/rows.csv (tools/consistency_row.py) and delete the recording.
+# Usage: tools/consistency_job.sh SEED OUT SCENARIO [RIG] [DURATION_S]
+# Environment: LVICALIB_BIN, LVICALIB_STUDY_THREADS, LVICALIB_CALIBRATE_ARGS
+# (extra calibrate flags, split on spaces).
+set -uo pipefail
+here="$(cd "$(dirname "$0")/.." && pwd)"
+seed="$1"
+out="$2"
+scenario="$3"
+rig="${4:-}"
+duration="${5:-}"
+bin="${LVICALIB_BIN:-$here/build/lvicalib}"
+dir="$out/$seed"
+mkdir -p "$dir"
+extra=()
+[ -n "$duration" ] && extra+=(--duration "$duration")
+[ -n "$rig" ] && extra+=(--random-rig "$rig")
+"$bin" simulate --scenario "$scenario" --seed "$seed" --out "$dir/sim" --force --quiet \
+  --threads "${LVICALIB_STUDY_THREADS:-0}" "${extra[@]}" >"$dir/simulate.log" 2>&1
+sim_rc=$?
+cal_rc=99
+if [ $sim_rc -eq 0 ]; then
+  "$bin" calibrate --bag "$dir/sim/data.bag" --cam "$dir/sim/camchain.yaml" --imu "$dir/sim/imu.yaml" \
+    --target "$dir/sim/target.yaml" --rig "$dir/sim/rig.yaml" --ground-truth "$dir/sim/gt.yaml" \
+    --compare-individual --no-report --out "$dir/calib" --force --cache-dir none --quiet \
+    --threads "${LVICALIB_STUDY_THREADS:-0}" ${LVICALIB_CALIBRATE_ARGS:-} >"$dir/calibrate.log" 2>&1
+  cal_rc=$?
+fi
+rm -f "$dir/sim/data.bag"
+/usr/bin/python3 "$here/tools/consistency_row.py" "$dir" "$seed" "$sim_rc" "$cal_rc" >"$dir/rows.csv"
