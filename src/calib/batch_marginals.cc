@@ -35,10 +35,11 @@ std::vector<double*> BatchProblem::NuisanceBlocks(State* s) const {
 }
 
 bool BatchProblem::SparseJacobian(const std::vector<double*>& order, const std::vector<ceres::ResidualBlockId>& residual_blocks,
-                    Eigen::SparseMatrix<double>* J) const {
+                    Eigen::SparseMatrix<double>* J, bool apply_loss) const {
   ceres::Problem::EvaluateOptions eo;
   eo.parameter_blocks = order;
   eo.residual_blocks = residual_blocks;
+  eo.apply_loss_function = apply_loss;
   eo.num_threads = Threads();
   ceres::CRSMatrix crs;
   if (!problem_->Evaluate(eo, nullptr, nullptr, nullptr, &crs)) return false;
@@ -165,6 +166,41 @@ BatchProblem::Marginals BatchProblem::ComputeMarginals(State* s) const {
   }
   m.covariance_ok = true;
   return m;
+}
+
+double BatchProblem::Redundancy(State* s, const std::vector<ceres::ResidualBlockId>& family) const {
+  if (family.empty()) return 0;
+  std::vector<double*> order;
+  for (double* b : NuisanceBlocks(s)) {
+    if (!problem_->IsParameterBlockConstant(b)) order.push_back(b);
+  }
+  for (double* b : {s->T_I_C.data(), s->T_I_L.data()}) {
+    if (problem_->HasParameterBlock(b) && !problem_->IsParameterBlockConstant(b)) order.push_back(b);
+  }
+  std::vector<ceres::ResidualBlockId> all = data_blocks_;
+  all.insert(all.end(), prior_blocks_.begin(), prior_blocks_.end());
+  Eigen::SparseMatrix<double> J, Jf;
+  if (!SparseJacobian(order, all, &J, false) || !SparseJacobian(order, family, &Jf, false)) return -1;
+  const double rows = static_cast<double>(Jf.rows());
+  const Eigen::SparseMatrix<double> H = J.transpose() * J;
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(H);
+  if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 0)) return rows;
+  // tr(H^-1 Jf^T Jf) = sum over Jf's entries of Jf(r, c) (H^-1 Jf^T)(c, r),
+  // solved a few hundred columns at a time.
+  const Eigen::SparseMatrix<double, Eigen::ColMajor> JfT = Jf.transpose();
+  const Eigen::SparseMatrix<double, Eigen::RowMajor> Jf_rows = Jf;
+  double absorbed = 0;
+  constexpr int kColumns = 256;
+  for (int c0 = 0; c0 < JfT.cols(); c0 += kColumns) {
+    const int nc = std::min<int>(kColumns, static_cast<int>(JfT.cols()) - c0);
+    const Eigen::MatrixXd X = ldlt.solve(Eigen::MatrixXd(JfT.middleCols(c0, nc)));
+    for (int r = 0; r < nc; ++r) {
+      for (Eigen::SparseMatrix<double, Eigen::RowMajor>::InnerIterator it(Jf_rows, c0 + r); it; ++it) {
+        absorbed += it.value() * X(it.col(), r);
+      }
+    }
+  }
+  return rows - absorbed;
 }
 
 bool BatchProblem::CeresCovariance(State* s, Mat14* out) {

@@ -47,7 +47,7 @@ class BatchProblem {
   // The Jacobian of `residual_blocks` (all when empty) in the columns of
   // `order` (manifold tangents), robust losses applied, as Eigen's sparse.
   bool SparseJacobian(const std::vector<double*>& order, const std::vector<ceres::ResidualBlockId>& residual_blocks,
-                      Eigen::SparseMatrix<double>* J) const;
+                      Eigen::SparseMatrix<double>* J, bool apply_loss = true) const;
 
   // The covariance's blocks in the 14-vector's order [dT_I_C; dT_I_L;
   // d dt_I_C; d dt_I_L], with their offsets and sizes: those of the mode, a
@@ -110,6 +110,15 @@ class BatchProblem {
   /// many independent ones. 1 when they are white.
   double CorrelationInflation(const std::vector<ceres::ResidualBlockId>& blocks, int rows, int max_lag) const;
   void Whitened(ResidualRms* r) const;
+  /// The redundancy of a family: its residual rows m_f less the share of
+  /// them the estimate absorbs, tr(H^-1 H_f) (H: the information of all the
+  /// data and priors, H_f the family's; no robust loss). A family whose
+  /// noise model is right has E[sum of its whitened residuals squared] =
+  /// m_f - tr(H^-1 H_f) (Foerstner's variance-component estimation), not m_f:
+  /// a scan pose's residual is shared with the IMU nodes it ties, which
+  /// absorb part of it. m_f when H cannot be factorised.
+  double Redundancy(State* s, const std::vector<ceres::ResidualBlockId>& family) const;
+  const std::vector<ceres::ResidualBlockId>& plane_blocks() const { return plane_blocks_; }
 
   int residual_blocks() const { return problem_->NumResidualBlocks(); }
   int parameters() const { return problem_->NumParameters(); }

@@ -52,7 +52,7 @@ StatusOr<BatchSolution> RefineBatch(const CalibrationData& d, CalibrationMode mo
     double rematch_s = 0;
     if (it > 0 && !last_pass) {
       const auto r0 = std::chrono::steady_clock::now();
-      auto re = Rematch(d, mode, s, nodes, obs.first_scan_node, measurement, filter.scan_noise_scale, bp.Threads(), o.progress);
+      auto re = Rematch(d, mode, s, nodes, obs.first_scan_node, measurement, bp.Threads(), o.progress);
       if (!re.ok()) return re.status();
       if (re->first_scan_node != obs.first_scan_node) {
         LOG(WARNING) << "the first sweep did not match again; keeping the previous observations";
@@ -130,24 +130,33 @@ StatusOr<BatchSolution> RefineBatch(const CalibrationData& d, CalibrationMode mo
       // The variance the residuals show against the model as given (scale
       // 1): their mean square, rho0^2, times, for the scan poses, the
       // correlation in time (sweeps matched to a common map share its
-      // error). The scale is that, never below 1: a model already
-      // conservative in spread (rho0 << 1, as on the default suites) absorbs
-      // the correlation.
+      // error). The scale is that, but the matcher's own covariance times
+      // scan_noise_min_scale stays a lower bound (the filter's scale is
+      // already on the model).
       const double rho0_pose = w.whitened_pose * std::sqrt(bp.pose_noise_scale_);
       const double corr = bp.CorrelationInflation(bp.pose_blocks(), 6, o.max_correlation_lag);
-      const double pose_scale = std::max(1.0, rho0_pose * rho0_pose * corr);
+      const double least_pose_scale = o.min_scan_noise_scale;
+      // Over the redundancy instead of the rows (BatchOptions::noise_over_redundancy).
+      auto share = [&](const std::vector<ceres::ResidualBlockId>& blocks, int rows) {
+        if (!o.noise_over_redundancy || blocks.empty()) return 1.0;
+        const double m = static_cast<double>(blocks.size() * rows), r = bp.Redundancy(&s, blocks);
+        return r > 0 ? m / r : 1.0;
+      };
+      const double pose_share = share(bp.pose_blocks(), 6), plane_share = share(bp.plane_blocks(), 4);
+      const double pose_scale = std::max(least_pose_scale, rho0_pose * rho0_pose * pose_share * corr);
       if (std::abs(pose_scale / bp.pose_noise_scale_ - 1.0) > o.noise_scale_tolerance) {
         bp.pose_noise_scale_ = pose_scale;
         rescaled = true;
       }
       const double rho0_plane = w.whitened_plane * std::sqrt(bp.plane_noise_scale_);
-      const double plane_scale = std::max(1.0, rho0_plane * rho0_plane);
+      const double plane_scale = std::max(1.0, rho0_plane * rho0_plane * plane_share);
       if (mode == CalibrationMode::kJoint && std::abs(plane_scale / bp.plane_noise_scale_ - 1.0) > o.noise_scale_tolerance) {
         bp.plane_noise_scale_ = plane_scale;
         rescaled = true;
       }
       if (rescaled) {
-        VLOG(1) << "batch noise scales: scan poses " << bp.pose_noise_scale_ << ", planes " << bp.plane_noise_scale_;
+        VLOG(1) << "batch noise scales: scan poses " << bp.pose_noise_scale_ << ", planes " << bp.plane_noise_scale_
+                << " (rows over redundancy " << pose_share << ", " << plane_share << "; correlation " << corr << ")";
       }
     }
     // The last outer iteration (or convergence) solves once more, on the

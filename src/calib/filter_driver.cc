@@ -13,6 +13,12 @@ FilterDriver::FilterDriver(const CalibrationData& d, CalibrationMode mode, const
     : d_(d), mode_(mode), o_(o), ekf_(*ekf), imu_(*d.imu), k_(k), last_(start), t0_(start.t_ns) {
   recent_.push_back({start.t_ns, ekf_.imu().nav.T_W_I});
   scan_noise = InnovationScale(6, o.scan_noise_block);
+  filter_scan_model_ = o.measurement;
+  filter_scan_model_.scan_covariance_scale *= o.scan_covariance_scale;
+  filter_scan_model_.scan_rotation_floor_deg =
+      std::hypot(o.measurement.scan_rotation_floor_deg, o.scan_rotation_floor_deg);
+  filter_scan_model_.scan_translation_floor_m =
+      std::hypot(o.measurement.scan_translation_floor_m, o.scan_translation_floor_m);
   while (next_frame_ < d_.frames.size() && FrameTime(*d_.frames[next_frame_]) <= t0_) ++next_frame_;
 }
 
@@ -71,12 +77,13 @@ void FilterDriver::HandleScan(LidarScan&& scan, std::optional<ScanToMapMatcher>*
       node = AddNode(stamp);
       first_scan_node = node;
     } else {
-      const Mat6 cov = scan_noise.scale() * ScanCovariance(m.information, o_.measurement);
+      const Mat6 cov = scan_noise.scale() * ScanCovariance(m.information, filter_scan_model_);
       const bool used = ekf_.UpdateScanPose(m.T_L1_Lk, cov, m.keyframe);
       scan_noise.Add(ekf_.last_chi2());
       node = AddNode(stamp);
-      // Kept against L1 for the batch, which chooses its own reference.
-      if (used) scan_poses.push_back({first_scan_node, node, m.T_L1_Lk, cov});
+      // Kept against L1 for the batch, which chooses its own reference, with
+      // the measurement model's covariance (the batch estimates its scale).
+      if (used) scan_poses.push_back({first_scan_node, node, m.T_L1_Lk, ScanCovariance(m.information, o_.measurement)});
     }
   } else {
     ++refused_[m.reason.substr(0, m.reason.find_first_of("0123456789"))];

@@ -47,6 +47,9 @@ class FilterDriver {
   int64_t empty_sweeps_ = 0, sweeps_before_start_ = 0, sweeps_past_end_ = 0;
   int64_t first_sweep_ns_ = INT64_MIN, last_sweep_ns_ = INT64_MIN;
   InnovationScale scan_noise{6, 0};  ///< FilterRunOptions::scan_noise_block, set by the constructor
+  /// The filter's scan-pose noise model: the measurement model with
+  /// FilterRunOptions::scan_covariance_scale and its floors.
+  MeasurementModelOptions filter_scan_model_;
 
  private:
   void PropagateTo(int64_t t_ns);

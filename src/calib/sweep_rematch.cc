@@ -66,7 +66,7 @@ void ReferToPreviousSweep(Observations* obs) {
 
 StatusOr<Observations> Rematch(const CalibrationData& d, CalibrationMode mode, const State& s,
                                const std::vector<TrajectoryNode>& nodes, int first_scan_node,
-                               const MeasurementModelOptions& mm, double scan_noise_scale, int threads, bool progress_on) {
+                               const MeasurementModelOptions& mm, int threads, bool progress_on) {
   auto traj = SmoothedTrajectory(s, nodes, *d.imu);
   if (!traj.ok()) return traj.status();
   Observations out;
@@ -125,7 +125,7 @@ StatusOr<Observations> Rematch(const CalibrationData& d, CalibrationMode mode, c
       out.first_scan_node = p.node;
     } else if (m.accepted) {
       out.scans.push_back(
-          {out.first_scan_node, p.node, m.T_L1_Lk, scan_noise_scale * ScanCovariance(m.information, mm)});
+          {out.first_scan_node, p.node, m.T_L1_Lk, ScanCovariance(m.information, mm)});
     }
     if (!p.has_plane) return;
     PlanePairObservation pp = p.plane;

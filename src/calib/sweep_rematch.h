@@ -23,12 +23,13 @@ void ReferToPreviousSweep(Observations* obs);
 
 /// Re-deskews and re-matches every sweep with the smoothed trajectory and
 /// T_I_L, and re-extracts the board planes, onto the existing nodes; the
-/// scan poses get the filter's final noise factor `scan_noise_scale`.
+/// scan poses get the measurement model's covariance (MeasurementModelOptions;
+/// the batch estimates its scale).
 /// Each sweep's deskew, filter and plane run on `threads` threads, the
 /// matches in time order: the result does not depend on the thread count.
 StatusOr<Observations> Rematch(const CalibrationData& d, CalibrationMode mode, const State& s,
                                const std::vector<TrajectoryNode>& nodes, int first_scan_node,
-                               const MeasurementModelOptions& mm, double scan_noise_scale, int threads,
+                               const MeasurementModelOptions& mm, int threads,
                                bool progress_on);
 
 }  // namespace lvicalib

@@ -56,8 +56,10 @@ struct BatchOptions {
   /// Noise re-estimated from the data (variance components): after each
   /// outer iteration, each LiDAR family's variance is scaled by the mean
   /// square of its residuals whitened by the model as given (times, for the
-  /// scan poses, the correlation inflation below), never below 1 (the
-  /// sensors' models are lower bounds), and the solve repeats once more
+  /// scan poses, the correlation inflation below), never below the
+  /// sensors' models (planes: 1; scan poses: the matcher's covariance
+  /// times MeasurementModelOptions::scan_noise_min_scale, the filter's
+  /// scale included), and the solve repeats once more
   /// with the final scales before the covariance, so ceres::Covariance
   /// reflects what the residuals show. On top of the filter's scan-pose
   /// scale (FilterSolution::scan_noise_scale).
@@ -68,7 +70,20 @@ struct BatchOptions {
   /// 16-ring LiDARs the truth ended 3 sigma out with white-looking RMS).
   /// 50 sweeps: 5 s at 10 Hz, longer than a keyframe's reach.
   bool estimate_family_noise = true;
-  int max_correlation_lag = 50;
+  int max_correlation_lag = 50;  ///< 0: no correlation inflation
+  /// Variance components over each family's redundancy (BatchProblem::
+  /// Redundancy: its rows less what the estimate absorbs), Foerstner's
+  /// estimator, instead of over its rows, which is biased low wherever the
+  /// nodes absorb part of the residuals (LiDAR-IMU alone: the scan poses
+  /// are most of what fixes the nodes).
+  bool noise_over_redundancy = true;
+  /// The least factor the batch puts on the matcher's scan-pose covariance
+  /// (the filter's factor included). That covariance is exact for
+  /// independent point errors at the inliers' measured residual variance;
+  /// what it leaves out (errors correlated through the map and the scene's
+  /// structure, residual distortion) only adds to it, so 1 is a lower bound,
+  /// not a tuned value.
+  double min_scan_noise_scale = 1.0;
   /// The scan-pose factors' reference sweep. The first (default): each
   /// factor ties a sweep to the first one, the long baselines carrying the
   /// rotation's information, and the odometry's drift is taken up by the

@@ -43,6 +43,22 @@ struct FilterRunOptions {
   /// (3 s at 10 Hz) between steps: the first step's median then has a
   /// relative 1-sigma near 0.25. 0 turns it off.
   int scan_noise_block = 30;
+  /// The filter's own scan-pose noise: the measurement model's
+  /// (MeasurementModelOptions: the matcher's covariance) times
+  /// scan_covariance_scale, plus these floors (1-sigma), then times the
+  /// innovations' factor above. The filter treats each sweep's pose as
+  /// independent, but sweeps matched against one map share its error (a
+  /// random walk of the keyframes), which the innovations, one sweep at a
+  /// time, do not show. On 30 noise draws of the short suite
+  /// (tools/consistency.sh) the innovations settled at 1.0-1.4 on the bare
+  /// model and the filter's mean NEES was 28 of 14 (LiDAR-IMU alone: 18 of
+  /// 7, 9 of 30 draws suspect); with these values, which the filter has
+  /// used since issue 5, 6.4 of 14 (1.1 of 7). So the filter is
+  /// conservative on purpose, and the batch, which estimates the family's
+  /// variance from the whole recording, gives the consistent covariance:
+  /// the scan poses it receives carry the bare model, not these.
+  double scan_covariance_scale = 10.0;
+  double scan_rotation_floor_deg = 0.03, scan_translation_floor_m = 0.003;
   /// The odometry's drift as a filter state (ExtrinsicEkf::Options::
   /// model_odometry_drift; off, the default, is the paper's form).
   bool model_odometry_drift = false;

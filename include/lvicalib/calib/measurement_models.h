@@ -15,15 +15,19 @@ struct MeasurementModelOptions {
   /// Corner noise, px (1-sigma). `calibrate` sets it from the detections
   /// (--pixel-sigma).
   double pixel_sigma = 0.5;
-  /// Scan-pose noise: the matcher's covariance (inverse of its information)
-  /// times `scan_covariance_scale`, plus these floors (1-sigma) for what the
-  /// matcher cannot see: the map's own error and residual distortion. The
-  /// filter then scales it from its innovations
-  /// (FilterRunOptions::scan_noise_block) and the batch from its residuals
-  /// (BatchOptions::estimate_family_noise).
-  double scan_covariance_scale = 10.0;
-  double scan_rotation_floor_deg = 0.03;
-  double scan_translation_floor_m = 0.003;
+  /// Scan-pose noise: the matcher's covariance (the inverse of its
+  /// point-to-plane Hessian over the inliers' measured residual variance)
+  /// times `scan_covariance_scale`, plus these floors (1-sigma). The scale
+  /// the data call for is estimated, not fixed: the filter's from its
+  /// innovations (FilterRunOptions::scan_noise_block, between
+  /// scan_noise_min_scale and what they show) and the batch's from its
+  /// residuals (BatchOptions::estimate_family_noise, down to
+  /// BatchOptions::min_scan_noise_scale). So the defaults add nothing: 1
+  /// and no floors. (Until stop 23 they were 10 and 0.03 deg / 3 mm, fixed
+  /// in both estimators.)
+  double scan_covariance_scale = 1.0;
+  double scan_rotation_floor_deg = 0.0;
+  double scan_translation_floor_m = 0.0;
   /// Board-plane noise model (residuals/camera_lidar_plane.h):
   /// kIndependent (the default): n and d independent, isotropic in angle,
   /// the fit's own sigmas (LiDAR: distance rms / sqrt(n), tilt rms / (half
