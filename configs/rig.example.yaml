@@ -37,7 +37,6 @@ solver:
 # estimation:
 #   filter:
 #     gate_probability: 0.999        # innovation gate (chi-square probability)
-#   measurement:
-#     scan_rotation_floor_deg: 0.03  # added to each scan pose's rotation 1-sigma
+#     scan_rotation_floor_deg: 0.03  # the filter's scan poses: added to the rotation 1-sigma
 #   matcher:
 #     min_inliers: 30                # a scan match needs this many inliers

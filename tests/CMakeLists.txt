@@ -70,6 +70,16 @@ add_test(NAME random_rig_study
                  --jobs 1 --duration 20)
 set_tests_properties(random_rig_study PROPERTIES LABELS "slow" TIMEOUT 900)
 
+# The covariances against Monte Carlo (tools/consistency.sh): 6 noise draws
+# of the short suite, every mode; the smoothed joint and camera-IMU mean
+# NEES must lie inside the two-sided 95 % chi-square band, and no filtered
+# one above it (tools/consistency_summary.py, CHECKS).
+add_test(NAME nees_consistency
+         COMMAND ${CMAKE_COMMAND} -E env LVICALIB_BIN=$<TARGET_FILE:lvicalib>
+                 bash ${CMAKE_SOURCE_DIR}/tools/consistency.sh 6 ${CMAKE_CURRENT_BINARY_DIR}/nees_consistency
+                 --jobs 1 --check)
+set_tests_properties(nees_consistency PROPERTIES LABELS "slow" TIMEOUT 900)
+
 # The malformed-input corpus (tests/data/malformed/, MANIFEST.tsv): every
 # case through info, detect and calibrate with the real binary; each must be
 # refused with a message naming its file, topic, key or line, within 30 s,

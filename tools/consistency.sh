@@ -9,7 +9,9 @@
 # each DoF inside 3 sigma. Exit code 1 when a mean NEES is outside its band
 # and --check is given.
 # Usage: tools/consistency.sh N [OUT] [--scenario FILE] [--random-rig R] [--duration S] [--jobs J]
-#                            [--calibrate-args "ARGS"] [--check]
+#                            [--calibrate-args "ARGS"] [--estimation FILE] [--check]
+#   --estimation FILE: an `estimation:` block (README, rig YAML) appended to
+#   every draw's rig YAML, to compare noise models on the same draws.
 #   OUT defaults to out/consistency; FILE to configs/sim/short_test.yaml; J
 #   to the number of cores. Installs what it needs and builds first unless
 #   LVICALIB_BIN names the binary.
@@ -29,6 +31,7 @@ duration=""
 jobs="$(nproc)"
 check=()
 calibrate_args=""
+estimation=""
 while [ $# -gt 0 ]; do
   case "$1" in
     --scenario) scenario="$2"; shift 2 ;;
@@ -36,6 +39,7 @@ while [ $# -gt 0 ]; do
     --duration) duration="$2"; shift 2 ;;
     --jobs) jobs="$2"; shift 2 ;;
     --calibrate-args) calibrate_args="$2"; shift 2 ;;
+    --estimation) estimation="$2"; shift 2 ;;
     --check) check=(--check); shift ;;
     *) echo "tools/consistency.sh: unknown argument '$1'" >&2; exit 2 ;;
   esac
@@ -45,6 +49,10 @@ case "$jobs" in ''|*[!0-9]*|0) echo "tools/consistency.sh: --jobs should be a wh
 case "$rig" in *[!0-9]*) echo "tools/consistency.sh: --random-rig should be a whole number, but is '$rig'" >&2; exit 2 ;; esac
 [ -f "$scenario" ] || { echo "tools/consistency.sh: no scenario file '$scenario'" >&2; exit 2; }
 scenario="$(cd "$(dirname "$scenario")" && pwd)/$(basename "$scenario")"
+if [ -n "$estimation" ]; then
+  [ -f "$estimation" ] || { echo "tools/consistency.sh: no estimation file '$estimation'" >&2; exit 2; }
+  estimation="$(cd "$(dirname "$estimation")" && pwd)/$(basename "$estimation")"
+fi
 if [ -z "${LVICALIB_BIN:-}" ]; then
   bash tools/install_deps.sh
   cmake -S . -B build -DCMAKE_BUILD_TYPE=Release >/dev/null
@@ -58,7 +66,7 @@ threads=$(( $(nproc) / jobs ))
 export LVICALIB_STUDY_THREADS="$threads" LVICALIB_CALIBRATE_ARGS="$calibrate_args"
 # One job per noise draw; a refused draw is an outcome (its row says so).
 seq 1 "$n" | parallel --jobs "$jobs" --joblog "$out/joblog.tsv" --halt never \
-  bash tools/consistency_job.sh {} "$out" "$scenario" "$rig" "$duration" || true
+  bash tools/consistency_job.sh {} "$out" "$scenario" "$rig" "$duration" "$estimation" || true
 {
   /usr/bin/python3 tools/consistency_row.py --header
   for s in $(seq 1 "$n"); do cat "$out/$s/rows.csv" 2>/dev/null || true; done

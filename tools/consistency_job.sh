@@ -2,7 +2,8 @@
 # One noise draw of tools/consistency.sh: simulate SEED (of RIG, if given),
 # calibrate it with --compare-individual against its truth, write
 # OUT/SEED/rows.csv (tools/consistency_row.py) and delete the recording.
-# Usage: tools/consistency_job.sh SEED OUT SCENARIO [RIG] [DURATION_S]
+# Usage: tools/consistency_job.sh SEED OUT SCENARIO [RIG] [DURATION_S] [ESTIMATION_YAML]
+# ESTIMATION_YAML: appended to the draw's rig YAML (an `estimation:` block).
 # Environment: LVICALIB_BIN, LVICALIB_STUDY_THREADS, LVICALIB_CALIBRATE_ARGS
 # (extra calibrate flags, split on spaces).
 set -uo pipefail
@@ -12,6 +13,7 @@ out="$2"
 scenario="$3"
 rig="${4:-}"
 duration="${5:-}"
+estimation="${6:-}"
 bin="${LVICALIB_BIN:-$here/build/lvicalib}"
 dir="$out/$seed"
 mkdir -p "$dir"
@@ -21,6 +23,9 @@ extra=()
 "$bin" simulate --scenario "$scenario" --seed "$seed" --out "$dir/sim" --force --quiet \
   --threads "${LVICALIB_STUDY_THREADS:-0}" "${extra[@]}" >"$dir/simulate.log" 2>&1
 sim_rc=$?
+if [ $sim_rc -eq 0 ] && [ -n "$estimation" ]; then
+  cat "$estimation" >>"$dir/sim/rig.yaml" || sim_rc=1
+fi
 cal_rc=99
 if [ $sim_rc -eq 0 ]; then
   "$bin" calibrate --bag "$dir/sim/data.bag" --cam "$dir/sim/camchain.yaml" --imu "$dir/sim/imu.yaml" \
