@@ -71,9 +71,9 @@ add_test(NAME random_rig_study
 set_tests_properties(random_rig_study PROPERTIES LABELS "slow" TIMEOUT 900)
 
 # The covariances against Monte Carlo (tools/consistency.sh): 6 noise draws
-# of the short suite, every mode; the smoothed joint and camera-IMU mean
-# NEES must lie inside the two-sided 95 % chi-square band, and no filtered
-# one above it (tools/consistency_summary.py, CHECKS).
+# of the short suite, every mode; the camera-IMU mean NEES (filtered and
+# smoothed) must lie inside the two-sided 95 % chi-square band, and no
+# solution with the LiDAR above it (tools/consistency_summary.py, CHECKS).
 add_test(NAME nees_consistency
          COMMAND ${CMAKE_COMMAND} -E env LVICALIB_BIN=$<TARGET_FILE:lvicalib>
                  bash ${CMAKE_SOURCE_DIR}/tools/consistency.sh 6 ${CMAKE_CURRENT_BINARY_DIR}/nees_consistency

@@ -13,12 +13,11 @@ smoothed) over the noise draws that calibrated:
 and the joint T_C_L against the chain of the individual ones, paired over the
 draws (the paper's claim that joint estimation helps camera-LiDAR).
 With --check the exit code is 1 when a checked mean NEES misses its band
-(CHECKS below): the smoothed joint and camera-IMU solutions on both sides,
-the filtered ones above it only (the filter is conservative by design:
-FilterRunOptions::scan_covariance_scale). The smoothed LiDAR-IMU solution is
-reported but not checked: it is overconfident (mean NEES 9.7 of 7 on 28 draws
-of the short suite), the drift of its odometry partly hidden in the
-trajectory.
+(CHECKS below): the camera-IMU solutions, whose noise is the corners' alone,
+on both sides; every solution with the LiDAR above it only, since their
+scan-pose model is conservative by design (FilterRunOptions:: and
+BatchOptions::scan_covariance_scale: 10 and floors; the measured reason is
+there). An estimator that turns overconfident fails either way.
 Usage: consistency_summary.py runs.csv [--check]
 """
 import csv
@@ -29,8 +28,9 @@ DOF = ["I_C_rx", "I_C_ry", "I_C_rz", "I_C_x", "I_C_y", "I_C_z",
        "I_L_rx", "I_L_ry", "I_L_rz", "I_L_x", "I_L_y", "I_L_z", "dt_I_C", "dt_I_L"]
 Z_975, Z_025 = 1.959963984540054, -1.959963984540054
 # (mode, estimator) -> which side of the band --check holds it to.
-CHECKS = {("joint", "smoothed"): "both", ("camera_imu", "smoothed"): "both",
-          ("joint", "filtered"): "upper", ("camera_imu", "filtered"): "upper", ("lidar_imu", "filtered"): "upper"}
+CHECKS = {("camera_imu", "filtered"): "both", ("camera_imu", "smoothed"): "both",
+          ("joint", "filtered"): "upper", ("joint", "smoothed"): "upper",
+          ("lidar_imu", "filtered"): "upper", ("lidar_imu", "smoothed"): "upper"}
 
 
 def chi2_quantile(k, z):

@@ -136,7 +136,13 @@ Status BatchProblem::Build(State* s, const std::vector<TrajectoryNode>& nodes, c
     for (size_t j = 0; j < obs.scans.size(); ++j) {
       const ScanPoseObservation& m = obs.scans[j];
       if (m.reference_node == m.node) continue;  // one pose block twice (closer than a node gap)
-      auto f = std::make_unique<LidarImuPoseFactor>(m.T_Lref_Lk, pose_noise_scale_ * m.covariance,
+      // The batch's scan-pose model on the measurement model's covariance
+      // (BatchOptions::scan_covariance_scale and floors), times the
+      // filter's innovation factor and the batch's own variance scale.
+      Mat6 cov = o_.scan_covariance_scale * m.covariance;
+      cov.diagonal().head<3>().array() += std::pow(o_.scan_rotation_floor_deg * kRadPerDeg, 2);
+      cov.diagonal().tail<3>().array() += std::pow(o_.scan_translation_floor_m, 2);
+      auto f = std::make_unique<LidarImuPoseFactor>(m.T_Lref_Lk, filter_scan_noise_scale_ * pose_noise_scale_ * cov,
                                                     ScanShift(nodes[m.reference_node]), ScanShift(nodes[m.node]));
       if (!f->ok()) {
         if (numerically_dropped_++ == 0) first_drop_ = f->failure();

@@ -149,6 +149,7 @@ class BatchProblem {
   /// Variance scales on the scan poses (on top of the filter's) and the
   /// planes (BatchOptions::estimate_family_noise).
   double pose_noise_scale_ = 1.0, plane_noise_scale_ = 1.0;
+  double filter_scan_noise_scale_ = 1.0;  ///< FilterSolution::scan_noise_scale
   const std::vector<ceres::ResidualBlockId>& pose_blocks() const { return pose_blocks_; }
   double dt_I_C_placed_ = 0, dt_I_L_placed_ = 0;  // the filter's final offsets
 };

@@ -42,6 +42,7 @@ StatusOr<BatchSolution> RefineBatch(const CalibrationData& d, CalibrationMode mo
   const bool against_previous = o.scan_pose_reference == ScanPoseReference::kPreviousScan;
   if (against_previous) ReferToPreviousSweep(&obs);
   BatchProblem bp(d, mode, o, measurement);
+  bp.filter_scan_noise_scale_ = filter.scan_noise_scale;
   bp.dt_I_C_placed_ = filter.dt_I_C_s;
   bp.dt_I_L_placed_ = filter.dt_I_L_s;
   LVICALIB_RETURN_IF_ERROR(bp.Preintegrate(nodes, s));
@@ -130,9 +131,7 @@ StatusOr<BatchSolution> RefineBatch(const CalibrationData& d, CalibrationMode mo
       // The variance the residuals show against the model as given (scale
       // 1): their mean square, rho0^2, times, for the scan poses, the
       // correlation in time (sweeps matched to a common map share its
-      // error). The scale is that, but the matcher's own covariance times
-      // scan_noise_min_scale stays a lower bound (the filter's scale is
-      // already on the model).
+      // error). The scale is that, never below min_scan_noise_scale.
       const double rho0_pose = w.whitened_pose * std::sqrt(bp.pose_noise_scale_);
       const double corr = bp.CorrelationInflation(bp.pose_blocks(), 6, o.max_correlation_lag);
       const double least_pose_scale = o.min_scan_noise_scale;

@@ -76,13 +76,26 @@ struct BatchOptions {
   /// estimator, instead of over its rows, which is biased low wherever the
   /// nodes absorb part of the residuals (LiDAR-IMU alone: the scan poses
   /// are most of what fixes the nodes).
-  bool noise_over_redundancy = true;
-  /// The least factor the batch puts on the matcher's scan-pose covariance
-  /// (the filter's factor included). That covariance is exact for
-  /// independent point errors at the inliers' measured residual variance;
-  /// what it leaves out (errors correlated through the map and the scene's
-  /// structure, residual distortion) only adds to it, so 1 is a lower bound,
-  /// not a tuned value.
+  /// Off by default: it costs two sparse factorisations and a solve per
+  /// residual row at every rescale (10 s on the 60 s default suite) and moved
+  /// the scan poses' scale by 6-19 % on the short suite.
+  bool noise_over_redundancy = false;
+  /// The batch's scan-pose model: the measurement model's covariance (the
+  /// matcher's, MeasurementModelOptions) times scan_covariance_scale plus
+  /// these floors (1-sigma), times the filter's innovation factor
+  /// (FilterSolution::scan_noise_scale), times the variance scale estimated
+  /// above, which never goes below min_scan_noise_scale. The defaults are
+  /// the filter's (FilterRunOptions::scan_covariance_scale): conservative.
+  /// Measured with tools/consistency.sh against the bare model (1, no
+  /// floors, noise_over_redundancy on): on 28 noise draws of the 12 s short
+  /// suite the bare model gave a smoothed joint mean NEES of 13.7 of 14
+  /// (consistent; this model: 6.6) and LiDAR-IMU 9.7 of 7 (this: 1.1), but
+  /// on the 60 s default suite a NEES of 45-59 of 14 for one draw (T_I_L's
+  /// sigma 4x smaller than this model's): over a longer recording more
+  /// sweeps share the map's drift, which the residuals' correlation
+  /// (inflation 2.6-2.8) does not show. So the bare model is for studies.
+  double scan_covariance_scale = 10.0;
+  double scan_rotation_floor_deg = 0.03, scan_translation_floor_m = 0.003;
   double min_scan_noise_scale = 1.0;
   /// The scan-pose factors' reference sweep. The first (default): each
   /// factor ties a sweep to the first one, the long baselines carrying the

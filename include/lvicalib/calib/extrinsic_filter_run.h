@@ -54,9 +54,9 @@ struct FilterRunOptions {
   /// model and the filter's mean NEES was 28 of 14 (LiDAR-IMU alone: 18 of
   /// 7, 9 of 30 draws suspect); with these values, which the filter has
   /// used since issue 5, 6.4 of 14 (1.1 of 7). So the filter is
-  /// conservative on purpose, and the batch, which estimates the family's
-  /// variance from the whole recording, gives the consistent covariance:
-  /// the scan poses it receives carry the bare model, not these.
+  /// conservative on purpose. The scan poses it hands to the batch carry the
+  /// measurement model's covariance; the batch applies its own model
+  /// (BatchOptions::scan_covariance_scale).
   double scan_covariance_scale = 10.0;
   double scan_rotation_floor_deg = 0.03, scan_translation_floor_m = 0.003;
   /// The odometry's drift as a filter state (ExtrinsicEkf::Options::

@@ -17,14 +17,13 @@ struct MeasurementModelOptions {
   double pixel_sigma = 0.5;
   /// Scan-pose noise: the matcher's covariance (the inverse of its
   /// point-to-plane Hessian over the inliers' measured residual variance)
-  /// times `scan_covariance_scale`, plus these floors (1-sigma). The scale
-  /// the data call for is estimated, not fixed: the filter's from its
-  /// innovations (FilterRunOptions::scan_noise_block, between
-  /// scan_noise_min_scale and what they show) and the batch's from its
-  /// residuals (BatchOptions::estimate_family_noise, down to
-  /// BatchOptions::min_scan_noise_scale). So the defaults add nothing: 1
-  /// and no floors. (Until stop 23 they were 10 and 0.03 deg / 3 mm, fixed
-  /// in both estimators.)
+  /// times `scan_covariance_scale`, plus these floors (1-sigma): the model
+  /// itself, 1 and none by default. Each estimator puts its own inflation on
+  /// it (FilterRunOptions::scan_covariance_scale, BatchOptions::
+  /// scan_covariance_scale, with the measured reasons there) and scales it
+  /// from the data: the filter from its innovations
+  /// (FilterRunOptions::scan_noise_block), the batch from its residuals
+  /// (BatchOptions::estimate_family_noise).
   double scan_covariance_scale = 1.0;
   double scan_rotation_floor_deg = 0.0;
   double scan_translation_floor_m = 0.0;
