@@ -52,7 +52,7 @@ lvicalib_test(calibrate_command_test SOURCES cli/calibrate_command_test.cc io/te
 add_dependencies(calibrate_command_test lvicalib)
 lvicalib_test(report_test SOURCES report/report_test.cc report/calibration_exports_test.cc io/test_bags.cc
               LIBS lvicalib_report opencv_core opencv_imgcodecs)
-lvicalib_test(calib_test SOURCES calib/extrinsic_chain_test.cc calib/time_offset_init_test.cc
+lvicalib_test(calib_test SOURCES calib/extrinsic_chain_test.cc calib/time_offset_init_test.cc calib/truth_consistency_test.cc
               calib/estimation_settings_test.cc io/test_bags.cc
               LIBS lvicalib_calib)
 # The library entry point in process (simulates with the binary first).
