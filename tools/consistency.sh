@@ -65,8 +65,12 @@ threads=$(( $(nproc) / jobs ))
 [ "$threads" -ge 1 ] || threads=1
 export LVICALIB_STUDY_THREADS="$threads" LVICALIB_CALIBRATE_ARGS="$calibrate_args"
 # One job per noise draw; a refused draw is an outcome (its row says so).
+# The settings go by the environment: GNU parallel joins a command's words
+# into one line, so an empty argument would vanish and shift the rest.
+export LVICALIB_MC_SCENARIO="$scenario" LVICALIB_MC_RIG="$rig" LVICALIB_MC_DURATION="$duration" \
+  LVICALIB_MC_ESTIMATION="$estimation"
 seq 1 "$n" | parallel --jobs "$jobs" --joblog "$out/joblog.tsv" --halt never \
-  bash tools/consistency_job.sh {} "$out" "$scenario" "$rig" "$duration" "$estimation" || true
+  bash tools/consistency_job.sh {} "$out" || true
 {
   /usr/bin/python3 tools/consistency_row.py --header
   for s in $(seq 1 "$n"); do cat "$out/$s/rows.csv" 2>/dev/null || true; done

@@ -2,18 +2,20 @@
 # One noise draw of tools/consistency.sh: simulate SEED (of RIG, if given),
 # calibrate it with --compare-individual against its truth, write
 # OUT/SEED/rows.csv (tools/consistency_row.py) and delete the recording.
-# Usage: tools/consistency_job.sh SEED OUT SCENARIO [RIG] [DURATION_S] [ESTIMATION_YAML]
-# ESTIMATION_YAML: appended to the draw's rig YAML (an `estimation:` block).
-# Environment: LVICALIB_BIN, LVICALIB_STUDY_THREADS, LVICALIB_CALIBRATE_ARGS
-# (extra calibrate flags, split on spaces).
+# Usage: tools/consistency_job.sh SEED OUT
+# Environment: LVICALIB_MC_SCENARIO (the scenario file), LVICALIB_MC_RIG (a
+# random-rig seed, or empty), LVICALIB_MC_DURATION (s, or empty: the
+# scenario's), LVICALIB_MC_ESTIMATION (a file appended to the draw's rig YAML:
+# an `estimation:` block, or empty), LVICALIB_BIN, LVICALIB_STUDY_THREADS,
+# LVICALIB_CALIBRATE_ARGS (extra calibrate flags, split on spaces).
 set -uo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
 seed="$1"
 out="$2"
-scenario="$3"
-rig="${4:-}"
-duration="${5:-}"
-estimation="${6:-}"
+scenario="${LVICALIB_MC_SCENARIO:?LVICALIB_MC_SCENARIO names the scenario}"
+rig="${LVICALIB_MC_RIG:-}"
+duration="${LVICALIB_MC_DURATION:-}"
+estimation="${LVICALIB_MC_ESTIMATION:-}"
 bin="${LVICALIB_BIN:-$here/build/lvicalib}"
 dir="$out/$seed"
 mkdir -p "$dir"
