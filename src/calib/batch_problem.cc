@@ -139,9 +139,8 @@ Status BatchProblem::Build(State* s, const std::vector<TrajectoryNode>& nodes, c
       // The batch's scan-pose model on the measurement model's covariance
       // (BatchOptions::scan_covariance_scale and floors), times the
       // filter's innovation factor and the batch's own variance scale.
-      Mat6 cov = o_.scan_covariance_scale * m.covariance;
-      cov.diagonal().head<3>().array() += std::pow(o_.scan_rotation_floor_deg * kRadPerDeg, 2);
-      cov.diagonal().tail<3>().array() += std::pow(o_.scan_translation_floor_m, 2);
+      const Mat6 cov = InflatedScanCovariance(m.covariance, o_.scan_covariance_scale, o_.scan_rotation_floor_deg,
+                                              o_.scan_translation_floor_m);
       auto f = std::make_unique<LidarImuPoseFactor>(m.T_Lref_Lk, filter_scan_noise_scale_ * pose_noise_scale_ * cov,
                                                     ScanShift(nodes[m.reference_node]), ScanShift(nodes[m.node]));
       if (!f->ok()) {

@@ -116,7 +116,8 @@ class BatchProblem {
   /// noise model is right has E[sum of its whitened residuals squared] =
   /// m_f - tr(H^-1 H_f) (Foerstner's variance-component estimation), not m_f:
   /// a scan pose's residual is shared with the IMU nodes it ties, which
-  /// absorb part of it. m_f when H cannot be factorised.
+  /// absorb part of it. m_f when H cannot be factorised, -1 when the
+  /// Jacobian cannot be evaluated.
   double Redundancy(State* s, const std::vector<ceres::ResidualBlockId>& family) const;
   const std::vector<ceres::ResidualBlockId>& plane_blocks() const { return plane_blocks_; }
 

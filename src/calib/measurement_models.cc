@@ -58,10 +58,17 @@ PlaneCovariance LidarPlaneNoise(const LidarBoardPlane& plane, const BoardExtent&
 Mat6 ScanCovariance(const Mat6& information, const MeasurementModelOptions& o) {
   Mat6 info = information;
   info.diagonal().array() += 1e-6;
-  Mat6 cov = o.scan_covariance_scale * info.inverse();
-  cov.diagonal().head<3>().array() += std::pow(o.scan_rotation_floor_deg * kRadPerDeg, 2);
-  cov.diagonal().tail<3>().array() += std::pow(o.scan_translation_floor_m, 2);
+  const Mat6 cov = InflatedScanCovariance(info.inverse(), o.scan_covariance_scale, o.scan_rotation_floor_deg,
+                                          o.scan_translation_floor_m);
   return 0.5 * (cov + cov.transpose());
+}
+
+Mat6 InflatedScanCovariance(const Mat6& covariance, double scale, double rotation_floor_deg,
+                            double translation_floor_m) {
+  Mat6 cov = scale * covariance;
+  cov.diagonal().head<3>().array() += std::pow(rotation_floor_deg * kRadPerDeg, 2);
+  cov.diagonal().tail<3>().array() += std::pow(translation_floor_m, 2);
+  return cov;
 }
 
 }  // namespace lvicalib

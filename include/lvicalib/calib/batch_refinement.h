@@ -57,9 +57,8 @@ struct BatchOptions {
   /// outer iteration, each LiDAR family's variance is scaled by the mean
   /// square of its residuals whitened by the model as given (times, for the
   /// scan poses, the correlation inflation below), never below the
-  /// sensors' models (planes: 1; scan poses: the matcher's covariance
-  /// times MeasurementModelOptions::scan_noise_min_scale, the filter's
-  /// scale included), and the solve repeats once more
+  /// sensors' models (planes: 1; scan poses: min_scan_noise_scale below),
+  /// and the solve repeats once more
   /// with the final scales before the covariance, so ceres::Covariance
   /// reflects what the residuals show. On top of the filter's scan-pose
   /// scale (FilterSolution::scan_noise_scale).

@@ -59,6 +59,11 @@ struct MeasurementModelOptions {
 /// The covariance given to a scan-matching pose: the matcher's (inverse of
 /// its information) scaled, plus the floors of `options`.
 Mat6 ScanCovariance(const Mat6& information, const MeasurementModelOptions& options);
+/// A scan pose's covariance inflated as an estimator's own model does
+/// (FilterRunOptions::, BatchOptions::scan_covariance_scale): `scale` times
+/// it, plus the floors (1-sigma, [rotation; translation]) as variances.
+Mat6 InflatedScanCovariance(const Mat6& covariance, double scale, double rotation_floor_deg,
+                            double translation_floor_m);
 
 /// Covariance of an image's board plane [n_C, d_C] under the options'
 /// plane_noise_model (the board's centre from `extent`, when given).
