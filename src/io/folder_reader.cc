@@ -296,7 +296,13 @@ StatusOr<LidarScan> FolderSource::LoadScan(const ScanFile& f, const TimeFieldSpe
       ++scan.dropped.zero_range;
       continue;
     }
-    if (std::abs(v[5]) > 1e9) {
+    // The ring is an index: a fraction, a negative number or one past
+    // uint16 is a malformed file, not a point to keep or drop.
+    if (!(v[4] >= 0.0 && v[4] <= 65535.0) || v[4] != std::floor(v[4])) {
+      return Status::Error(csv.Where() + ": ring '" + fields[4] +
+                           "' is not an integer in [0, 65535]");
+    }
+    if (!(std::abs(v[5]) <= 1e9)) {  // a NaN dt_ns fails this too
       ++scan.dropped.time_out_of_scan;
       continue;
     }

@@ -132,5 +132,33 @@ TEST(FolderReader, UnreadableScanIsSkippedAndCounted) {
   EXPECT_EQ(report.Find("/lidar")->delivered, 3);
 }
 
+// Found by folder_fuzzer: a ring of 1e6 was cast to uint16 (undefined). A
+// ring that is not a uint16 integer is a malformed scan: skipped, counted,
+// and named with its file and line.
+TEST(FolderReader, RingThatIsNotAUint16IsAnErrorWithFileAndLine) {
+  for (const char* ring : {"1e6", "-1", "2.5", "nan"}) {
+    const std::string dir = MakeFolder();
+    const std::string name = std::to_string(kT0 + 200000000LL) + ".csv";
+    std::ofstream(dir + "/lidar/" + name)
+        << "x,y,z,intensity,ring,dt_ns\n1,2,3,4,5,600\n1,2,3,4," << ring << ",700\n";
+    auto src = OpenFolder(dir);
+    ASSERT_TRUE(src.ok());
+    StreamRequest req;
+    req.lidar_topic = "/lidar";
+    int scans = 0;
+    StreamHandlers h;
+    h.on_scan = [&](LidarScan&&) { ++scans; };
+    StreamReport report;
+    ASSERT_TRUE((*src)->Read(req, h, &report).ok());
+    EXPECT_EQ(scans, 2) << ring;
+    ASSERT_EQ(report.Find("/lidar")->decode_failures, 1) << ring;
+    ASSERT_FALSE(report.Find("/lidar")->first_errors.empty());
+    const std::string& e = report.Find("/lidar")->first_errors[0];
+    EXPECT_NE(e.find(name + " line 3: ring '" + ring + "' is not an integer in [0, 65535]"),
+              std::string::npos)
+        << e;
+  }
+}
+
 }  // namespace
 }  // namespace lvicalib
