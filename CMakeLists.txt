@@ -233,6 +233,7 @@ add_library(lvicalib_calib
   src/calib/sweep_rematch.cc
   src/calib/batch_problem.cc
   src/calib/batch_marginals.cc
+  src/calib/information_bound.cc
   src/calib/batch_refinement.cc
   src/calib/calibrate.cc
   src/calib/estimation_settings.cc)

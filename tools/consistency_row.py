@@ -9,7 +9,10 @@ Columns: the NEES that calibrate wrote against the truth (all DoF estimated,
 and the extrinsics alone) with their DoF counts, the error and the 1-sigma of
 the composed T_C_L, and, per DoF of [T_I_C (rad, m); T_I_L; dt_I_C; dt_I_L (s)],
 the error (truth - estimate) in its sigmas (z*, empty where not estimated) and
-in its units (e*). A draw that was not calibrated gives one row saying why.
+in its units (e*), and the information bound at the truth's 1-sigma (b*,
+results.yaml crlb; a filtered row gets its mode's smoothed bound, the
+problem being the same). A draw that was not calibrated gives one row saying
+why.
 """
 import math
 import sys
@@ -20,7 +23,7 @@ DOF = ["I_C_rx", "I_C_ry", "I_C_rz", "I_C_x", "I_C_y", "I_C_z",
        "I_L_rx", "I_L_ry", "I_L_rz", "I_L_x", "I_L_y", "I_L_z", "dt_I_C", "dt_I_L"]
 COLUMNS = (["seed", "outcome", "mode", "estimator", "nees", "dof", "nees_extrinsics", "dof_extrinsics",
             "err_C_L_deg", "err_C_L_mm", "sigma_C_L_deg", "sigma_C_L_mm"] +
-           ["z_" + d for d in DOF] + ["e_" + d for d in DOF] + ["reason"])
+           ["z_" + d for d in DOF] + ["e_" + d for d in DOF] + ["b_" + d for d in DOF] + ["reason"])
 
 
 def last_error(path):
@@ -35,7 +38,7 @@ def norm(v):
     return math.sqrt(sum(x * x for x in v))
 
 
-def solution_row(base, mode, estimator, s):
+def solution_row(base, mode, estimator, s, bound_of=None):
     row = dict(base, mode=mode, estimator=estimator)
     truth = s.get("error_vs_truth") or {}
     nees = truth.get("nees") or {}
@@ -52,6 +55,11 @@ def solution_row(base, mode, estimator, s):
         if i in of_mode and i < len(z) and i < len(P) and P[i][i] > 0:
             row["z_" + d] = z[i]
             row["e_" + d] = z[i] * math.sqrt(P[i][i])
+    crlb = (bound_of or s).get("crlb") or {}
+    if crlb.get("ok"):
+        for i, d in enumerate(DOF):
+            if i in of_mode and crlb["sigma"][i] > 0:
+                row["b_" + d] = crlb["sigma"][i]
     return row
 
 
@@ -72,13 +80,13 @@ def main():
         base["outcome"] = "ok" if cal_rc == 0 else "suspect"
         warnings = y.get("quality_warnings") or []
         base["reason"] = warnings[0] if warnings else ""
-        rows.append(solution_row(base, "joint", "filtered", y["filtered"]))
+        rows.append(solution_row(base, "joint", "filtered", y["filtered"], y.get("smoothed")))
         if y.get("smoothed"):
             rows.append(solution_row(base, "joint", "smoothed", y["smoothed"]))
         ind = y.get("individual") or {}
         for mode in ("camera_imu", "lidar_imu"):
             if mode in ind:
-                rows.append(solution_row(base, mode, "filtered", ind[mode]))
+                rows.append(solution_row(base, mode, "filtered", ind[mode], ind.get(mode + "_smoothed")))
             if mode + "_smoothed" in ind:
                 rows.append(solution_row(base, mode, "smoothed", ind[mode + "_smoothed"]))
         for key, estimator in (("chained", "filtered"), ("chained_smoothed", "smoothed")):

@@ -10,6 +10,9 @@ smoothed) over the noise draws that calibrated:
 - per DoF, the RMS of the error in its sigmas (1 when the sigma is right) and
   the draws outside 3 sigma, against the count a consistent estimator
   exceeds with 1 % probability (binomial, p = 0.27 %);
+the efficiency per DoF: the RMS error over the draws against the RMS of the
+information bound at the truth (results.yaml crlb: the Cramer-Rao bound of
+the observations with their noise measured at the truth), 1 at the bound;
 and the joint T_C_L against the chain of the individual ones, paired over the
 draws (the paper's claim that joint estimation helps camera-LiDAR).
 With --check the exit code is 1 when a checked mean NEES misses its band
@@ -110,6 +113,28 @@ def main():
                 line += "%7s " % "-"
         print(line)
     print("  (/M: M draws outside 3 sigma; !: more than a consistent estimator exceeds with 1 % probability)")
+    # Efficiency: RMSE over the draws / RMS bound sigma, per DoF.
+    eff = []
+    for m, e in keys:
+        sel = [r for r in rows if r["mode"] == m and r["estimator"] == e]
+        cells = {}
+        for d in DOF:
+            pairs = [(f(r, "e_" + d), f(r, "b_" + d)) for r in sel]
+            pairs = [(x, b) for x, b in pairs if x is not None and b is not None]
+            if len(pairs) >= 2:
+                rmse = math.sqrt(sum(x * x for x, _ in pairs) / len(pairs))
+                rmsb = math.sqrt(sum(b * b for _, b in pairs) / len(pairs))
+                cells[d] = (rmse / rmsb, len(pairs))
+        if cells:
+            eff.append((m, e, cells))
+    if eff:
+        n_eff = min(n for _, _, c in eff for _, n in c.values())
+        # A ratio of RMS over N draws: its relative 1-sigma is about 1/sqrt(2N).
+        print("\nefficiency per DoF: RMS error / RMS information bound at the truth (1: at the bound; "
+              "+-%.2f from %d draws)" % (1 / math.sqrt(2 * n_eff), n_eff))
+        print("%-10s %-9s " % ("mode", "estimator") + " ".join("%7s" % d.replace("I_", "") for d in DOF))
+        for m, e, cells in eff:
+            print("%-10s %-9s " % (m, e) + " ".join("%7.2f" % cells[d][0] if d in cells else "%7s" % "-" for d in DOF))
     # The joint T_C_L against the individual chain, paired per draw.
     for est in ("filtered", "smoothed"):
         pairs = []

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <unordered_map>
 
 #include <Eigen/Dense>
 #include <Eigen/SparseCholesky>
@@ -73,7 +74,26 @@ void BatchProblem::ScatterSlots(const std::vector<Slot>& slots, const Eigen::Mat
   }
 }
 
-BatchProblem::Marginals BatchProblem::ComputeMarginals(State* s) const {
+Eigen::VectorXd BatchProblem::FamilyRowWeights(const FamilyScales& scales) const {
+  std::unordered_map<ceres::ResidualBlockId, double> weight;
+  auto put = [&](const std::vector<ceres::ResidualBlockId>& blocks, double scale) {
+    for (ceres::ResidualBlockId b : blocks) weight[b] = 1.0 / std::sqrt(scale);
+  };
+  put(corner_blocks_, scales.corners);
+  put(pose_blocks_, scales.scan_poses);
+  put(plane_blocks_, scales.planes);
+  put(imu_blocks_, scales.imu);
+  put(bias_blocks_, scales.bias_walk);
+  std::vector<double> rows;
+  for (ceres::ResidualBlockId b : data_blocks_) {
+    const int n = problem_->GetCostFunctionForResidualBlock(b)->num_residuals();
+    const auto it = weight.find(b);
+    rows.insert(rows.end(), n, it == weight.end() ? 1.0 : it->second);
+  }
+  return Eigen::Map<const Eigen::VectorXd>(rows.data(), static_cast<Eigen::Index>(rows.size()));
+}
+
+BatchProblem::Marginals BatchProblem::ComputeMarginals(State* s, const Eigen::VectorXd* row_weights) const {
   Marginals m;
   const bool cam = UsesCamera(mode_), lidar = UsesLidar(mode_);
   const std::vector<Slot> slots = Slots(s);
@@ -102,6 +122,14 @@ BatchProblem::Marginals BatchProblem::ComputeMarginals(State* s) const {
     m.failure = "the Jacobian could not be evaluated";
     m.weak_directions = {m.failure};
     return m;
+  }
+  if (row_weights != nullptr) {
+    if (row_weights->size() != J.rows()) {
+      m.failure = "the row weights do not match the Jacobian's rows";
+      m.weak_directions = {m.failure};
+      return m;
+    }
+    J = row_weights->asDiagonal() * J;
   }
   const Eigen::SparseMatrix<double> H = J.transpose() * J;
   const int nn = static_cast<int>(H.cols()) - ns;

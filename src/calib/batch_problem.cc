@@ -65,6 +65,7 @@ Status BatchProblem::Build(State* s, const std::vector<TrajectoryNode>& nodes, c
   pose_blocks_.clear();
   plane_blocks_.clear();
   imu_blocks_.clear();
+  bias_blocks_.clear();
   corner_of_block_.clear();
   scan_of_block_.clear();
   plane_of_block_.clear();
@@ -105,6 +106,7 @@ Status BatchProblem::Build(State* s, const std::vector<TrajectoryNode>& nodes, c
     data_blocks_.push_back(P.AddResidualBlock(
         new BiasRandomWalkFactor(pre_[k]->dt(), d_.noise.gyroscope_random_walk, d_.noise.accelerometer_random_walk),
         nullptr, s->vb[k].data(), s->vb[k + 1].data()));
+    bias_blocks_.push_back(data_blocks_.back());
   }
   if (cam) {
     for (size_t k = 0; k < nodes.size(); ++k) {
@@ -139,8 +141,12 @@ Status BatchProblem::Build(State* s, const std::vector<TrajectoryNode>& nodes, c
       // The batch's scan-pose model on the measurement model's covariance
       // (BatchOptions::scan_covariance_scale and floors), times the
       // filter's innovation factor and the batch's own variance scale.
-      const Mat6 cov = InflatedScanCovariance(m.covariance, o_.scan_covariance_scale, o_.scan_rotation_floor_deg,
-                                              o_.scan_translation_floor_m);
+      Mat6 cov = InflatedScanCovariance(m.covariance, o_.scan_covariance_scale, o_.scan_rotation_floor_deg,
+                                        o_.scan_translation_floor_m);
+      if (pose_axis_variance_ != Vec6::Ones()) {
+        const Vec6 d = pose_axis_variance_.cwiseSqrt();
+        cov = d.asDiagonal() * cov * d.asDiagonal();
+      }
       auto f = std::make_unique<LidarImuPoseFactor>(m.T_Lref_Lk, filter_scan_noise_scale_ * pose_noise_scale_ * cov,
                                                     ScanShift(nodes[m.reference_node]), ScanShift(nodes[m.node]));
       if (!f->ok()) {
@@ -364,7 +370,12 @@ double BatchProblem::CorrelationInflation(const std::vector<ceres::ResidualBlock
   eo.num_threads = Threads();
   std::vector<double> r;
   if (!problem_->Evaluate(eo, nullptr, &r, nullptr, nullptr) || r.size() != blocks.size() * rows) return 1.0;
-  const int n = static_cast<int>(blocks.size());
+  return CorrelationInflationOf(r, rows, max_lag);
+}
+
+double CorrelationInflationOf(const std::vector<double>& r, int rows, int max_lag) {
+  const int n = static_cast<int>(r.size()) / rows;
+  if (n < 10) return 1.0;
   std::vector<double> mean(rows, 0.0), var(rows, 0.0);
   for (int i = 0; i < n; ++i)
     for (int j = 0; j < rows; ++j) mean[j] += r[i * rows + j] / n;

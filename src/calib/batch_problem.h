@@ -20,6 +20,12 @@
 
 namespace lvicalib {
 
+// The variance inflation of a series of whitened residuals `r` (`rows` a
+// member, in time order): 1 + 2 sum_k rho_k, rho_k the lag-k
+// autocorrelation averaged over the rows, summed while positive (at most
+// max_lag). 1 with fewer than 10 members.
+double CorrelationInflationOf(const std::vector<double>& r, int rows, int max_lag);
+
 class BatchProblem {
  public:
   BatchProblem(const CalibrationData& d, CalibrationMode mode, const BatchOptions& o,
@@ -83,7 +89,18 @@ class BatchProblem {
     std::vector<std::string> weak_directions;
     std::vector<ObservabilityDirection> directions;
   };
-  Marginals ComputeMarginals(State* s) const;
+  // `row_weights` (one per row of the data's Jacobian, in the order of the
+  // data blocks; see FamilyRowWeights): the Jacobian's rows are scaled by
+  // them first, a family's noise taken as its model times 1 / weight^2.
+  Marginals ComputeMarginals(State* s, const Eigen::VectorXd* row_weights = nullptr) const;
+
+  // Row weights for ComputeMarginals: 1 / sqrt(variance scale) on each row of
+  // a family's blocks (corners, scan poses, planes, IMU preintegration, bias
+  // random walk), in the order of the data blocks.
+  struct FamilyScales {
+    double corners = 1, scan_poses = 1, planes = 1, imu = 1, bias_walk = 1;
+  };
+  Eigen::VectorXd FamilyRowWeights(const FamilyScales& scales) const;
 
   // ceres::Covariance with SuiteSparseQR, for BatchOptions::check_covariance.
   bool CeresCovariance(State* s, Mat14* out);
@@ -103,6 +120,8 @@ class BatchProblem {
   // Whitened residual RMS of a family's blocks, without the robust loss.
   double WhitenedRms(const std::vector<ceres::ResidualBlockId>& blocks) const;
   double ImuWhitenedRms() const { return WhitenedRms(imu_blocks_); }
+  double BiasWalkWhitenedRms() const { return WhitenedRms(bias_blocks_); }
+  const std::vector<ceres::ResidualBlockId>& corner_blocks() const { return corner_blocks_; }
   /// The variance inflation 1 + 2 sum_k rho_k of a family's whitened
   /// residuals in time order (`rows` per block), rho_k the lag-k
   /// autocorrelation averaged over the rows, summed while positive (at most
@@ -135,7 +154,7 @@ class BatchProblem {
   std::unique_ptr<ceres::Problem> problem_;
   std::vector<ceres::ResidualBlockId> data_blocks_;
   std::vector<ceres::ResidualBlockId> prior_blocks_;  ///< extrinsic and clock-offset priors (slots only)
-  std::vector<ceres::ResidualBlockId> corner_blocks_, pose_blocks_, plane_blocks_, imu_blocks_;
+  std::vector<ceres::ResidualBlockId> corner_blocks_, pose_blocks_, plane_blocks_, imu_blocks_, bias_blocks_;
   // What each block of a family observes: (node, corner id) for corners,
   // the scan pose's or the plane pair's index in the Observations.
   std::vector<std::pair<int, int>> corner_of_block_;
@@ -151,6 +170,10 @@ class BatchProblem {
   /// planes (BatchOptions::estimate_family_noise).
   double pose_noise_scale_ = 1.0, plane_noise_scale_ = 1.0;
   double filter_scan_noise_scale_ = 1.0;  ///< FilterSolution::scan_noise_scale
+  /// Variance scales on a scan pose's rotation (first 3) and translation
+  /// axes, D C D with D = diag(sqrt(this)) (the bound at the truth; ones:
+  /// none).
+  Vec6 pose_axis_variance_ = Vec6::Ones();
   const std::vector<ceres::ResidualBlockId>& pose_blocks() const { return pose_blocks_; }
   double dt_I_C_placed_ = 0, dt_I_L_placed_ = 0;  // the filter's final offsets
 };

@@ -6,6 +6,7 @@
 #include <utility>
 
 #include "batch_problem.h"
+#include "information_bound.h"
 #include "lvicalib/logging.h"
 #include "lvicalib/units.h"
 #include "sweep_rematch.h"
@@ -21,7 +22,8 @@ std::pair<double, double> ErrorOfPoses(const Pose& a, const Pose& b) {
 }  // namespace
 
 StatusOr<BatchSolution> RefineBatch(const CalibrationData& d, CalibrationMode mode, const FilterSolution& filter,
-                                    const MeasurementModelOptions& measurement, const BatchOptions& o) {
+                                    const MeasurementModelOptions& measurement, const BatchOptions& o,
+                                    const GroundTruth* truth) {
   const auto wall0 = std::chrono::steady_clock::now();
   if (filter.nodes.size() < 3) return Status::Error("the batch needs at least 3 nodes from the filter");
   if (o.linear_solver != "sparse_normal_cholesky" && o.linear_solver != "sparse_schur") {
@@ -216,6 +218,21 @@ StatusOr<BatchSolution> RefineBatch(const CalibrationData& d, CalibrationMode mo
     std::string msg = "no covariance: " + covariance_failure;
     for (const auto& w : out.weak_directions) msg += "; " + w;
     LOG(WARNING) << msg;
+  }
+  if (truth != nullptr && truth->trajectory) {
+    const auto b0 = std::chrono::steady_clock::now();
+    out.bound = BoundAtTruth(d, mode, o, measurement, nodes, obs, filter.dt_I_C_s, filter.dt_I_L_s, *truth);
+    if (!out.bound->ok) {
+      LOG(WARNING) << "batch (" << CalibrationModeName(mode) << "): no information bound at the truth: "
+                   << out.bound->failure;
+    }
+    VLOG(1) << "batch (" << CalibrationModeName(mode) << "): bound at the truth in "
+            << std::chrono::duration<double>(std::chrono::steady_clock::now() - b0).count()
+            << " s; variance scales there: corners " << out.bound->corners << " (frame common "
+            << out.bound->corner_frame_correlation << "), scan rotation " << out.bound->scan_rotation
+            << " (correlation " << out.bound->scan_rotation_correlation << "), translation "
+            << out.bound->scan_translation << " (" << out.bound->scan_translation_correlation << "), planes "
+            << out.bound->planes << ", IMU " << out.bound->imu << ", bias walk " << out.bound->bias_walk;
   }
   out.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   return out;

@@ -449,7 +449,7 @@ StatusOr<CalibrationResult> Calibrate(const CalibrationInputs& in, const Calibra
     bo.progress = o.progress;
     auto refine = [&](const FilterSolution& f) -> StatusOr<BatchSolution> {
       clock.Lap("other");
-      auto b = RefineBatch(data, f.mode, f, fo.measurement, bo);
+      auto b = RefineBatch(data, f.mode, f, fo.measurement, bo, in.truth ? &*in.truth : nullptr);
       clock.Lap("batch_" + CalibrationModeName(f.mode));
       if (!b.ok()) return b.status().WithContext(bag);
       double solve = 0;

@@ -152,6 +152,24 @@ void WriteSolution(std::ostream& y, const std::string& indent, const ReportedSol
       << indent << "  normalized_error: [";
     for (int i = 0; i < kSolutionDof; ++i) y << c.normalized_error[i] << (i + 1 < kSolutionDof ? ", " : "]\n");
   }
+  if (s.batch && s.batch->bound) {
+    const InformationBound& b = *s.batch->bound;
+    y << indent << "# the information bound at the truth (gt_trajectory.csv): the batch problem on the true\n"
+      << indent << "# states, no robust loss, each family's noise as its residuals there show it (variance\n"
+      << indent << "# scales on the models below); 1-sigma in the order of covariance_with_offsets, 0: not estimated\n"
+      << indent << "crlb:\n"
+      << indent << "  ok: " << (b.ok ? "true" : "false") << "\n";
+    if (!b.ok) y << indent << "  failure: \"" << b.failure << "\"\n";
+    y << indent << "  sigma: [";
+    for (int i = 0; i < kSolutionDof; ++i) {
+      y << std::sqrt(std::max(0.0, b.covariance(i, i))) << (i + 1 < kSolutionDof ? ", " : "]\n");
+    }
+    y << indent << "  noise_at_truth: {corners: " << b.corners << ", corner_frame_correlation: "
+      << b.corner_frame_correlation << ", scan_rotation: " << b.scan_rotation << ", scan_rotation_correlation: "
+      << b.scan_rotation_correlation << ", scan_translation: " << b.scan_translation
+      << ", scan_translation_correlation: " << b.scan_translation_correlation << ", planes: " << b.planes
+      << ", imu: " << b.imu << ", bias_walk: " << b.bias_walk << "}\n";
+  }
 }
 
 std::string Row(const std::string& name, const Vec6& v, bool units_mm = true) {

@@ -94,6 +94,32 @@ TEST(Calibrate, JointOnTheShortSuiteInProcess) {
     EXPECT_LE(std::abs(d_C(i)), 3 * std::sqrt(sm.covariance(i, i))) << "T_I_C DoF " << i;
     EXPECT_LE(std::abs(d_L(i)), 3 * std::sqrt(sm.covariance(6 + i, 6 + i))) << "T_I_L DoF " << i;
   }
+  // The information bound at the truth (gt_trajectory.csv beside gt.yaml).
+  // At the true states the IMU's residuals are the simulated sensor noise,
+  // drawn with the densities of imu.yaml: their variance scale is 1 up to
+  // the preintegration's approximations (a wrong frame or clock in the truth
+  // put it in the thousands). The estimate's error is within a few bound
+  // sigmas on every DoF: a bound too small by a lost scale fails that.
+  ASSERT_TRUE(sm.bound.has_value());
+  ASSERT_TRUE(sm.bound->ok) << sm.bound->failure;
+  EXPECT_NEAR(sm.bound->imu, 1.0, 0.2);
+  EXPECT_NEAR(sm.bound->bias_walk, 1.0, 0.3);
+  EXPECT_GT(sm.bound->corners, 0.05);
+  EXPECT_LT(sm.bound->corners, 4.0);
+  EXPECT_GT(sm.bound->scan_rotation, 0.0);
+  EXPECT_GT(sm.bound->scan_translation, 0.0);
+  EXPECT_GE(sm.bound->scan_rotation_correlation, 1.0);
+  EXPECT_GE(sm.bound->scan_translation_correlation, 1.0);
+  Eigen::Matrix<double, 14, 1> e;
+  e << d_C, d_L, gt.dt_I_C_s - sm.dt_I_C_s, gt.dt_I_L_s - sm.dt_I_L_s;
+  for (int i = 0; i < 14; ++i) {
+    const double sigma = std::sqrt(sm.bound->covariance(i, i));
+    EXPECT_TRUE(std::isfinite(sigma) && sigma > 0) << "DoF " << i;
+    EXPECT_LE(std::abs(e(i)), 6 * sigma) << "DoF " << i << ": error " << e(i) << ", bound sigma " << sigma;
+    // The bound is the best the observations allow: the covariance the
+    // batch reports is not far below it.
+    EXPECT_GE(std::sqrt(sm.covariance_with_offsets(i, i)), 0.5 * sigma) << "DoF " << i;
+  }
   // What it said, the stages it timed, the settings it echoes.
   auto said = [&](const std::string& what) {
     for (const auto& n : notes) {

@@ -1,10 +1,12 @@
 #include <chrono>
+#include <cmath>
 #include <fstream>
 
 #include <gtest/gtest.h>
 
 #include "io/test_bags.h"
 #include "lvicalib/config/camchain.h"
+#include "lvicalib/config/ground_truth.h"
 #include "lvicalib/config/imu_config.h"
 #include "lvicalib/config/rig_config.h"
 #include "lvicalib/config/target_config.h"
@@ -321,6 +323,51 @@ TEST(RigConfig, TheShippedExampleLoads) {
   EXPECT_TRUE(rig->prior_T_I_L.has_value());
   ASSERT_TRUE(rig->board_extent_m.has_value());
   EXPECT_DOUBLE_EQ((*rig->board_extent_m)[1], 0.94);
+}
+
+// gt_trajectory.csv: read, interpolated between samples, and every malformed
+// line refused with the file and the line.
+TEST(TruthTrajectory, ReadsInterpolatesAndRefusesWithFileAndLine) {
+  const std::string dir = testing::TempDir("truth_traj");
+  const std::string header = "# a comment\nt_ns,px,py,pz,qx,qy,qz,qw,vx,vy,vz,bgx,bgy,bgz,bax,bay,baz\n";
+  // A rotation of 0.2 rad about z over 10 ms, moving along x at 1 m/s.
+  const double s = std::sin(0.1), c = std::cos(0.1);
+  const std::string good = header + "1000,0,0,0,0,0,0,1,1,0,0,0.01,0,0,0,0,0.1\n" +
+                           "10001000,0.01,0,0,0,0," + std::to_string(s) + "," + std::to_string(c) +
+                           ",1,0,0,0.03,0,0,0,0,0.3\n";
+  auto t = LoadTruthTrajectory(Write(dir, "good.csv", good));
+  ASSERT_TRUE(t.ok()) << t.status().message();
+  ASSERT_EQ(t->states.size(), 2u);
+  TruthTrajectory::State x;
+  ASSERT_TRUE(t->At(5001000, &x));
+  EXPECT_NEAR(x.T_W_I.t.x(), 0.005, 1e-12);
+  EXPECT_NEAR(AngleBetween(x.T_W_I.q, Quat(Eigen::AngleAxisd(0.1, Vec3::UnitZ()))), 0.0, 1e-6);
+  EXPECT_NEAR(x.b_g.x(), 0.02, 1e-12);
+  EXPECT_NEAR(x.b_a.z(), 0.2, 1e-12);
+  ASSERT_TRUE(t->At(1000, &x));
+  EXPECT_EQ(x.T_W_I.t.x(), 0.0);
+  EXPECT_FALSE(t->At(999, &x));
+  EXPECT_FALSE(t->At(10001001, &x));
+
+  const std::string row = "2000,0,0,0,0,0,0,1,0,0,0,0,0,0,0,0,0\n";
+  const struct {
+    std::string text, message;
+  } bad[] = {
+      {"t,px\n" + row, "bad.csv line 1: header should be 't_ns,px,py,pz,qx,qy,qz,qw,vx,vy,vz,"},
+      {header + row + "1000,0,0,0,0,0,0,1,0,0,0,0,0,0,0,0,0\n", "bad.csv line 4: stamp 1000 does not follow 2000"},
+      {header + "2000,0,0,0,0,0,0,1,0,0,0,0,0,0,0,0\n", "bad.csv line 3: expected t_ns and 16 finite numbers"},
+      {header + "2000,0,0,nan,0,0,0,1,0,0,0,0,0,0,0,0,0\n", "bad.csv line 3: expected t_ns and 16 finite numbers"},
+      {header + "x,0,0,0,0,0,0,1,0,0,0,0,0,0,0,0,0\n", "bad.csv line 3: expected t_ns (an integer)"},
+      {header + "2000,0,0,0,0,0,0,2,0,0,0,0,0,0,0,0,0\n", "bad.csv line 3: q_W_I is not a unit quaternion"},
+      {header + row, "bad.csv: fewer than 2 states"},
+      {"", "bad.csv: empty file"},
+  };
+  for (const auto& b : bad) {
+    auto r = LoadTruthTrajectory(Write(dir, "bad.csv", b.text));
+    ASSERT_FALSE(r.ok()) << b.message;
+    EXPECT_NE(r.status().message().find(b.message), std::string::npos) << r.status().message();
+  }
+  EXPECT_FALSE(LoadTruthTrajectory(dir).ok());  // a folder
 }
 
 }  // namespace

@@ -26,6 +26,7 @@
 #include <vector>
 
 #include "lvicalib/calib/extrinsic_filter_run.h"
+#include "lvicalib/config/ground_truth.h"
 #include "lvicalib/pose_trajectory.h"
 
 namespace lvicalib {
@@ -185,6 +186,41 @@ struct ObservationResiduals {
   double pixel_sigma_px = 0;  ///< the corner noise the problem assumed
 };
 
+/// The information bound at the truth (calib/information_bound.cc): the
+/// batch problem of the final solve, its observations unchanged, evaluated
+/// with every state at the simulation's truth (the nodes from
+/// gt_trajectory.csv, the extrinsics, clock offsets and gravity from gt.yaml)
+/// and without robust losses. Each family's noise is the one its residuals
+/// show at the truth, where a residual is the measurement's error alone: the
+/// model's shape scaled by the mean square of the whitened residuals there
+/// (for the scan poses also by their correlation in time, as
+/// BatchOptions::max_correlation_lag), the scan pose's model bare (scale 1, no
+/// floors). The covariance is the inverse of that information's Schur
+/// complement onto the extrinsics and clock offsets, with the priors the
+/// batch used: the Cramer-Rao bound of an unbiased estimator given these
+/// observations and their measured noise levels. It is not the bound of
+/// the raw images and points: the corners and the scan poses are the
+/// front end's outputs, their noise measured, not known.
+struct InformationBound {
+  bool ok = false;
+  std::string failure;                ///< why ok is false
+  Mat14 covariance = Mat14::Zero();   ///< order of BatchSolution::covariance_with_offsets
+  /// The variance scales measured at the truth (mean square whitened
+  /// residual per row; 1: the family's model as the batch states it is
+  /// right). The scan poses': of the rotation and the translation apart,
+  /// each over its marginal covariance, and their correlation in time (the
+  /// variance inflation of BatchOptions::max_correlation_lag), by which the
+  /// bound multiplies them.
+  double corners = 0, planes = 0, imu = 0, bias_walk = 0;
+  double scan_rotation = 0, scan_translation = 0;
+  double scan_rotation_correlation = 1, scan_translation_correlation = 1;
+  /// The corners' share of a frame's common error: the mean over frames of
+  /// n |mean whitened error|^2 / 2 over the mean square (1: independent
+  /// corners; n: a frame's corners err together). Reported, not modelled.
+  double corner_frame_correlation = 1;
+  int nodes_outside_truth = 0;        ///< nodes the trajectory does not cover (then not ok)
+};
+
 struct BatchSolution {
   CalibrationMode mode = CalibrationMode::kJoint;
   Pose T_I_C, T_I_L;
@@ -214,6 +250,8 @@ struct BatchSolution {
   std::string linear_solver;
   int residual_blocks = 0, parameters = 0;
   double covariance_s = 0, wall_s = 0;
+  /// With a truth that has its trajectory (RefineBatch's `truth`).
+  std::optional<InformationBound> bound;
 
   ChainedExtrinsic T_C_L() const { return ChainCameraLidar(T_I_C, T_I_L, covariance); }
   double SigmaDtI_C() const { return std::sqrt(std::max(0.0, covariance_with_offsets(12, 12))); }
@@ -223,7 +261,9 @@ struct BatchSolution {
 /// Fails (with the reason) when the problem cannot be built or solved; a
 /// rank-deficient covariance is not a failure: covariance_ok is false and
 /// weak_directions names the unobservable directions.
+/// `truth`: a simulation's, with its trajectory: the solution gets `bound`.
 StatusOr<BatchSolution> RefineBatch(const CalibrationData& data, CalibrationMode mode, const FilterSolution& filter,
-                                    const MeasurementModelOptions& measurement, const BatchOptions& options);
+                                    const MeasurementModelOptions& measurement, const BatchOptions& options,
+                                    const GroundTruth* truth = nullptr);
 
 }  // namespace lvicalib
