@@ -253,7 +253,8 @@ add_library(lvicalib_report
   src/report/calibration_exports.cc
   src/report/plot.cc
   src/report/report_data.cc
-  src/report/report_writer.cc)
+  src/report/report_writer.cc
+  src/report/study_report.cc)
 target_link_libraries(lvicalib_report PUBLIC lvicalib_calib PRIVATE PkgConfig::CAIRO yaml-cpp opencv_core opencv_imgproc opencv_imgcodecs)
 
 # lvicalib_cli: the subcommands (flags live here only).
@@ -265,7 +266,8 @@ add_library(lvicalib_cli
   src/cli/simulate_command.cc
   src/cli/detect_command.cc
   src/cli/calibrate_command.cc
-  src/cli/report_command.cc)
+  src/cli/report_command.cc
+  src/cli/study_report_command.cc)
 target_link_libraries(lvicalib_cli
   PUBLIC lvicalib_io lvicalib_config lvicalib_sim lvicalib_frontend lvicalib_ekf lvicalib_calib lvicalib_report
   ${GFLAGS_LIBRARY})

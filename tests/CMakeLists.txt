@@ -31,7 +31,7 @@ lvicalib_test(sweep_store_test SOURCES io/sweep_store_test.cc io/test_bags.cc LI
 lvicalib_test(folder_reader_test SOURCES io/folder_reader_test.cc io/test_bags.cc LIBS lvicalib_io ${OpenCV_LIBS})
 lvicalib_test(real_clouds_test SOURCES io/real_clouds_test.cc io/test_bags.cc LIBS lvicalib_io)
 lvicalib_test(config_test SOURCES config/config_test.cc io/test_bags.cc LIBS lvicalib_config lvicalib_io)
-lvicalib_test(cli_test SOURCES cli/info_command_test.cc io/test_bags.cc LIBS lvicalib_io)
+lvicalib_test(cli_test SOURCES cli/info_command_test.cc cli/study_report_command_test.cc io/test_bags.cc LIBS lvicalib_io)
 add_dependencies(cli_test lvicalib)
 lvicalib_test(simulator_test SOURCES sim/simulator_test.cc io/test_bags.cc
               LIBS lvicalib_sim lvicalib_io lvicalib_config opencv_core opencv_calib3d)

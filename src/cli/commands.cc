@@ -27,6 +27,7 @@ int RunSimulate();
 int RunDetect();
 int RunCalibrate();
 int RunReport();
+int RunStudyReport();
 
 const std::vector<Command>& Commands() {
   static const std::vector<Command> kCommands = {
@@ -70,6 +71,12 @@ const std::vector<Command>& Commands() {
        {"results"},
        &RunReport,
        "results"},
+      {"study-report",
+       "Write study.html and study.pdf of a comparison study (tools/study.sh --compare) from its runs.csv.",
+       "RUNS_CSV (or --runs RUNS_CSV) [--out DIR (default: the folder of RUNS_CSV)]",
+       {"runs", "out"},
+       &RunStudyReport,
+       "runs"},
   };
   return kCommands;
 }
