@@ -1,6 +1,6 @@
-// libFuzzer target for the YAML configuration loaders: built once per loader
+// libFuzzer target for the configuration loaders: built once per loader
 // with LVICALIB_FUZZ_LOADER naming it (camchain, imu, target, rig,
-// ground_truth). Any input must give a value or an error, never a crash, a
+// ground_truth; 6: the truth's gt_trajectory.csv). Any input must give a value or an error, never a crash, a
 // hang or an unbounded allocation.
 #include <cstddef>
 #include <cstdint>
@@ -19,7 +19,11 @@ extern "C" int LLVMFuzzerInitialize(int*, char***) {
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace lvicalib;
+#if LVICALIB_FUZZ_LOADER == 6
+  const std::string path = fuzz::WriteScratch("gt_trajectory.csv", data, size);
+#else
   const std::string path = fuzz::WriteScratch("input.yaml", data, size);
+#endif
 #if LVICALIB_FUZZ_LOADER == 1
   auto r = LoadCameraChain(path);
 #elif LVICALIB_FUZZ_LOADER == 2
@@ -30,6 +34,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   auto r = LoadRigConfig(path);
 #elif LVICALIB_FUZZ_LOADER == 5
   auto r = LoadGroundTruth(path);
+#elif LVICALIB_FUZZ_LOADER == 6
+  auto r = LoadTruthTrajectory(path);
 #else
 #error "LVICALIB_FUZZ_LOADER must name a loader"
 #endif

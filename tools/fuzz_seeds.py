@@ -327,6 +327,10 @@ def yaml_seeds(out):
                     write(f"{out}/{target}_yaml_fuzzer/{os.path.basename(name)}", data)
     write(f"{out}/rig_yaml_fuzzer/rig.example.yaml", open(os.path.join(ROOT, "configs/rig.example.yaml")).read())
     write(f"{out}/ground_truth_yaml_fuzzer/gt.yaml", GT)
+    header = "t_ns,px,py,pz,qx,qy,qz,qw,vx,vy,vz,bgx,bgy,bgz,bax,bay,baz\n"
+    rows = "".join("%d,0.%d,0,1.3,0,0,0.6,0.8,1,0,0,0.002,-0.003,0.0015,0.05,-0.04,0.08\n" % (1700000000000000000 + 2500000 * k, k)
+                   for k in range(4))
+    write(f"{out}/truth_trajectory_fuzzer/gt_trajectory.csv", "# truth\n" + header + rows)
 
 
 def main():

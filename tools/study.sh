@@ -6,8 +6,13 @@
 # Usage: tools/study.sh N [OUT] [--jobs J] [--duration S]
 #   OUT defaults to out/study; J to the number of cores; S to each rig's own
 #   duration (30-90 s). Installs what it needs and builds first.
+#   tools/study.sh --compare ...: the comparison study (tools/study_compare.sh).
 set -euo pipefail
 cd "$(dirname "$0")/.."
+if [ "${1:-}" = "--compare" ]; then
+  shift
+  exec bash tools/study_compare.sh "$@"
+fi
 n="${1:?usage: tools/study.sh N [OUT] [--jobs J] [--duration S]}"
 shift
 out="out/study"
