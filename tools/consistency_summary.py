@@ -124,17 +124,23 @@ def main():
             if len(pairs) >= 2:
                 rmse = math.sqrt(sum(x * x for x, _ in pairs) / len(pairs))
                 rmsb = math.sqrt(sum(b * b for _, b in pairs) / len(pairs))
-                cells[d] = (rmse / rmsb, len(pairs))
+                mean = sum(x for x, _ in pairs) / len(pairs)
+                sd = math.sqrt(sum((x - mean) ** 2 for x, _ in pairs) / (len(pairs) - 1))
+                cells[d] = (rmse / rmsb, len(pairs), sd / rmsb)
         if cells:
             eff.append((m, e, cells))
     if eff:
-        n_eff = min(n for _, _, c in eff for _, n in c.values())
+        n_eff = min(c[1] for _, _, cells in eff for c in cells.values())
         # A ratio of RMS over N draws: its relative 1-sigma is about 1/sqrt(2N).
         print("\nefficiency per DoF: RMS error / RMS information bound at the truth (1: at the bound; "
               "+-%.2f from %d draws)" % (1 / math.sqrt(2 * n_eff), n_eff))
         print("%-10s %-9s " % ("mode", "estimator") + " ".join("%7s" % d.replace("I_", "") for d in DOF))
         for m, e, cells in eff:
             print("%-10s %-9s " % (m, e) + " ".join("%7.2f" % cells[d][0] if d in cells else "%7s" % "-" for d in DOF))
+        print("the same with the spread alone (SD over the draws / RMS bound): what remains of the RMSE without the\n"
+              "bias that every draw shares (same rig, motion and scene: the front end's systematic error)")
+        for m, e, cells in eff:
+            print("%-10s %-9s " % (m, e) + " ".join("%7.2f" % cells[d][2] if d in cells else "%7s" % "-" for d in DOF))
     # The joint T_C_L against the individual chain, paired per draw.
     for est in ("filtered", "smoothed"):
         pairs = []

@@ -230,8 +230,8 @@ StatusOr<BatchSolution> RefineBatch(const CalibrationData& d, CalibrationMode mo
             << std::chrono::duration<double>(std::chrono::steady_clock::now() - b0).count()
             << " s; variance scales there: corners " << out.bound->corners << " (frame common "
             << out.bound->corner_frame_correlation << "), scan rotation " << out.bound->scan_rotation
-            << " (correlation " << out.bound->scan_rotation_correlation << "), translation "
-            << out.bound->scan_translation << " (" << out.bound->scan_translation_correlation << "), planes "
+            << " (drift " << out.bound->scan_rotation_drift << " a sweep), translation "
+            << out.bound->scan_translation << " (" << out.bound->scan_translation_drift << "), planes "
             << out.bound->planes << ", IMU " << out.bound->imu << ", bias walk " << out.bound->bias_walk;
   }
   out.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();

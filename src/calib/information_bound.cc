@@ -5,7 +5,6 @@
 #include <Eigen/Cholesky>
 
 #include "batch_problem.h"
-#include "sweep_rematch.h"
 #include "lvicalib/residuals/camera_imu_reprojection.h"
 #include "lvicalib/residuals/lidar_imu_pose.h"
 #include "lvicalib/units.h"
@@ -23,23 +22,43 @@ Vec3 TrueOmega(const TruthTrajectory& traj, int64_t t_ns, int64_t half_ns) {
   return LogQuat<double>(sa.T_W_I.q.conjugate() * sb.T_W_I.q) / NsToSeconds(b - a);
 }
 
+// A series of whitened errors `w` (`rows` a member, in time order) split
+// into white noise of variance `white` and a random walk whose steps have
+// variance `drift` (averaged over the rows): the increments d_k = w_k -
+// w_(k-1) of such a series have variance 2 white + drift and lag-1
+// autocovariance -white. False with fewer than 4 members.
+bool WhiteAndDrift(const std::vector<double>& w, int rows, double* white, double* drift) {
+  const int n = static_cast<int>(w.size()) / rows;
+  if (n < 4) return false;
+  double var = 0, cov1 = 0;
+  for (int j = 0; j < rows; ++j) {
+    std::vector<double> d(n - 1);
+    double mean = 0;
+    for (int i = 1; i < n; ++i) mean += (d[i - 1] = w[i * rows + j] - w[(i - 1) * rows + j]) / (n - 1);
+    double v = 0, c = 0;
+    for (int i = 0; i + 1 < n; ++i) v += std::pow(d[i] - mean, 2) / (n - 2);
+    for (int i = 0; i + 2 < n; ++i) c += (d[i] - mean) * (d[i + 1] - mean) / (n - 3);
+    var += v / rows;
+    cov1 += c / rows;
+  }
+  *white = -cov1;
+  *drift = var - 2 * *white;
+  return true;
+}
+
 }  // namespace
 
 InformationBound BoundAtTruth(const CalibrationData& d, CalibrationMode mode, const BatchOptions& options,
                               const MeasurementModelOptions& measurement, const std::vector<TrajectoryNode>& nodes_in,
-                              const Observations& obs_in, double dt_I_C_placed_s, double dt_I_L_placed_s,
+                              const Observations& obs, double dt_I_C_placed_s, double dt_I_L_placed_s,
                               const GroundTruth& truth) {
   InformationBound out;
-  // The scan poses as increments, each sweep against the one before: against
-  // the first sweep their errors are a drift (at the truth of the short
-  // suite their whitened lag correlations summed to 5-8.5: a sweep matched
-  // to the map inherits the map's error), and the increments of a drift are
-  // white (there: 1, and their level 0.77-0.85 of the matcher's model). The
-  // bound then states the drift as what it is instead of a scalar
-  // inflation, which mis-stated the rotation (below the bound by 0.5x over
-  // 30 draws) and the translation alike.
-  Observations obs = obs_in;
-  if (options.scan_pose_reference == ScanPoseReference::kFirstScan) ReferToPreviousSweep(&obs);
+  // The scan poses against the first sweep, as the batch has them: with the
+  // other reference the split below does not apply.
+  if (UsesLidar(mode) && options.scan_pose_reference != ScanPoseReference::kFirstScan) {
+    out.failure = "the bound needs the scan poses against the first sweep (batch.scan_pose_reference first_scan)";
+    return out;
+  }
   if (!truth.trajectory) {
     out.failure = "the truth has no trajectory (gt_trajectory.csv)";
     return out;
@@ -99,10 +118,18 @@ InformationBound BoundAtTruth(const CalibrationData& d, CalibrationMode mode, co
   f.corners = level(bp.corner_blocks(), bp.WhitenedRms(bp.corner_blocks()));
   f.planes = level(bp.plane_blocks(), bp.WhitenedRms(bp.plane_blocks()));
   if (UsesLidar(mode)) {
-    // The scan poses: rotation and translation measured apart (the matcher's
-    // model can be off by different factors on each, and the drift of a
-    // shared map shows in the translation more), each over its marginal
-    // covariance, times its correlation in time.
+    // The scan poses: their errors against the first sweep are per-sweep
+    // noise plus a drift of the map they are matched to (on the short
+    // suite the increments' lag-1 autocorrelation was -0.43 to -0.50,
+    // -0.5 being that of white noise, while the errors' own correlation
+    // summed to 5-8.5 over 50 sweeps). The noise is split into the two
+    // (WhiteAndDrift), rotation and translation apart, each whitened by
+    // its marginal in the matcher's covariance, and the bound keeps the
+    // white part alone: leaving out a positive-definite part of the noise
+    // only adds information, so the bound stays a lower bound, loose where
+    // the drift dominates. A scalar correlation inflation of the whole
+    // noise, tried first, put the estimate's T_I_L rotation error at 0.5x
+    // of that "bound" over 30 draws; white increments at 0.5-0.8x.
     std::vector<double> rot, tr;
     for (const ScanPoseObservation& m : obs.scans) {
       if (m.reference_node == m.node) continue;
@@ -115,24 +142,19 @@ InformationBound BoundAtTruth(const CalibrationData& d, CalibrationMode mode, co
       rot.insert(rot.end(), wr.data(), wr.data() + 3);
       tr.insert(tr.end(), wt.data(), wt.data() + 3);
     }
-    auto mean_square = [](const std::vector<double>& v) {
-      double sum = 0;
-      for (double x : v) sum += x * x;
-      return v.empty() ? 1.0 : sum / v.size();
-    };
-    out.scan_rotation = mean_square(rot);
-    out.scan_translation = mean_square(tr);
-    out.scan_rotation_correlation = CorrelationInflationOf(rot, 3, options.max_correlation_lag);
-    out.scan_translation_correlation = CorrelationInflationOf(tr, 3, options.max_correlation_lag);
-    Vec6 v;
-    v << Vec3::Constant(out.scan_rotation * out.scan_rotation_correlation),
-        Vec3::Constant(out.scan_translation * out.scan_translation_correlation);
-    for (int i = 0; i < 6; ++i) {
-      if (!(v(i) > 0) || !std::isfinite(v(i))) {
-        out.failure = "the scan poses' errors at the truth are all zero or not finite";
-        return out;
-      }
+    if (!WhiteAndDrift(rot, 3, &out.scan_rotation, &out.scan_rotation_drift) ||
+        !WhiteAndDrift(tr, 3, &out.scan_translation, &out.scan_translation_drift)) {
+      out.failure = "fewer than 4 scan poses";
+      return out;
     }
+    if (!(out.scan_rotation > 0) || !(out.scan_translation > 0)) {
+      out.failure = "the scan poses' errors at the truth show no per-sweep noise (white variance " +
+                    std::to_string(out.scan_rotation) + " rotation, " + std::to_string(out.scan_translation) +
+                    " translation)";
+      return out;
+    }
+    Vec6 v;
+    v << Vec3::Constant(out.scan_rotation), Vec3::Constant(out.scan_translation);
     bp.pose_axis_variance_ = v;
   }
   // Corners: how much of their variance a frame shares (a common shift of

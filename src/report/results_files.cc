@@ -165,9 +165,9 @@ void WriteSolution(std::ostream& y, const std::string& indent, const ReportedSol
       y << std::sqrt(std::max(0.0, b.covariance(i, i))) << (i + 1 < kSolutionDof ? ", " : "]\n");
     }
     y << indent << "  noise_at_truth: {corners: " << b.corners << ", corner_frame_correlation: "
-      << b.corner_frame_correlation << ", scan_rotation: " << b.scan_rotation << ", scan_rotation_correlation: "
-      << b.scan_rotation_correlation << ", scan_translation: " << b.scan_translation
-      << ", scan_translation_correlation: " << b.scan_translation_correlation << ", planes: " << b.planes
+      << b.corner_frame_correlation << ", scan_rotation: " << b.scan_rotation << ", scan_rotation_drift: "
+      << b.scan_rotation_drift << ", scan_translation: " << b.scan_translation << ", scan_translation_drift: "
+      << b.scan_translation_drift << ", planes: " << b.planes
       << ", imu: " << b.imu << ", bias_walk: " << b.bias_walk << "}\n";
   }
 }

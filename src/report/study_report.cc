@@ -138,6 +138,7 @@ struct Cell {
   double mean_nees = NAN, lo = NAN, hi = NAN;
   std::string verdict;
   std::array<double, kDof> rmse, bias, rms_sigma, rms_bound, efficiency;
+  std::array<double, kDof> spread_efficiency;  ///< SD over the draws / RMS bound (the shared bias left out)
   std::array<int, kDof> n;
 };
 
@@ -149,6 +150,7 @@ Cell Summarise(const std::vector<const Run*>& sel) {
   c.rms_sigma.fill(NAN);
   c.rms_bound.fill(NAN);
   c.efficiency.fill(NAN);
+  c.spread_efficiency.fill(NAN);
   c.n.fill(0);
   std::vector<double> nees;
   for (const Run* r : sel) {
@@ -189,7 +191,11 @@ Cell Summarise(const std::vector<const Run*>& sel) {
     c.bias[i] = s / n;
     if (ns > 0) c.rms_sigma[i] = std::sqrt(ss / ns);
     if (nb > 0) c.rms_bound[i] = std::sqrt(sb / nb);
-    if (nb >= 2 && nb == n) c.efficiency[i] = c.rmse[i] / c.rms_bound[i];
+    if (nb >= 2 && nb == n) {
+      c.efficiency[i] = c.rmse[i] / c.rms_bound[i];
+      const double var = (se - n * c.bias[i] * c.bias[i]) / (n - 1);
+      c.spread_efficiency[i] = std::sqrt(std::max(0.0, var)) / c.rms_bound[i];
+    }
   }
   return c;
 }
@@ -325,7 +331,8 @@ std::vector<std::string> DetailLines(const RigStudy& s) {
       const std::array<double, kDof>* v;
       bool scaled;
     } rows[] = {{"RMSE", &c.rmse, true},       {"bias", &c.bias, true},       {"RMS sigma", &c.rms_sigma, true},
-                {"RMS bound", &c.rms_bound, true}, {"RMSE/bound", &c.efficiency, false}};
+                {"RMS bound", &c.rms_bound, true}, {"RMSE/bound", &c.efficiency, false},
+                {"SD/bound", &c.spread_efficiency, false}};
     for (const auto& row : rows) {
       std::string line = Format("%-10s %-9s %-10s", key.first.c_str(), key.second.c_str(), row.name);
       for (int i = 0; i < kDof; ++i) line += " " + Cell7((*row.v)[i] * (row.scaled ? DisplayScale(i) : 1.0));

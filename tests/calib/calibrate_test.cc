@@ -108,8 +108,6 @@ TEST(Calibrate, JointOnTheShortSuiteInProcess) {
   EXPECT_LT(sm.bound->corners, 4.0);
   EXPECT_GT(sm.bound->scan_rotation, 0.0);
   EXPECT_GT(sm.bound->scan_translation, 0.0);
-  EXPECT_GE(sm.bound->scan_rotation_correlation, 1.0);
-  EXPECT_GE(sm.bound->scan_translation_correlation, 1.0);
   Eigen::Matrix<double, 14, 1> e;
   e << d_C, d_L, gt.dt_I_C_s - sm.dt_I_C_s, gt.dt_I_L_s - sm.dt_I_L_s;
   for (int i = 0; i < 14; ++i) {

@@ -192,10 +192,10 @@ struct ObservationResiduals {
 /// gt_trajectory.csv, the extrinsics, clock offsets and gravity from gt.yaml)
 /// and without robust losses. Each family's noise is the one its residuals
 /// show at the truth, where a residual is the measurement's error alone: the
-/// model's shape scaled by the mean square of the whitened residuals there
-/// (for the scan poses also by their correlation in time, as
-/// BatchOptions::max_correlation_lag), the scan pose's model bare (scale 1, no
-/// floors). The covariance is the inverse of that information's Schur
+/// model's shape scaled by the mean square of the whitened residuals there;
+/// for the scan poses (their model bare: scale 1, no floors) the per-sweep
+/// white part of their errors alone, the drift of the map left out (see
+/// scan_rotation below). The covariance is the inverse of that information's Schur
 /// complement onto the extrinsics and clock offsets, with the priors the
 /// batch used: the Cramer-Rao bound of an unbiased estimator given these
 /// observations and their measured noise levels. It is not the bound of
@@ -207,13 +207,14 @@ struct InformationBound {
   Mat14 covariance = Mat14::Zero();   ///< order of BatchSolution::covariance_with_offsets
   /// The variance scales measured at the truth (mean square whitened
   /// residual per row; 1: the family's model as the batch states it is
-  /// right). The scan poses': of the rotation and the translation apart,
-  /// each over its marginal covariance, and their correlation in time (the
-  /// variance inflation of BatchOptions::max_correlation_lag), by which the
-  /// bound multiplies them.
+  /// right). The scan poses' errors are split into per-sweep white noise
+  /// (scan_rotation, scan_translation: the scales the bound uses) and a
+  /// drift (the variance of its step from one sweep to the next), each
+  /// whitened by its marginal in the matcher's covariance; the bound leaves
+  /// the drift out, so it is a lower bound, loose where the drift dominates.
   double corners = 0, planes = 0, imu = 0, bias_walk = 0;
   double scan_rotation = 0, scan_translation = 0;
-  double scan_rotation_correlation = 1, scan_translation_correlation = 1;
+  double scan_rotation_drift = 0, scan_translation_drift = 0;
   /// The corners' share of a frame's common error: the mean over frames of
   /// n |mean whitened error|^2 / 2 over the mean square (1: independent
   /// corners; n: a frame's corners err together). Reported, not modelled.
