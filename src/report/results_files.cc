@@ -154,7 +154,7 @@ void WriteSolution(std::ostream& y, const std::string& indent, const ReportedSol
   }
   if (s.batch && s.batch->bound) {
     const InformationBound& b = *s.batch->bound;
-    y << indent << "# the information bound at the truth (gt_trajectory.csv): the batch problem on the true\n"
+    y << indent << "# the Cramer-Rao bound at the truth (gt_trajectory.csv): the batch problem on the true\n"
       << indent << "# states, no robust loss, each family's noise as its residuals there show it (variance\n"
       << indent << "# scales on the models below); 1-sigma in the order of covariance_with_offsets, 0: not estimated\n"
       << indent << "crlb:\n"
