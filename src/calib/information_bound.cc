@@ -105,18 +105,6 @@ InformationBound BoundAtTruth(const CalibrationData& d, CalibrationMode mode, co
     out.failure = "preintegration at the true biases: " + st.message();
     return out;
   }
-  if (Status st = bp.Build(&s, nodes, obs); !st.ok()) {
-    out.failure = "the problem at the truth: " + st.message();
-    return out;
-  }
-  // A family's variance scale: the mean square of its whitened residuals,
-  // which at the truth are its measurements' errors (1 where absent).
-  auto level = [&](const std::vector<ceres::ResidualBlockId>& blocks, double rms) {
-    return blocks.empty() ? 1.0 : rms * rms;
-  };
-  BatchProblem::FamilyScales f;
-  f.corners = level(bp.corner_blocks(), bp.WhitenedRms(bp.corner_blocks()));
-  f.planes = level(bp.plane_blocks(), bp.WhitenedRms(bp.plane_blocks()));
   if (UsesLidar(mode)) {
     // The scan poses: their errors against the first sweep are per-sweep
     // noise plus a drift of the map they are matched to (on the short
@@ -155,8 +143,20 @@ InformationBound BoundAtTruth(const CalibrationData& d, CalibrationMode mode, co
     }
     Vec6 v;
     v << Vec3::Constant(out.scan_rotation), Vec3::Constant(out.scan_translation);
-    bp.pose_axis_variance_ = v;
+    bp.pose_axis_variance_ = v;  // their rows then weigh 1
   }
+  if (Status st = bp.Build(&s, nodes, obs); !st.ok()) {
+    out.failure = "the problem at the truth: " + st.message();
+    return out;
+  }
+  // A family's variance scale: the mean square of its whitened residuals,
+  // which at the truth are its measurements' errors (1 where absent).
+  auto level = [&](const std::vector<ceres::ResidualBlockId>& blocks, double rms) {
+    return blocks.empty() ? 1.0 : rms * rms;
+  };
+  BatchProblem::FamilyScales f;
+  f.corners = level(bp.corner_blocks(), bp.WhitenedRms(bp.corner_blocks()));
+  f.planes = level(bp.plane_blocks(), bp.WhitenedRms(bp.plane_blocks()));
   // Corners: how much of their variance a frame shares (a common shift of
   // its corners), as the variance of a frame's mean error over that of
   // independent corners (1: independent).
@@ -199,14 +199,6 @@ InformationBound BoundAtTruth(const CalibrationData& d, CalibrationMode mode, co
   for (double v : {f.corners, f.planes, f.imu, f.bias_walk}) {
     if (!(v > 0) || !std::isfinite(v)) {
       out.failure = "a family's residuals at the truth are all zero or not finite";
-      return out;
-    }
-  }
-  // Again, with the scan poses at their measured levels (their rows then
-  // weigh 1).
-  if (UsesLidar(mode)) {
-    if (Status st = bp.Build(&s, nodes, obs); !st.ok()) {
-      out.failure = "the problem at the truth: " + st.message();
       return out;
     }
   }
