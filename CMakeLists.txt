@@ -210,6 +210,8 @@ add_library(lvicalib_factors
   factors/bias_random_walk_factor.cc
   factors/camera_imu_reprojection_factor.cc
   factors/lidar_imu_pose_factor.cc
+  factors/lidar_imu_pose_drift_factor.cc
+  factors/scan_drift_walk_factor.cc
   factors/camera_lidar_plane_factor.cc
   factors/extrinsic_prior_factor.cc)
 target_link_libraries(lvicalib_factors PUBLIC lvicalib_residuals Ceres::ceres)

@@ -23,6 +23,14 @@
 
 namespace lvicalib {
 
+/// The factor's evaluation, shared with LidarImuPoseDriftFactor: the
+/// residual sqrt_info (r - drift) (r as above; `drift` (6) null: none) and
+/// the Jacobians of the first four blocks x[0..3] (those of `jacobians`
+/// that are not null).
+void EvaluateLidarImuPose(const Pose& z_T_L1_Lk, const Mat6& sqrt_info, const ClockShift& shift_1,
+                          const ClockShift& shift_k, double const* const* x, const double* drift, double* residuals,
+                          double** jacobians);
+
 class LidarImuPoseFactor final : public ceres::SizedCostFunction<6, 7, 7, 7, 1> {
  public:
   LidarImuPoseFactor(const Pose& z_T_L1_Lk, const Mat6& covariance, const ClockShift& shift_1 = ClockShift{},

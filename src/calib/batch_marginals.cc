@@ -29,6 +29,9 @@ std::vector<double*> BatchProblem::NuisanceBlocks(State* s) const {
       if (problem_->HasParameterBlock(b)) out.push_back(b);
     }
   }
+  for (auto& d : s->drift) {
+    if (problem_->HasParameterBlock(d.data())) out.push_back(d.data());
+  }
   for (double* b : {s->g.data(), &s->dt_I_C, &s->dt_I_L}) {
     if (problem_->HasParameterBlock(b)) out.push_back(b);
   }

@@ -2,7 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <string>
 #include <thread>
+
+#include <Eigen/Cholesky>
 
 #include <ceres/normal_prior.h>
 
@@ -11,7 +15,9 @@
 #include "factors/camera_lidar_plane_factor.h"
 #include "factors/extrinsic_prior_factor.h"
 #include "factors/imu_preintegration_factor.h"
+#include "factors/lidar_imu_pose_drift_factor.h"
 #include "factors/lidar_imu_pose_factor.h"
+#include "factors/scan_drift_walk_factor.h"
 #include "lvicalib/progress.h"
 #include "lvicalib/residuals/camera_imu_reprojection.h"
 #include "lvicalib/residuals/camera_lidar_plane.h"
@@ -28,7 +34,78 @@ ceres::LossFunction* MakeLoss(const std::string& kind, double scale) {
   return nullptr;
 }
 
+// A series of whitened errors `w` (`rows` a member, in time order) split
+// into white noise of variance `white` and a random walk whose steps have
+// variance `drift` (averaged over the rows): the increments d_k = w_k -
+// w_(k-1) of such a series have variance 2 white + drift and lag-1
+// autocovariance -white. False with fewer than 4 members.
+bool WhiteAndDrift(const std::vector<double>& w, int rows, double* white, double* drift) {
+  const int n = static_cast<int>(w.size()) / rows;
+  if (n < 4) return false;
+  double var = 0, cov1 = 0;
+  for (int j = 0; j < rows; ++j) {
+    std::vector<double> d(n - 1);
+    double mean = 0;
+    for (int i = 1; i < n; ++i) mean += (d[i - 1] = w[i * rows + j] - w[(i - 1) * rows + j]) / (n - 1);
+    double v = 0, c = 0;
+    for (int i = 0; i + 1 < n; ++i) v += std::pow(d[i] - mean, 2) / (n - 2);
+    for (int i = 0; i + 2 < n; ++i) c += (d[i] - mean) * (d[i + 1] - mean) / (n - 3);
+    var += v / rows;
+    cov1 += c / rows;
+  }
+  *white = -cov1;
+  *drift = var - 2 * *white;
+  return true;
+}
+
+// D C D with D = diag(sqrt(rotation) x3, sqrt(translation) x3).
+Mat6 ScaledAxes(const Mat6& C, double rotation, double translation) {
+  Vec6 d;
+  d << Vec3::Constant(std::sqrt(rotation)), Vec3::Constant(std::sqrt(translation));
+  return d.asDiagonal() * C * d.asDiagonal();
+}
+
 }  // namespace
+
+ScanNoiseSplit SplitScanNoise(const Observations& obs, const State& s, const std::vector<TrajectoryNode>& nodes) {
+  ScanNoiseSplit out;
+  std::vector<double> rot, tr;
+  for (const ScanPoseObservation& m : obs.scans) {
+    if (m.reference_node == m.node) continue;
+    const Vec6 e = LidarImuPoseResidual(
+        m.T_Lref_Lk, ScanShift(nodes[m.reference_node]).At(s.NodePose(m.reference_node), s.dt_I_L),
+        ScanShift(nodes[m.node]).At(s.NodePose(m.node), s.dt_I_L), s.L());
+    const Eigen::LLT<Mat3> lr(m.covariance.topLeftCorner<3, 3>()), lt(m.covariance.bottomRightCorner<3, 3>());
+    if (lr.info() != Eigen::Success || lt.info() != Eigen::Success) continue;
+    const Vec3 wr = lr.matrixL().solve(Vec3(e.head<3>())), wt = lt.matrixL().solve(Vec3(e.tail<3>()));
+    rot.insert(rot.end(), wr.data(), wr.data() + 3);
+    tr.insert(tr.end(), wt.data(), wt.data() + 3);
+  }
+  out.sweeps = static_cast<int>(rot.size() / 3);
+  if (!WhiteAndDrift(rot, 3, &out.white_rotation, &out.drift_rotation) ||
+      !WhiteAndDrift(tr, 3, &out.white_translation, &out.drift_translation)) {
+    out.why = "fewer than 4 scan poses (" + std::to_string(out.sweeps) + ")";
+    return out;
+  }
+  if (!(out.white_rotation > 0) || !(out.white_translation > 0)) {
+    char buf[200];
+    std::snprintf(buf, sizeof buf,
+                  "the scan poses' increments show no per-sweep noise (white variance %.3g rotation, %.3g "
+                  "translation of the matcher's, over %d sweeps)",
+                  out.white_rotation, out.white_translation, out.sweeps);
+    out.why = buf;
+    return out;
+  }
+  // A drift the increments cannot tell from none (q <= 0 by chance): the
+  // walk's steps are held to the white variance over the sweeps squared,
+  // a drift whose whole growth over the recording stays below one sweep's
+  // own noise.
+  const double n2 = static_cast<double>(out.sweeps) * out.sweeps;
+  out.drift_rotation = std::max(out.drift_rotation, out.white_rotation / n2);
+  out.drift_translation = std::max(out.drift_translation, out.white_translation / n2);
+  out.ok = true;
+  return out;
+}
 
 Status BatchProblem::Preintegrate(const std::vector<TrajectoryNode>& nodes, const State& s) {
   pre_.clear();
@@ -66,6 +143,7 @@ Status BatchProblem::Build(State* s, const std::vector<TrajectoryNode>& nodes, c
   plane_blocks_.clear();
   imu_blocks_.clear();
   bias_blocks_.clear();
+  drift_blocks_.clear();
   corner_of_block_.clear();
   scan_of_block_.clear();
   plane_of_block_.clear();
@@ -134,7 +212,53 @@ Status BatchProblem::Build(State* s, const std::vector<TrajectoryNode>& nodes, c
       }
     }
   }
-  if (lidar) {
+  if (lidar && scan_drift_.ok) {
+    // The drift as a state (BatchOptions::scan_pose_drift): a walk over the
+    // matched sweeps in time order from the first, each step's growth the
+    // sweep's matcher covariance times the drift scale times the sweeps'
+    // spacing in sweep periods (the median spacing: a dropped sweep lets
+    // the map drift for two).
+    if (s->drift.size() != obs.scans.size()) s->drift.assign(obs.scans.size(), std::array<double, 6>{});
+    std::vector<double> gaps;
+    for (size_t j = 1; j < obs.scans.size(); ++j) {
+      gaps.push_back(static_cast<double>(nodes[obs.scans[j].node].t_ns - nodes[obs.scans[j - 1].node].t_ns));
+    }
+    std::nth_element(gaps.begin(), gaps.begin() + gaps.size() / 2, gaps.end());
+    const double period_ns = gaps.empty() ? 1.0 : std::max(1.0, gaps[gaps.size() / 2]);
+    double* previous = nullptr;
+    int64_t previous_t_ns = nodes[obs.first_scan_node].t_ns;
+    for (size_t j = 0; j < obs.scans.size(); ++j) {
+      const ScanPoseObservation& m = obs.scans[j];
+      if (m.reference_node == m.node) continue;
+      const Mat6 white = ScaledAxes(m.covariance, scan_drift_.white_rotation, scan_drift_.white_translation);
+      auto f = std::make_unique<LidarImuPoseDriftFactor>(m.T_Lref_Lk, white, ScanShift(nodes[m.reference_node]),
+                                                         ScanShift(nodes[m.node]));
+      const double spacing =
+          std::max(1.0, static_cast<double>(nodes[m.node].t_ns - previous_t_ns) / period_ns);
+      auto walk = std::make_unique<ScanDriftWalkFactor>(
+          spacing * ScaledAxes(m.covariance, scan_drift_.drift_rotation, scan_drift_.drift_translation),
+          previous == nullptr);
+      if (!f->ok() || !walk->ok()) {
+        if (numerically_dropped_++ == 0) first_drop_ = f->ok() ? walk->failure() : f->failure();
+        continue;
+      }
+      double* d_k = s->drift[j].data();
+      P.AddParameterBlock(d_k, 6);
+      data_blocks_.push_back(P.AddResidualBlock(f.release(), MakeLoss(o_.loss, o_.loss_scale_sigma),
+                                                s->pose[m.reference_node].data(), s->pose[m.node].data(),
+                                                s->T_I_L.data(), &s->dt_I_L, d_k));
+      pose_blocks_.push_back(data_blocks_.back());
+      scan_of_block_.push_back(static_cast<int>(j));
+      std::vector<double*> walk_blocks;
+      if (previous != nullptr) walk_blocks.push_back(previous);
+      walk_blocks.push_back(d_k);
+      data_blocks_.push_back(P.AddResidualBlock(walk.release(), nullptr, walk_blocks));
+      drift_blocks_.push_back(data_blocks_.back());
+      previous = d_k;
+      previous_t_ns = nodes[m.node].t_ns;
+    }
+  } else if (lidar) {
+    s->drift.clear();
     for (size_t j = 0; j < obs.scans.size(); ++j) {
       const ScanPoseObservation& m = obs.scans[j];
       if (m.reference_node == m.node) continue;  // one pose block twice (closer than a node gap)

@@ -26,6 +26,25 @@ namespace lvicalib {
 // max_lag). 1 with fewer than 10 members.
 double CorrelationInflationOf(const std::vector<double>& r, int rows, int max_lag);
 
+// The scan poses' errors against the first sweep split into each sweep's
+// own (white) noise and the random walk of the map's drift (BatchOptions::
+// scan_pose_drift): the residuals r_k of `obs` at `s` (LidarImuPoseResidual,
+// no drift state), rotation and translation apart, each whitened by its
+// marginal in the matcher's covariance C_k. The increments of such a series
+// have variance 2 w + q and lag-1 autocovariance -w (w the white variance,
+// q the drift's per sweep, in units of C_k), averaged over the three axes.
+// ok false (and `why`) with fewer than 4 sweeps or where w comes out not
+// positive (increments that are not anticorrelated: no per-sweep noise to
+// split off).
+struct ScanNoiseSplit {
+  bool ok = false;
+  std::string why;
+  double white_rotation = 1, white_translation = 1;  ///< variance scales on C_k
+  double drift_rotation = 0, drift_translation = 0;  ///< per sweep, on C_k
+  int sweeps = 0;
+};
+ScanNoiseSplit SplitScanNoise(const Observations& obs, const State& s, const std::vector<TrajectoryNode>& nodes);
+
 class BatchProblem {
  public:
   BatchProblem(const CalibrationData& d, CalibrationMode mode, const BatchOptions& o,
@@ -44,7 +63,8 @@ class BatchProblem {
   int Threads() const;
 
   // The problem's parameter blocks other than the extrinsics, in the State's
-  // order: nodes (pose, then velocity and biases), gravity, clock offsets.
+  // order: nodes (pose, then velocity and biases), the scan poses' drift,
+  // gravity, clock offsets.
   // Never Problem::GetParameterBlocks, which lists them by memory address:
   // the columns' order, and so the factorisation's ordering and rounding,
   // would change from run to run with where the allocator put the blocks.
@@ -154,7 +174,8 @@ class BatchProblem {
   std::unique_ptr<ceres::Problem> problem_;
   std::vector<ceres::ResidualBlockId> data_blocks_;
   std::vector<ceres::ResidualBlockId> prior_blocks_;  ///< extrinsic and clock-offset priors (slots only)
-  std::vector<ceres::ResidualBlockId> corner_blocks_, pose_blocks_, plane_blocks_, imu_blocks_, bias_blocks_;
+  std::vector<ceres::ResidualBlockId> corner_blocks_, pose_blocks_, plane_blocks_, imu_blocks_, bias_blocks_,
+      drift_blocks_;
   // What each block of a family observes: (node, corner id) for corners,
   // the scan pose's or the plane pair's index in the Observations.
   std::vector<std::pair<int, int>> corner_of_block_;
@@ -174,6 +195,11 @@ class BatchProblem {
   /// axes, D C D with D = diag(sqrt(this)) (the bound at the truth; ones:
   /// none).
   Vec6 pose_axis_variance_ = Vec6::Ones();
+  /// The drift model's noise (BatchOptions::scan_pose_drift); used by Build
+  /// when its ok is true, the scan poses then whitened by their white part
+  /// alone and the drift a state per sweep.
+  ScanNoiseSplit scan_drift_;
+  const std::vector<ceres::ResidualBlockId>& drift_blocks() const { return drift_blocks_; }
   const std::vector<ceres::ResidualBlockId>& pose_blocks() const { return pose_blocks_; }
   double dt_I_C_placed_ = 0, dt_I_L_placed_ = 0;  // the filter's final offsets
 };

@@ -34,6 +34,11 @@ StatusOr<BatchSolution> RefineBatch(const CalibrationData& d, CalibrationMode mo
     return Status::Error("solver.loss should be huber, cauchy or none, but is '" + o.loss + "'");
   }
   if (UsesLidar(mode) && filter.first_scan_node < 0) return Status::Error("the filter matched no sweep");
+  if (o.scan_pose_drift && o.scan_pose_reference != ScanPoseReference::kFirstScan) {
+    return Status::Error("batch.scan_pose_drift needs batch.scan_pose_reference first (the drift is a walk from the "
+                         "first sweep)");
+  }
+  const bool drift_model = o.scan_pose_drift && UsesLidar(mode);
   BatchSolution out;
   out.mode = mode;
   out.linear_solver = o.linear_solver;
@@ -72,6 +77,19 @@ StatusOr<BatchSolution> RefineBatch(const CalibrationData& d, CalibrationMode mo
     const auto t0 = std::chrono::steady_clock::now();
     bp.corners_left_out_ = 0;
     bp.numerically_dropped_ = 0;
+    if (drift_model) {
+      // The drift model's scales from the residuals at the current state
+      // (the filter's in the first pass).
+      bp.scan_drift_ = SplitScanNoise(obs, s, nodes);
+      if (!bp.scan_drift_.ok) {
+        LOG(WARNING) << "batch (" << CalibrationModeName(mode) << "): no drift model for the scan poses ("
+                     << bp.scan_drift_.why << "); they keep the inflated model";
+      } else {
+        VLOG(1) << "batch scan drift model: white " << bp.scan_drift_.white_rotation << " rotation, "
+                << bp.scan_drift_.white_translation << " translation; drift " << bp.scan_drift_.drift_rotation
+                << ", " << bp.scan_drift_.drift_translation << " a sweep (" << bp.scan_drift_.sweeps << " sweeps)";
+      }
+    }
     LVICALIB_RETURN_IF_ERROR(bp.Build(&s, nodes, obs).WithContext("batch (" + CalibrationModeName(mode) + ")"));
     if (bp.corners_left_out_ > 0) {
       LOG(WARNING) << "batch (" << CalibrationModeName(mode) << "): " << bp.corners_left_out_
@@ -145,7 +163,18 @@ StatusOr<BatchSolution> RefineBatch(const CalibrationData& d, CalibrationMode mo
       };
       const double pose_share = share(bp.pose_blocks(), 6), plane_share = share(bp.plane_blocks(), 4);
       const double pose_scale = std::max(least_pose_scale, rho0_pose * rho0_pose * pose_share * corr);
-      if (std::abs(pose_scale / bp.pose_noise_scale_ - 1.0) > o.noise_scale_tolerance) {
+      if (bp.scan_drift_.ok) {
+        // The drift model: its scales refitted at the new state; a move
+        // past the tolerance earns another solve.
+        const ScanNoiseSplit now = SplitScanNoise(obs, s, nodes);
+        auto moved = [&](double a, double b) { return std::abs(a / b - 1.0) > o.noise_scale_tolerance; };
+        if (!now.ok || moved(now.white_rotation, bp.scan_drift_.white_rotation) ||
+            moved(now.white_translation, bp.scan_drift_.white_translation) ||
+            moved(now.drift_rotation, bp.scan_drift_.drift_rotation) ||
+            moved(now.drift_translation, bp.scan_drift_.drift_translation)) {
+          rescaled = true;
+        }
+      } else if (std::abs(pose_scale / bp.pose_noise_scale_ - 1.0) > o.noise_scale_tolerance) {
         bp.pose_noise_scale_ = pose_scale;
         rescaled = true;
       }
@@ -168,6 +197,10 @@ StatusOr<BatchSolution> RefineBatch(const CalibrationData& d, CalibrationMode mo
     }
   }
   out.scan_pose_noise_scale = bp.pose_noise_scale_;
+  if (bp.scan_drift_.ok) {
+    out.scan_drift = {true, bp.scan_drift_.white_rotation, bp.scan_drift_.white_translation,
+                      bp.scan_drift_.drift_rotation, bp.scan_drift_.drift_translation};
+  }
   out.plane_noise_scale = bp.plane_noise_scale_;
   out.T_I_C = s.C();
   out.T_I_L = s.L();

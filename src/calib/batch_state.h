@@ -31,6 +31,9 @@ struct State {
   std::array<double, 7> T_I_C, T_I_L;
   std::array<double, 3> g;
   double dt_I_C = 0, dt_I_L = 0;  // s, t_I = t_S + dt_I_S
+  /// The map's drift at each scan pose of the Observations (BatchOptions::
+  /// scan_pose_drift; empty without it), in the tangent of its residual.
+  std::vector<std::array<double, 6>> drift;
 
   void From(const std::vector<TrajectoryNode>& nodes, const Pose& C, const Pose& L, const Vec3& g_W, double dt_C,
             double dt_L) {

@@ -270,6 +270,8 @@ const std::vector<Tunable>& Tunables() {
                                 {{"first", ScanPoseReference::kFirstScan},
                                  {"previous", ScanPoseReference::kPreviousScan}},
                                 LVICALIB_FIELD(batch_options.scan_pose_reference)),
+      Boolean("batch.scan_pose_drift", "the map's drift a state per sweep, its noise fitted to the scan-pose residuals",
+              LVICALIB_FIELD(batch_options.scan_pose_drift)),
       Number("batch.noise_scale_tolerance", "", "a noise scale moved by less than this fraction: no extra solve",
              kPositive, LVICALIB_FIELD(batch_options.noise_scale_tolerance)),
       Number("batch.max_offset_change_s", "s", "the batch moves a clock offset at most this far from the filter's",

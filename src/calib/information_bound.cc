@@ -22,30 +22,6 @@ Vec3 TrueOmega(const TruthTrajectory& traj, int64_t t_ns, int64_t half_ns) {
   return LogQuat<double>(sa.T_W_I.q.conjugate() * sb.T_W_I.q) / NsToSeconds(b - a);
 }
 
-// A series of whitened errors `w` (`rows` a member, in time order) split
-// into white noise of variance `white` and a random walk whose steps have
-// variance `drift` (averaged over the rows): the increments d_k = w_k -
-// w_(k-1) of such a series have variance 2 white + drift and lag-1
-// autocovariance -white. False with fewer than 4 members.
-bool WhiteAndDrift(const std::vector<double>& w, int rows, double* white, double* drift) {
-  const int n = static_cast<int>(w.size()) / rows;
-  if (n < 4) return false;
-  double var = 0, cov1 = 0;
-  for (int j = 0; j < rows; ++j) {
-    std::vector<double> d(n - 1);
-    double mean = 0;
-    for (int i = 1; i < n; ++i) mean += (d[i - 1] = w[i * rows + j] - w[(i - 1) * rows + j]) / (n - 1);
-    double v = 0, c = 0;
-    for (int i = 0; i + 1 < n; ++i) v += std::pow(d[i] - mean, 2) / (n - 2);
-    for (int i = 0; i + 2 < n; ++i) c += (d[i] - mean) * (d[i + 1] - mean) / (n - 3);
-    var += v / rows;
-    cov1 += c / rows;
-  }
-  *white = -cov1;
-  *drift = var - 2 * *white;
-  return true;
-}
-
 }  // namespace
 
 InformationBound BoundAtTruth(const CalibrationData& d, CalibrationMode mode, const BatchOptions& options,
@@ -118,32 +94,22 @@ InformationBound BoundAtTruth(const CalibrationData& d, CalibrationMode mode, co
     // the drift dominates. A scalar correlation inflation of the whole
     // noise, tried first, put the estimate's T_I_L rotation error at 0.5x
     // of that "bound" over 30 draws; white increments at 0.5-0.8x.
-    std::vector<double> rot, tr;
-    for (const ScanPoseObservation& m : obs.scans) {
-      if (m.reference_node == m.node) continue;
-      const Vec6 e = LidarImuPoseResidual(
-          m.T_Lref_Lk, ScanShift(nodes[m.reference_node]).At(s.NodePose(m.reference_node), s.dt_I_L),
-          ScanShift(nodes[m.node]).At(s.NodePose(m.node), s.dt_I_L), s.L());
-      const Eigen::LLT<Mat3> lr(m.covariance.topLeftCorner<3, 3>()), lt(m.covariance.bottomRightCorner<3, 3>());
-      if (lr.info() != Eigen::Success || lt.info() != Eigen::Success) continue;
-      const Vec3 wr = lr.matrixL().solve(Vec3(e.head<3>())), wt = lt.matrixL().solve(Vec3(e.tail<3>()));
-      rot.insert(rot.end(), wr.data(), wr.data() + 3);
-      tr.insert(tr.end(), wt.data(), wt.data() + 3);
-    }
-    if (!WhiteAndDrift(rot, 3, &out.scan_rotation, &out.scan_rotation_drift) ||
-        !WhiteAndDrift(tr, 3, &out.scan_translation, &out.scan_translation_drift)) {
-      out.failure = "fewer than 4 scan poses";
+    const ScanNoiseSplit split = SplitScanNoise(obs, s, nodes);
+    out.scan_rotation = split.white_rotation;
+    out.scan_translation = split.white_translation;
+    out.scan_rotation_drift = split.drift_rotation;
+    out.scan_translation_drift = split.drift_translation;
+    if (!split.ok) {
+      out.failure = "the scan poses at the truth: " + split.why;
       return out;
     }
-    if (!(out.scan_rotation > 0) || !(out.scan_translation > 0)) {
-      out.failure = "the scan poses' errors at the truth show no per-sweep noise (white variance " +
-                    std::to_string(out.scan_rotation) + " rotation, " + std::to_string(out.scan_translation) +
-                    " translation)";
-      return out;
-    }
+    // With the batch's drift model the bound carries the drift too (the
+    // walk's states free, its steps at the truth's level): the bound of
+    // that model, no longer loose.
+    if (options.scan_pose_drift) bp.scan_drift_ = split;
     Vec6 v;
     v << Vec3::Constant(out.scan_rotation), Vec3::Constant(out.scan_translation);
-    bp.pose_axis_variance_ = v;  // their rows then weigh 1
+    if (!options.scan_pose_drift) bp.pose_axis_variance_ = v;  // their rows then weigh 1
   }
   if (Status st = bp.Build(&s, nodes, obs); !st.ok()) {
     out.failure = "the problem at the truth: " + st.message();

@@ -119,6 +119,13 @@ void WriteSolution(std::ostream& y, const std::string& indent, const ReportedSol
     y << indent << "# the noise (variance) scales the batch estimated from those residuals (1: as modelled)\n";
     y << indent << "noise_scales: {scan_poses: " << b.scan_pose_noise_scale << ", planes: " << b.plane_noise_scale
       << "}\n";
+    if (b.scan_drift.used) {
+      y << indent << "# the scan poses' drift model (batch.scan_pose_drift), variances in units of the matcher's\n"
+        << indent << "# covariance: each sweep's own noise, and the map drift's growth per sweep period\n";
+      y << indent << "scan_drift: {white_rotation: " << b.scan_drift.white_rotation
+        << ", white_translation: " << b.scan_drift.white_translation << ", drift_rotation: " << b.scan_drift.drift_rotation
+        << ", drift_translation: " << b.scan_drift.drift_translation << "}\n";
+    }
     Vector3(y, indent, "gravity_W", b.g_W);
     if (!b.nodes.empty()) {
       Vector3(y, indent, "gyro_bias", b.nodes.back().b_g);

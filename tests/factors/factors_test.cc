@@ -12,7 +12,9 @@
 #include "factors/camera_lidar_plane_factor.h"
 #include "factors/extrinsic_prior_factor.h"
 #include "factors/imu_preintegration_factor.h"
+#include "factors/lidar_imu_pose_drift_factor.h"
 #include "factors/lidar_imu_pose_factor.h"
+#include "factors/scan_drift_walk_factor.h"
 #include "factors/right_quaternion_manifold.h"
 #include "lvicalib/imu_integration.h"
 #include "lvicalib/sim/rig_motion.h"
@@ -173,6 +175,67 @@ TEST(Factors, LidarImuPoseJacobians) {
     ExpectJacobiansCorrect(f, {Block(T1), Block(Tk), Block(L), {0.01 * N()}}, {&kPose, &kPose, &kPose, nullptr},
                            1e-6);
   }
+}
+
+// The drift model's scan-pose factor: the plain factor's residual less the
+// whitened drift (at d = 0 the two agree to the last bit), and its
+// Jacobians, the drift block's among them, against differences.
+TEST(Factors, LidarImuPoseDriftJacobiansAndResidual) {
+  for (int i = 0; i < 100; ++i) {
+    Mat6 A = Mat6::Random() * 0.01;
+    const Mat6 C = A * A.transpose() + Mat6::Identity() * 1e-4;
+    const Pose T1 = RandomPose(), Tk = RandomPose(), L = RandomPose(1.0, 0.2);
+    Vec6 noise;
+    noise << RandomVec(0.05), RandomVec(0.05);
+    const Pose z = Plus(L.Inverse() * T1.Inverse() * Tk * L, noise);
+    const ClockShift s1 = RandomShift(), sk = RandomShift();
+    const LidarImuPoseDriftFactor f(z, C, s1, sk);
+    ASSERT_TRUE(f.ok()) << f.failure();
+    std::vector<double> d(6);
+    for (double& v : d) v = 0.01 * N();
+    std::vector<std::vector<double>> blocks = {Block(T1), Block(Tk), Block(L), {0.01 * N()}, d};
+    ExpectJacobiansCorrect(f, blocks, {&kPose, &kPose, &kPose, nullptr, nullptr}, 1e-6);
+
+    const LidarImuPoseFactor plain(z, C, s1, sk);
+    std::vector<double> zero(6, 0.0);
+    const double* x_drift[] = {blocks[0].data(), blocks[1].data(), blocks[2].data(), blocks[3].data(), d.data()};
+    const double* x_zero[] = {blocks[0].data(), blocks[1].data(), blocks[2].data(), blocks[3].data(), zero.data()};
+    Vec6 r_plain, r_zero, r_drift;
+    ASSERT_TRUE(plain.Evaluate(x_zero, r_plain.data(), nullptr));
+    ASSERT_TRUE(f.Evaluate(x_zero, r_zero.data(), nullptr));
+    ASSERT_TRUE(f.Evaluate(x_drift, r_drift.data(), nullptr));
+    EXPECT_EQ(r_zero, r_plain);
+    // S (r - d) with S^T S = C^-1: |r_plain - r_drift|^2 = d^T C^-1 d.
+    const Vec6 dv = Eigen::Map<const Vec6>(d.data());
+    const Vec6 diff = r_plain - r_drift;
+    EXPECT_NEAR(diff.squaredNorm(), dv.dot(C.inverse() * dv), 1e-9 * dv.dot(C.inverse() * dv));
+  }
+}
+
+TEST(Factors, ScanDriftWalkJacobiansAndWhitening) {
+  for (int i = 0; i < 50; ++i) {
+    Mat6 A = Mat6::Random() * 0.01;
+    const Mat6 Q = A * A.transpose() + Mat6::Identity() * 1e-6;
+    std::vector<double> da(6), dk(6);
+    for (double& v : da) v = 0.01 * N();
+    for (double& v : dk) v = 0.01 * N();
+    const ScanDriftWalkFactor walk(Q, false), origin(Q, true);
+    ASSERT_TRUE(walk.ok() && origin.ok());
+    ASSERT_EQ(walk.parameter_block_sizes().size(), 2u);
+    ASSERT_EQ(origin.parameter_block_sizes().size(), 1u);
+    ExpectJacobiansCorrect(walk, {da, dk}, {nullptr, nullptr}, 1e-6);
+    ExpectJacobiansCorrect(origin, {dk}, {nullptr}, 1e-6);
+    // The residual's squared norm is the step's Mahalanobis distance.
+    Vec6 r;
+    const double* x[] = {da.data(), dk.data()};
+    ASSERT_TRUE(walk.Evaluate(x, r.data(), nullptr));
+    const Vec6 step = Eigen::Map<const Vec6>(dk.data()) - Eigen::Map<const Vec6>(da.data());
+    EXPECT_NEAR(r.squaredNorm(), step.dot(Q.inverse() * step), 1e-9 * step.dot(Q.inverse() * step));
+  }
+  // A growth that is not positive definite is refused with its reason.
+  const ScanDriftWalkFactor bad(Mat6::Zero(), true);
+  EXPECT_FALSE(bad.ok());
+  EXPECT_NE(bad.failure().find("scan drift walk"), std::string::npos) << bad.failure();
 }
 
 TEST(Factors, CameraLidarPlaneJacobians) {

@@ -107,6 +107,23 @@ struct BatchOptions {
   /// it erred 0.003-0.03 on the same rigs, one of them 5.7 sigma out, so
   /// the first stays the default.
   ScanPoseReference scan_pose_reference = ScanPoseReference::kFirstScan;
+  /// The map's drift as a state (residuals/lidar_imu_pose.h, "The drift as
+  /// a state"): each matched sweep k gets a drift d_k (6), a random walk
+  /// from the first sweep, the map's origin; the scan-pose factor
+  /// (factors/lidar_imu_pose_drift_factor.h) whitens r_k - d_k by the
+  /// sweep's own noise, its matcher covariance C_k times a white scale,
+  /// and each step of the walk (factors/scan_drift_walk_factor.h) has C_k
+  /// times a drift scale times the sweeps' spacing in sweep periods. The
+  /// four scales (white and drift, rotation and translation) are fitted to
+  /// the scan-pose residuals before every solve (SplitScanNoise: the
+  /// increments' variance 2w + q and lag-1 autocovariance -w), nothing
+  /// fixed. It replaces, for the scan poses, scan_covariance_scale, its
+  /// floors, the filter's innovation factor, the variance component and
+  /// the correlation inflation above: the sweeps' common error is then in
+  /// the model instead of spread over every sweep. Needs scan_pose_reference
+  /// kFirstScan; where the fit fails (fewer than 4 sweeps, increments not
+  /// anticorrelated) the batch warns and keeps the model above.
+  bool scan_pose_drift = false;
   /// A noise scale that moved by less than this fraction does not earn
   /// another solve (0.1: the scale's own relative error from a few hundred
   /// residuals is of that order).
@@ -247,6 +264,13 @@ struct BatchSolution {
   /// (on top of the filter's scan_noise_scale) and the planes
   /// (BatchOptions::estimate_family_noise; 1: as modelled).
   double scan_pose_noise_scale = 1.0, plane_noise_scale = 1.0;
+  /// The drift model's scales of the final solve (BatchOptions::
+  /// scan_pose_drift), variances in units of the matcher's covariance:
+  /// each sweep's own noise and the drift's growth per sweep period.
+  struct ScanDrift {
+    bool used = false;
+    double white_rotation = 1, white_translation = 1, drift_rotation = 0, drift_translation = 0;
+  } scan_drift;
   std::vector<BatchIteration> iterations;
   std::string linear_solver;
   int residual_blocks = 0, parameters = 0;

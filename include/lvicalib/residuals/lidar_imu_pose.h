@@ -30,6 +30,22 @@
 // noise (about 1e-3 rad: 0.05 %), in both cases below the uncertainty of
 // Sigma_z itself (its scale is estimated from the data to a relative
 // 1-sigma near 0.25).
+//
+// The drift as a state (the batch with BatchOptions::scan_pose_drift): the
+// error of z_k is the sweep's own noise w_k plus the drift of the map it
+// was matched against, d_k, common to the sweeps that follow (see
+// RelativeScanPoseBetween below). In r's tangent, to first order,
+//   r_k = h_k (-) z_k = d_k + w_k,   w_k ~ N(0, W_k),
+//   d_k - d_a ~ N(0, Q_k) for consecutive matched sweeps a, k, d = 0 at the
+//   first sweep (the map's origin, z_1 = I exactly),
+// with W_k = D_w C_k D_w and Q_k = n_k D_q C_k D_q, C_k the matcher's
+// covariance, D = diag(sqrt(s_rot) x3, sqrt(s_trans) x3) the fitted scales
+// and n_k the sweeps' spacing in sweep periods. The factor's residual is
+// W_k^-1/2 (r_k - d_k): its Jacobians are r's above and -W_k^-1/2 on d_k;
+// the walk's is Q_k^-1/2 (d_k - d_a) (factors/scan_drift_walk_factor.h).
+// The scales come from the residuals' increments (SplitScanNoise,
+// src/calib/batch_problem.h): for white w and drift steps q,
+// Var(r_k - r_a) = 2w + q and Cov of successive increments = -w.
 #pragma once
 
 #include "lvicalib/lie.h"
