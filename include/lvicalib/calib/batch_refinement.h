@@ -122,7 +122,23 @@ struct BatchOptions {
   /// the correlation inflation above: the sweeps' common error is then in
   /// the model instead of spread over every sweep. Needs scan_pose_reference
   /// kFirstScan; where the fit fails (fewer than 4 sweeps, increments not
-  /// anticorrelated) the batch warns and keeps the model above.
+  /// anticorrelated: at the filter's state the state's own error dominates
+  /// them, so the first pass usually keeps the model above) the batch warns
+  /// and keeps the model above.
+  /// Off by default: measured with tools/consistency.sh on 30 draws of the
+  /// short suite it is overconfident, a smoothed mean NEES of 21.9 of 14
+  /// joint and 10.1 of 7 LiDAR-IMU (bands 12.2-16.0 and 5.7-8.4; the
+  /// default model: 6.6 and 1.1, conservative), the T_I_L roll and pitch at
+  /// 1.6-2.2 sigma RMS, and their RMSE 1.5-3.7x the default model's, though
+  /// its T_I_L translation RMSE is 0.55-0.71x in LiDAR-IMU and its joint
+  /// T_I_C rotation 0.73-0.80x. On 8 of those draws it looked consistent
+  /// (15.6 and 7.0): 8 draws do not decide. Tried and dropped: the four
+  /// scales by variance components over their redundancy (the drift scale
+  /// fell in every round, 0.27 to 0.039 of the matcher's variance in 8,
+  /// where the truth shows 0.11; NEES 28.3) and the walk on translation
+  /// alone (28.5). The data do not support a random walk in the residual's
+  /// tangent at the level the increments show: the map's error has another
+  /// shape. For studies of that.
   bool scan_pose_drift = false;
   /// A noise scale that moved by less than this fraction does not earn
   /// another solve (0.1: the scale's own relative error from a few hundred
