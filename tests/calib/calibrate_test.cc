@@ -142,6 +142,51 @@ TEST(Calibrate, JointOnTheShortSuiteInProcess) {
   EXPECT_FALSE(r->filter.nodes.empty());
 }
 
+// The batch with the map's drift as a state (BatchOptions::scan_pose_drift,
+// off by default): it runs end to end on the same suite, fits its four
+// scales to the residuals (positive, the white ones of the order of the
+// matcher's covariance), and its solution stays within the default's
+// accuracy bounds.
+TEST(Calibrate, ScanPoseDriftModelOnTheShortSuite) {
+  Suite* s = TheSuite();
+  ASSERT_NE(s->inputs.source, nullptr);
+  CalibrationOptions o = QuietOptions();
+  o.batch_options.scan_pose_drift = true;
+  auto r = Calibrate(s->inputs, o);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  ASSERT_TRUE(r->report.smoothed.has_value());
+  const BatchSolution& sm = *r->report.smoothed;
+  ASSERT_TRUE(sm.scan_drift.used);
+  std::printf("drift model, short suite: white %.3f rotation %.3f translation, drift %.4f %.4f a sweep\n",
+              sm.scan_drift.white_rotation, sm.scan_drift.white_translation, sm.scan_drift.drift_rotation,
+              sm.scan_drift.drift_translation);
+  for (double v : {sm.scan_drift.white_rotation, sm.scan_drift.white_translation}) {
+    EXPECT_GT(v, 0.1);
+    EXPECT_LT(v, 10.0);
+  }
+  EXPECT_GT(sm.scan_drift.drift_rotation, 0.0);
+  EXPECT_GT(sm.scan_drift.drift_translation, 0.0);
+  const GroundTruth& gt = *s->inputs.truth;
+  const PoseError e_C = ErrorOf(sm.T_I_C, gt.T_I_C), e_L = ErrorOf(sm.T_I_L, gt.T_I_L);
+  std::printf("drift model joint smoothed: T_I_C %.4f deg %.2f mm, T_I_L %.4f deg %.2f mm\n", e_C.rotation_deg,
+              1e3 * e_C.translation_m, e_L.rotation_deg, 1e3 * e_L.translation_m);
+  EXPECT_LT(e_C.rotation_deg, 0.05);
+  EXPECT_LT(e_C.translation_m, 3e-3);
+  EXPECT_LT(e_L.rotation_deg, 0.05);
+  EXPECT_LT(e_L.translation_m, 4e-3);
+  ASSERT_TRUE(sm.covariance_ok);
+  // The bound at the truth then carries the drift too.
+  ASSERT_TRUE(sm.bound.has_value());
+  EXPECT_TRUE(sm.bound->ok) << sm.bound->failure;
+  // The previous-sweep reference has no walk from the first sweep: refused.
+  o.batch_options.scan_pose_reference = ScanPoseReference::kPreviousScan;
+  auto refused = Calibrate(s->inputs, o);
+  ASSERT_FALSE(refused.ok());
+  EXPECT_NE(refused.status().message().find("batch.scan_pose_drift needs batch.scan_pose_reference first"),
+            std::string::npos)
+      << refused.status().message();
+}
+
 TEST(Calibrate, RefusesWithTheCauseAndTheFigures) {
   Suite* s = TheSuite();
   ASSERT_NE(s->inputs.source, nullptr);
