@@ -138,7 +138,9 @@ struct BatchOptions {
   /// where the truth shows 0.11; NEES 28.3) and the walk on translation
   /// alone (28.5). The data do not support a random walk in the residual's
   /// tangent at the level the increments show: the map's error has another
-  /// shape. For studies of that.
+  /// shape. On 12 draws of paper_suite (60 s) the joint smoothed NEES was
+  /// 35.1 of 14, the white rotation fitted at 0.007-0.08 of the matcher's.
+  /// For studies of that.
   bool scan_pose_drift = false;
   /// A noise scale that moved by less than this fraction does not earn
   /// another solve (0.1: the scale's own relative error from a few hundred
