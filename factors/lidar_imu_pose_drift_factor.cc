@@ -1,22 +1,17 @@
 #include "factors/lidar_imu_pose_drift_factor.h"
 
-#include <Eigen/Dense>
-
-#include "factors/lidar_imu_pose_factor.h"
-#include "factors/sqrt_information.h"
+#include <Eigen/Core>
 
 namespace lvicalib {
 
 LidarImuPoseDriftFactor::LidarImuPoseDriftFactor(const Pose& z, const Mat6& white_covariance,
                                                  const ClockShift& shift_1, const ClockShift& shift_k)
-    : z_(z), shift_1_(shift_1), shift_k_(shift_k) {
-  ok_ = SqrtInformation<6>(white_covariance, "scan-pose factor (drift model)", &sqrt_info_, &failure_);
-}
+    : m_(z, white_covariance, "scan-pose factor (drift model)", shift_1, shift_k) {}
 
 bool LidarImuPoseDriftFactor::Evaluate(double const* const* x, double* residuals, double** jacobians) const {
-  EvaluateLidarImuPose(z_, sqrt_info_, shift_1_, shift_k_, x, x[4], residuals, jacobians);
+  m_.Evaluate(x, x[4], residuals, jacobians);
   if (jacobians != nullptr && jacobians[4] != nullptr) {
-    Eigen::Map<Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>{jacobians[4]} = -sqrt_info_;
+    Eigen::Map<Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>{jacobians[4]} = -m_.sqrt_info;
   }
   return true;
 }

@@ -9,15 +9,14 @@
 //   Parameter blocks: T_W_I1, T_W_Ik, T_I_L (7 each, PoseManifold),
 //   dt_I_L (1, s), d_k (6, Euclidean).
 //   Jacobians: the LidarImuPoseFactor's for the first four blocks
-//   (EvaluateLidarImuPose); d / d d_k = -S.
+//   (LidarImuPoseMeasurement::Evaluate); d / d d_k = -S.
 #pragma once
 
 #include <string>
 
 #include <ceres/sized_cost_function.h>
 
-#include "lvicalib/lie.h"
-#include "lvicalib/residuals/time_offset.h"
+#include "factors/lidar_imu_pose_factor.h"
 
 namespace lvicalib {
 
@@ -28,15 +27,11 @@ class LidarImuPoseDriftFactor final : public ceres::SizedCostFunction<6, 7, 7, 7
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
   /// False when the noise covariance could not be factorised (failure() says
   /// why); such a factor must not be added to a problem.
-  bool ok() const { return ok_; }
-  const std::string& failure() const { return failure_; }
+  bool ok() const { return m_.ok; }
+  const std::string& failure() const { return m_.failure; }
 
  private:
-  bool ok_ = false;
-  std::string failure_;
-  Pose z_;
-  Mat6 sqrt_info_;
-  ClockShift shift_1_, shift_k_;
+  LidarImuPoseMeasurement m_;
 };
 
 }  // namespace lvicalib

@@ -8,14 +8,14 @@
 
 namespace lvicalib {
 
-LidarImuPoseFactor::LidarImuPoseFactor(const Pose& z, const Mat6& covariance, const ClockShift& shift_1,
-                                       const ClockShift& shift_k)
-    : z_(z), shift_1_(shift_1), shift_k_(shift_k) {
-  ok_ = SqrtInformation<6>(covariance, "scan-pose factor", &sqrt_info_, &failure_);
+LidarImuPoseMeasurement::LidarImuPoseMeasurement(const Pose& z_T_L1_Lk, const Mat6& covariance, const char* what,
+                                                 const ClockShift& s1, const ClockShift& sk)
+    : z(z_T_L1_Lk), shift_1(s1), shift_k(sk) {
+  ok = SqrtInformation<6>(covariance, what, &sqrt_info, &failure);
 }
 
-void EvaluateLidarImuPose(const Pose& z, const Mat6& sqrt_info, const ClockShift& shift_1, const ClockShift& shift_k,
-                          double const* const* x, const double* drift, double* residuals, double** jacobians) {
+void LidarImuPoseMeasurement::Evaluate(double const* const* x, const double* drift, double* residuals,
+                                       double** jacobians) const {
   const Pose node_1 = PoseFromBlock(x[0]), node_k = PoseFromBlock(x[1]), T_I_L = PoseFromBlock(x[2]);
   const double dt_I_L = x[3][0];
   Mat6 S1, Sk;
@@ -33,8 +33,12 @@ void EvaluateLidarImuPose(const Pose& z, const Mat6& sqrt_info, const ClockShift
   if (jacobians[2]) Eigen::Map<Row>{jacobians[2]} = sqrt_info * J.d_r_d_T_I_L * PoseMinusJacobian(T_I_L);
 }
 
+LidarImuPoseFactor::LidarImuPoseFactor(const Pose& z, const Mat6& covariance, const ClockShift& shift_1,
+                                       const ClockShift& shift_k)
+    : m_(z, covariance, "scan-pose factor", shift_1, shift_k) {}
+
 bool LidarImuPoseFactor::Evaluate(double const* const* x, double* residuals, double** jacobians) const {
-  EvaluateLidarImuPose(z_, sqrt_info_, shift_1_, shift_k_, x, nullptr, residuals, jacobians);
+  m_.Evaluate(x, nullptr, residuals, jacobians);
   return true;
 }
 

@@ -23,13 +23,25 @@
 
 namespace lvicalib {
 
-/// The factor's evaluation, shared with LidarImuPoseDriftFactor: the
-/// residual sqrt_info (r - drift) (r as above; `drift` (6) null: none) and
-/// the Jacobians of the first four blocks x[0..3] (those of `jacobians`
-/// that are not null).
-void EvaluateLidarImuPose(const Pose& z_T_L1_Lk, const Mat6& sqrt_info, const ClockShift& shift_1,
-                          const ClockShift& shift_k, double const* const* x, const double* drift, double* residuals,
-                          double** jacobians);
+/// A scan pose as the scan-pose factors hold it (this one and
+/// LidarImuPoseDriftFactor): the measurement, its whitening and the two
+/// nodes' clock shifts.
+struct LidarImuPoseMeasurement {
+  /// `what` names the factor in the failure of a covariance that cannot be
+  /// factorised (ok false).
+  LidarImuPoseMeasurement(const Pose& z_T_L1_Lk, const Mat6& covariance, const char* what, const ClockShift& shift_1,
+                          const ClockShift& shift_k);
+  /// The residual sqrt_info (r - drift) (r as above; `drift` (6) null:
+  /// none) and the Jacobians of the first four blocks x[0..3] (those of
+  /// `jacobians` that are not null).
+  void Evaluate(double const* const* x, const double* drift, double* residuals, double** jacobians) const;
+
+  bool ok = false;
+  std::string failure;
+  Pose z;
+  Mat6 sqrt_info;
+  ClockShift shift_1, shift_k;
+};
 
 class LidarImuPoseFactor final : public ceres::SizedCostFunction<6, 7, 7, 7, 1> {
  public:
@@ -38,15 +50,11 @@ class LidarImuPoseFactor final : public ceres::SizedCostFunction<6, 7, 7, 7, 1> 
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
   /// False when the noise covariance could not be factorised (failure() says
   /// why); such a factor must not be added to a problem.
-  bool ok() const { return ok_; }
-  const std::string& failure() const { return failure_; }
+  bool ok() const { return m_.ok; }
+  const std::string& failure() const { return m_.failure; }
 
  private:
-  bool ok_ = false;
-  std::string failure_;
-  Pose z_;
-  Mat6 sqrt_info_;
-  ClockShift shift_1_, shift_k_;
+  LidarImuPoseMeasurement m_;
 };
 
 }  // namespace lvicalib

@@ -152,17 +152,22 @@ StatusOr<BatchSolution> RefineBatch(const CalibrationData& d, CalibrationMode mo
       // 1): their mean square, rho0^2, times, for the scan poses, the
       // correlation in time (sweeps matched to a common map share its
       // error). The scale is that, never below min_scan_noise_scale.
-      const double rho0_pose = w.whitened_pose * std::sqrt(bp.pose_noise_scale_);
-      const double corr = bp.CorrelationInflation(bp.pose_blocks(), 6, o.max_correlation_lag);
-      const double least_pose_scale = o.min_scan_noise_scale;
       // Over the redundancy instead of the rows (BatchOptions::noise_over_redundancy).
       auto share = [&](const std::vector<ceres::ResidualBlockId>& blocks, int rows) {
         if (!o.noise_over_redundancy || blocks.empty()) return 1.0;
         const double m = static_cast<double>(blocks.size() * rows), r = bp.Redundancy(&s, blocks);
         return r > 0 ? m / r : 1.0;
       };
-      const double pose_share = share(bp.pose_blocks(), 6), plane_share = share(bp.plane_blocks(), 4);
-      const double pose_scale = std::max(least_pose_scale, rho0_pose * rho0_pose * pose_share * corr);
+      // The scan poses' scale, its correlation and redundancy: only for the
+      // inflated model (the drift model's scales come from SplitScanNoise).
+      double corr = 1.0, pose_share = 1.0, pose_scale = bp.pose_noise_scale_;
+      if (!bp.scan_drift_.ok) {
+        const double rho0_pose = w.whitened_pose * std::sqrt(bp.pose_noise_scale_);
+        corr = bp.CorrelationInflation(bp.pose_blocks(), 6, o.max_correlation_lag);
+        pose_share = share(bp.pose_blocks(), 6);
+        pose_scale = std::max(o.min_scan_noise_scale, rho0_pose * rho0_pose * pose_share * corr);
+      }
+      const double plane_share = share(bp.plane_blocks(), 4);
       if (bp.scan_drift_.ok) {
         // The drift model: its scales refitted at the new state; a move
         // past the tolerance earns another solve.
