@@ -65,7 +65,7 @@ DEFINE_double(max_filter_smoother_sigmas, 3.0,
               "suspect.");
 DEFINE_double(sweep_store_gb, 1.5,
               "Memory for the LiDAR sweeps decoded once and read from memory by every later pass, GB "
-              "(io/sweep_store.h); a recording that does not fit is read from the file at every pass; 0: off.");
+              "(io/sweep_store.h); the sweeps past that budget are read from the file at every pass; 0: off.");
 DEFINE_bool(background_lidar_read, true,
             "Decode the LiDAR topic on a second reader of the recording while the IMU and the camera are "
             "processed (the results are the same either way; false reads it after the camera).");

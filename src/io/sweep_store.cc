@@ -84,38 +84,36 @@ StatusOr<std::unique_ptr<SweepStoreSource>> SweepStoreSource::Load(SensorSource*
   req.lidar_topic = topic;
   req.lidar_time = time;
   StreamHandlers h;
-  bool fits = true;
+  bool fits = true;  // every sweep so far held
   int64_t seen = 0;
   h.on_scan = [&](LidarScan&& scan) {
     progress.Update(++seen);
+    s->stamps_.push_back(scan.stamp_ns);
     if (!fits) return;
     const int64_t b = HeldBytes(scan);
-    // The first sweep times the topic's count: a recording that cannot fit
-    // is known at once, before memory is spent on it.
-    if (s->sweeps_.empty() && b * count > options.max_bytes) fits = false;
-    if (s->bytes_ + b > options.max_bytes) fits = false;
-    if (!fits) {
-      char why[160];
-      std::snprintf(why, sizeof(why), "%lld sweeps of about %.1f MB would not fit in the store's %.2f GB",
+    if (s->bytes_ + b > options.max_bytes) {
+      fits = false;
+      char why[200];
+      std::snprintf(why, sizeof(why), "%lld sweeps of about %.1f MB do not all fit in the store's %.2f GB",
                     static_cast<long long>(count), 1e-6 * b, 1e-9 * options.max_bytes);
       s->not_held_reason_ = why;
-      std::vector<Sweep>().swap(s->sweeps_);
-      s->arena_.reset();
-      s->bytes_ = s->points_ = 0;
       return;
     }
     if (!s->Hold(std::move(scan))) {
       fits = false;
-      s->not_held_reason_ = "the system refused the memory for the sweeps (mmap)";
-      std::vector<Sweep>().swap(s->sweeps_);
-      s->arena_.reset();
-      s->bytes_ = s->points_ = 0;
+      s->not_held_reason_ = "the system refused more memory for the sweeps (mmap)";
     }
   };
   const Status st = base->Read(req, h, &s->load_report_);
   progress.Finish();
   LVICALIB_RETURN_IF_ERROR(st);
-  s->held_ = fits;  // a store that stopped fitting was emptied at once (above)
+  s->held_ = !s->sweeps_.empty();
+  s->complete_ = fits;
+  if (!s->held_) {
+    std::vector<Sweep>().swap(s->sweeps_);
+    s->arena_.reset();
+    s->bytes_ = s->points_ = 0;
+  }
   return s;
 }
 
@@ -192,6 +190,25 @@ Status SweepStoreSource::Read(const StreamRequest& request, const StreamHandlers
     ++delivered;
     if (handlers.on_scan) handlers.on_scan(Unpack(w));
   }
+  // The sweeps after the held ones, from the recording. Its reader
+  // delivers stamps in strictly increasing order, so every sweep it would
+  // have delivered after the last held one has a later stamp: starting
+  // there gives the same sweeps as a whole read. Only when the load saw a
+  // sweep to deliver there: a read of a stretch with no usable sweep fails
+  // ("none of its messages could be used") where the whole read would not.
+  const int64_t last_held = sweeps_.back().stamp_ns;
+  const int64_t from = std::max(request.start_ns, last_held + 1);  // a stamp is below INT64_MAX
+  const auto next = std::lower_bound(stamps_.begin(), stamps_.end(), from);
+  if (!complete_ && next != stamps_.end() && *next <= request.end_ns) {
+    StreamRequest rest = request;
+    rest.start_ns = from;
+    // The time field the load decided on (auto-detection would decide on
+    // the stretch's first cloud, not the topic's).
+    if (!load_report_.lidar_time_used.IsAuto()) rest.lidar_time = load_report_.lidar_time_used;
+    StreamReport rest_report;
+    LVICALIB_RETURN_IF_ERROR(base_->Read(rest, handlers, &rest_report));
+    if (const TopicReadStats* t = rest_report.Find(topic_)) delivered += t->delivered;
+  }
   if (report) {
     *report = load_report_;
     if (TopicReadStats* t = report->Find(topic_)) t->delivered = delivered;
@@ -208,10 +225,20 @@ std::string SweepStoreSource::frame_id() const {
 
 std::string SweepStoreSource::Describe() const {
   if (!held_) return "LiDAR sweeps read from the recording at every pass (" + not_held_reason_ + ")";
-  char buf[160];
-  std::snprintf(buf, sizeof(buf), "%lld sweeps, %.2f M points, %.2f GB in memory",
-                static_cast<long long>(sweeps_.size()), 1e-6 * static_cast<double>(points_),
-                1e-9 * static_cast<double>(bytes_));
+  char buf[320];
+  if (complete_) {
+    std::snprintf(buf, sizeof(buf), "%lld sweeps, %.2f M points, %.2f GB in memory",
+                  static_cast<long long>(sweeps_.size()), 1e-6 * static_cast<double>(points_),
+                  1e-9 * static_cast<double>(bytes_));
+  } else {
+    std::snprintf(buf, sizeof(buf),
+                  "the first %lld of %lld sweeps in memory (%.2f M points, %.2f GB), the other %lld read from "
+                  "the recording at every pass (%s)",
+                  static_cast<long long>(sweeps_.size()), static_cast<long long>(stamps_.size()),
+                  1e-6 * static_cast<double>(points_), 1e-9 * static_cast<double>(bytes_),
+                  static_cast<long long>(stamps_.size() - sweeps_.size()),
+                  not_held_reason_.c_str());
+  }
   return buf;
 }
 

@@ -117,7 +117,7 @@ TEST(SweepStore, ARecordingThatDoesNotFitIsReadFromTheFileAtEveryPass) {
   ASSERT_TRUE(store.ok());
   EXPECT_FALSE((*store)->held());
   EXPECT_EQ((*store)->sweeps(), 0);
-  EXPECT_NE((*store)->Describe().find("would not fit"), std::string::npos) << (*store)->Describe();
+  EXPECT_NE((*store)->Describe().find("do not all fit"), std::string::npos) << (*store)->Describe();
   ExpectSameScans(direct, ReadScans(**store));
   SweepStoreOptions off;
   off.max_bytes = 0;
@@ -125,6 +125,58 @@ TEST(SweepStore, ARecordingThatDoesNotFitIsReadFromTheFileAtEveryPass) {
   ASSERT_TRUE(none.ok());
   EXPECT_FALSE((*none)->held());
   ExpectSameScans(direct, ReadScans(**none));
+}
+
+TEST(SweepStore, ATopicLargerThanTheStoreIsHeldInPartAndReadOnFromTheFile) {
+  for (const auto layout : {LidarDriverLayout::kOuster, LidarDriverLayout::kVelodyne}) {
+    const std::string path = TempDir("sweep_store") + "/partial.bag";
+    TestBagSpec spec;
+    spec.scans = 12;
+    spec.lidar = layout;
+    spec.organized = layout == LidarDriverLayout::kOuster;
+    WriteTestBag(path, spec);
+    auto bag = OpenBag(path);
+    ASSERT_TRUE(bag.ok()) << bag.status().message();
+    const std::vector<LidarScan> direct = ReadScans(**bag);
+    ASSERT_EQ(direct.size(), 12u);
+    auto whole = SweepStoreSource::Load(bag->get(), "/os_cloud_node/points", TimeFieldSpec{}, SweepStoreOptions{});
+    ASSERT_TRUE(whole.ok());
+    ASSERT_TRUE((*whole)->complete());
+    // Room for 5 of the 12 sweeps.
+    SweepStoreOptions five;
+    five.max_bytes = (*whole)->bytes() * 5 / 12 + 1;
+    auto store = SweepStoreSource::Load(bag->get(), "/os_cloud_node/points", TimeFieldSpec{}, five);
+    ASSERT_TRUE(store.ok()) << store.status().message();
+    EXPECT_TRUE((*store)->held());
+    EXPECT_FALSE((*store)->complete());
+    EXPECT_EQ((*store)->sweeps(), 5);
+    EXPECT_LE((*store)->bytes(), five.max_bytes);
+    EXPECT_NE((*store)->Describe().find("the first 5 of 12 sweeps in memory"), std::string::npos)
+        << (*store)->Describe();
+    for (int pass = 0; pass < 2; ++pass) {
+      StreamReport report;
+      ExpectSameScans(direct, ReadScans(**store, INT64_MAX, &report));
+      EXPECT_EQ(report.Find("/os_cloud_node/points")->delivered, 12);
+    }
+    // Ends inside the held part, at its last sweep and past it; starts past it.
+    for (const int last : {2, 4, 5, 8}) {
+      const int64_t end = direct[last].stamp_ns;
+      StreamReport report;
+      ExpectSameScans(ReadScans(**bag, end), ReadScans(**store, end, &report));
+      EXPECT_EQ(report.Find("/os_cloud_node/points")->delivered, last + 1);
+    }
+    StreamRequest late;
+    late.lidar_topic = "/os_cloud_node/points";
+    late.start_ns = direct[7].stamp_ns;
+    std::vector<LidarScan> from_bag, from_store;
+    StreamHandlers to_bag, to_store;
+    to_bag.on_scan = [&](LidarScan&& s) { from_bag.push_back(std::move(s)); };
+    to_store.on_scan = [&](LidarScan&& s) { from_store.push_back(std::move(s)); };
+    ASSERT_TRUE((*bag)->Read(late, to_bag, nullptr).ok());
+    ASSERT_TRUE((*store)->Read(late, to_store, nullptr).ok());
+    EXPECT_EQ(from_bag.size(), 5u);
+    ExpectSameScans(from_bag, from_store);
+  }
 }
 
 TEST(SweepStore, AStructuralErrorOfTheRecordingIsReturnedAsTheReaderGivesIt) {

@@ -10,6 +10,13 @@
 // them 0). Every other field of the scan (stamp, frame id, size of the
 // source cloud, drop counts) is kept, so a pass served from memory sees the
 // same scans, bit for bit in what it reads, as a pass over the recording.
+//
+// A topic larger than the store's budget is held in part: its first sweeps,
+// up to the budget, come from memory and the rest from the recording, read
+// from just after the last held sweep's stamp (the reader's index finds the
+// chunks). A 120 s Ouster-128 topic (2.65 GB) in the default 1.5 GB then
+// reads about half of its sweeps from the file at each pass, instead of all
+// of them, and the peak memory stays at the budget.
 #pragma once
 
 #include <cstdint>
@@ -22,10 +29,9 @@
 namespace lvicalib {
 
 struct SweepStoreOptions {
-  /// The most memory the held sweeps may take, bytes. When the topic would
-  /// not fit (judged from the first sweep's size times the topic's message
-  /// count, and checked as the sweeps arrive), nothing is held and every
-  /// pass reads the recording as before. 1.5 GB holds a 60 s Ouster-128
+  /// The most memory the held sweeps may take, bytes. When the topic does
+  /// not fit, the sweeps that fit are held (the first ones) and the rest
+  /// are read from the recording at every pass. 1.5 GB holds a 60 s Ouster-128
   /// recording at 10 Hz (about 600 sweeps of 130,000 points, 1.3 GB) inside
   /// the 2 GB peak the project targets, with room for the camera's
   /// detections and the batch problem. 0 turns the store off.
@@ -40,8 +46,9 @@ class SweepStoreSource : public SensorSource {
   /// Reads `topic` of `base` (with its per-point time `time`) once. A
   /// structural error of the read (missing topic, wrong type, no time
   /// field) is returned as the recording's reader gives it. When the sweeps
-  /// do not fit in `options.max_bytes`, the source still works: it then
-  /// hands every read to `base` (held() is false).
+  /// do not all fit in `options.max_bytes`, the first ones are held and the
+  /// rest are read from `base` (complete() is false); when not even the
+  /// first fits, every read goes to `base` (held() is false).
   static StatusOr<std::unique_ptr<SweepStoreSource>> Load(SensorSource* base, const std::string& topic,
                                                           const TimeFieldSpec& time,
                                                           const SweepStoreOptions& options);
@@ -51,15 +58,20 @@ class SweepStoreSource : public SensorSource {
   /// A request for only the held topic, with the same time field, is
   /// answered from memory (sweeps stamped after request.end_ns are not
   /// delivered); `report` then gets the load's statistics for the topic,
-  /// with `delivered` counting what this read handed over.
+  /// with `delivered` counting what this read handed over. Sweeps after
+  /// the held ones are read from the recording in the same call.
   Status Read(const StreamRequest& request, const StreamHandlers& handlers, StreamReport* report) override;
 
+  /// At least one sweep is in memory.
   bool held() const { return held_; }
+  /// Every sweep of the topic is in memory.
+  bool complete() const { return held_ && complete_; }
   int64_t sweeps() const { return static_cast<int64_t>(sweeps_.size()); }
   int64_t bytes() const { return bytes_; }
   /// header.frame_id of the topic's first sweep ("" if none).
   std::string frame_id() const;
-  /// "412 sweeps, 53.1 M points, 0.90 GB in memory" or why none are held.
+  /// "412 sweeps, 53.1 M points, 0.90 GB in memory", with how many are read
+  /// from the recording and why when not all are held.
   std::string Describe() const;
 
  private:
@@ -86,7 +98,9 @@ class SweepStoreSource : public SensorSource {
   std::string topic_;
   TimeFieldSpec time_;
   bool held_ = false;
-  std::string not_held_reason_;
+  bool complete_ = false;  // every sweep held
+  std::vector<int64_t> stamps_;  // of every sweep the load's read delivered, held or not
+  std::string not_held_reason_;  // why not all are held
   std::vector<Sweep> sweeps_;
   std::shared_ptr<Arena> arena_;  // shared_ptr: the type is complete only in the .cc
   int64_t bytes_ = 0, points_ = 0;
