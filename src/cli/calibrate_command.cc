@@ -63,7 +63,7 @@ DEFINE_double(max_whitened_rms, 3.0,
 DEFINE_double(max_filter_smoother_sigmas, 3.0,
               "Quality check: |smoothed - filtered| per DoF, in the filter's 1-sigma, above which the run is "
               "suspect.");
-DEFINE_double(sweep_store_gb, 1.5,
+DEFINE_double(sweep_store_gb, 1.4,
               "Memory for the LiDAR sweeps decoded once and read from memory by every later pass, GB "
               "(io/sweep_store.h); the sweeps past that budget are read from the file at every pass; 0: off.");
 DEFINE_bool(background_lidar_read, true,

@@ -103,7 +103,7 @@ struct CalibrationOptions {
   /// hand-eye rotation and its clock offset (the initialisation's odometry).
   double init_window_s = 20.0;
   /// Memory for the sweeps decoded once (io/sweep_store.h), bytes; 0: off.
-  int64_t sweep_store_bytes = 1500000000;
+  int64_t sweep_store_bytes = 1400000000;
   /// Decode the LiDAR topic on a second reader of the recording while the
   /// IMU and the camera are processed (the results are the same either way).
   bool background_lidar_read = true;

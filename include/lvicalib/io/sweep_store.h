@@ -14,7 +14,7 @@
 // A topic larger than the store's budget is held in part: its first sweeps,
 // up to the budget, come from memory and the rest from the recording, read
 // from just after the last held sweep's stamp (the reader's index finds the
-// chunks). A 120 s Ouster-128 topic (2.65 GB) in the default 1.5 GB then
+// chunks). A 120 s Ouster-128 topic (2.65 GB) in the default 1.4 GB then
 // reads about half of its sweeps from the file at each pass, instead of all
 // of them, and the peak memory stays at the budget.
 #pragma once
@@ -31,11 +31,12 @@ namespace lvicalib {
 struct SweepStoreOptions {
   /// The most memory the held sweeps may take, bytes. When the topic does
   /// not fit, the sweeps that fit are held (the first ones) and the rest
-  /// are read from the recording at every pass. 1.5 GB holds a 60 s Ouster-128
-  /// recording at 10 Hz (about 600 sweeps of 130,000 points, 1.3 GB) inside
-  /// the 2 GB peak the project targets, with room for the camera's
-  /// detections and the batch problem. 0 turns the store off.
-  int64_t max_bytes = 1'500'000'000;  // 1.5 GB, calibrate's --sweep-store-gb default
+  /// are read from the recording at every pass. 1.4 GB holds a 60 s Ouster-128
+  /// recording at 10 Hz whole (599 sweeps of 131,072 points, 1.32 GB); the
+  /// rest of a run took 0.45 GB more at 120 s (the camera's detections and
+  /// the batch problem), so the peak stays under the 2 GB the project
+  /// targets (1.5 GB gave 1.97-2.00 GB at 120 s). 0 turns the store off.
+  int64_t max_bytes = 1'400'000'000;  // 1.4 GB, calibrate's --sweep-store-gb default
   bool progress = true;  ///< a progress line on a terminal while loading
 };
 
