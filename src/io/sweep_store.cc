@@ -108,7 +108,6 @@ StatusOr<std::unique_ptr<SweepStoreSource>> SweepStoreSource::Load(SensorSource*
   progress.Finish();
   LVICALIB_RETURN_IF_ERROR(st);
   s->held_ = !s->sweeps_.empty();
-  s->complete_ = fits;
   if (!s->held_) {
     std::vector<Sweep>().swap(s->sweeps_);
     s->arena_.reset();
@@ -199,7 +198,7 @@ Status SweepStoreSource::Read(const StreamRequest& request, const StreamHandlers
   const int64_t last_held = sweeps_.back().stamp_ns;
   const int64_t from = std::max(request.start_ns, last_held + 1);  // a stamp is below INT64_MAX
   const auto next = std::lower_bound(stamps_.begin(), stamps_.end(), from);
-  if (!complete_ && next != stamps_.end() && *next <= request.end_ns) {
+  if (next != stamps_.end() && *next <= request.end_ns) {  // none there when every sweep is held
     StreamRequest rest = request;
     rest.start_ns = from;
     // The time field the load decided on (auto-detection would decide on
@@ -226,7 +225,7 @@ std::string SweepStoreSource::frame_id() const {
 std::string SweepStoreSource::Describe() const {
   if (!held_) return "LiDAR sweeps read from the recording at every pass (" + not_held_reason_ + ")";
   char buf[320];
-  if (complete_) {
+  if (complete()) {
     std::snprintf(buf, sizeof(buf), "%lld sweeps, %.2f M points, %.2f GB in memory",
                   static_cast<long long>(sweeps_.size()), 1e-6 * static_cast<double>(points_),
                   1e-9 * static_cast<double>(bytes_));

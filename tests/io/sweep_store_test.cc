@@ -11,15 +11,30 @@ using testing::TempDir;
 using testing::TestBagSpec;
 using testing::WriteTestBag;
 
-std::vector<LidarScan> ReadScans(SensorSource& s, int64_t end_ns = INT64_MAX, StreamReport* report = nullptr) {
+std::vector<LidarScan> ReadScans(SensorSource& s, int64_t end_ns = INT64_MAX, StreamReport* report = nullptr,
+                                 int64_t start_ns = INT64_MIN) {
   StreamRequest req;
   req.lidar_topic = "/os_cloud_node/points";
   req.end_ns = end_ns;
+  req.start_ns = start_ns;
   StreamHandlers h;
   std::vector<LidarScan> out;
   h.on_scan = [&](LidarScan&& scan) { out.push_back(std::move(scan)); };
   EXPECT_TRUE(s.Read(req, h, report).ok());
   return out;
+}
+
+/// A 12-sweep bag of `layout` (Ouster organized, Velodyne not), opened.
+std::unique_ptr<SensorSource> TwelveSweepBag(const std::string& name, LidarDriverLayout layout) {
+  const std::string path = TempDir("sweep_store") + "/" + name;
+  TestBagSpec spec;
+  spec.scans = 12;
+  spec.lidar = layout;
+  spec.organized = layout == LidarDriverLayout::kOuster;
+  WriteTestBag(path, spec);
+  auto bag = OpenBag(path);
+  EXPECT_TRUE(bag.ok()) << bag.status().message();
+  return bag.ok() ? std::move(bag).value() : nullptr;
 }
 
 void ExpectSameScans(const std::vector<LidarScan>& a, const std::vector<LidarScan>& b) {
@@ -43,18 +58,12 @@ void ExpectSameScans(const std::vector<LidarScan>& a, const std::vector<LidarSca
 
 TEST(SweepStore, ServesTheSameSweepsAsTheRecordingFromMemory) {
   for (const auto layout : {LidarDriverLayout::kOuster, LidarDriverLayout::kVelodyne}) {
-    const std::string path = TempDir("sweep_store") + "/a.bag";
-    TestBagSpec spec;
-    spec.scans = 12;
-    spec.lidar = layout;
-    spec.organized = layout == LidarDriverLayout::kOuster;
-    WriteTestBag(path, spec);
-    auto bag = OpenBag(path);
-    ASSERT_TRUE(bag.ok()) << bag.status().message();
-    const std::vector<LidarScan> direct = ReadScans(**bag);
+    auto bag = TwelveSweepBag("a.bag", layout);
+    ASSERT_NE(bag, nullptr);
+    const std::vector<LidarScan> direct = ReadScans(*bag);
     ASSERT_EQ(direct.size(), 12u);
 
-    auto store = SweepStoreSource::Load(bag->get(), "/os_cloud_node/points", TimeFieldSpec{}, SweepStoreOptions{});
+    auto store = SweepStoreSource::Load(bag.get(), "/os_cloud_node/points", TimeFieldSpec{}, SweepStoreOptions{});
     ASSERT_TRUE(store.ok()) << store.status().message();
     EXPECT_TRUE((*store)->held()) << (*store)->Describe();
     EXPECT_EQ((*store)->sweeps(), 12);
@@ -71,7 +80,7 @@ TEST(SweepStore, ServesTheSameSweepsAsTheRecordingFromMemory) {
     // The request's end is honoured as the reader honours it.
     const int64_t end = direct[4].stamp_ns;
     StreamReport report;
-    ExpectSameScans(ReadScans(**bag, end), ReadScans(**store, end, &report));
+    ExpectSameScans(ReadScans(*bag, end), ReadScans(**store, end, &report));
     EXPECT_EQ(report.Find("/os_cloud_node/points")->delivered, 5);
   }
 }
@@ -129,23 +138,17 @@ TEST(SweepStore, ARecordingThatDoesNotFitIsReadFromTheFileAtEveryPass) {
 
 TEST(SweepStore, ATopicLargerThanTheStoreIsHeldInPartAndReadOnFromTheFile) {
   for (const auto layout : {LidarDriverLayout::kOuster, LidarDriverLayout::kVelodyne}) {
-    const std::string path = TempDir("sweep_store") + "/partial.bag";
-    TestBagSpec spec;
-    spec.scans = 12;
-    spec.lidar = layout;
-    spec.organized = layout == LidarDriverLayout::kOuster;
-    WriteTestBag(path, spec);
-    auto bag = OpenBag(path);
-    ASSERT_TRUE(bag.ok()) << bag.status().message();
-    const std::vector<LidarScan> direct = ReadScans(**bag);
+    auto bag = TwelveSweepBag("partial.bag", layout);
+    ASSERT_NE(bag, nullptr);
+    const std::vector<LidarScan> direct = ReadScans(*bag);
     ASSERT_EQ(direct.size(), 12u);
-    auto whole = SweepStoreSource::Load(bag->get(), "/os_cloud_node/points", TimeFieldSpec{}, SweepStoreOptions{});
+    auto whole = SweepStoreSource::Load(bag.get(), "/os_cloud_node/points", TimeFieldSpec{}, SweepStoreOptions{});
     ASSERT_TRUE(whole.ok());
     ASSERT_TRUE((*whole)->complete());
     // Room for 5 of the 12 sweeps.
     SweepStoreOptions five;
     five.max_bytes = (*whole)->bytes() * 5 / 12 + 1;
-    auto store = SweepStoreSource::Load(bag->get(), "/os_cloud_node/points", TimeFieldSpec{}, five);
+    auto store = SweepStoreSource::Load(bag.get(), "/os_cloud_node/points", TimeFieldSpec{}, five);
     ASSERT_TRUE(store.ok()) << store.status().message();
     EXPECT_TRUE((*store)->held());
     EXPECT_FALSE((*store)->complete());
@@ -162,20 +165,12 @@ TEST(SweepStore, ATopicLargerThanTheStoreIsHeldInPartAndReadOnFromTheFile) {
     for (const int last : {2, 4, 5, 8}) {
       const int64_t end = direct[last].stamp_ns;
       StreamReport report;
-      ExpectSameScans(ReadScans(**bag, end), ReadScans(**store, end, &report));
+      ExpectSameScans(ReadScans(*bag, end), ReadScans(**store, end, &report));
       EXPECT_EQ(report.Find("/os_cloud_node/points")->delivered, last + 1);
     }
-    StreamRequest late;
-    late.lidar_topic = "/os_cloud_node/points";
-    late.start_ns = direct[7].stamp_ns;
-    std::vector<LidarScan> from_bag, from_store;
-    StreamHandlers to_bag, to_store;
-    to_bag.on_scan = [&](LidarScan&& s) { from_bag.push_back(std::move(s)); };
-    to_store.on_scan = [&](LidarScan&& s) { from_store.push_back(std::move(s)); };
-    ASSERT_TRUE((*bag)->Read(late, to_bag, nullptr).ok());
-    ASSERT_TRUE((*store)->Read(late, to_store, nullptr).ok());
-    EXPECT_EQ(from_bag.size(), 5u);
-    ExpectSameScans(from_bag, from_store);
+    const std::vector<LidarScan> late = ReadScans(*bag, INT64_MAX, nullptr, direct[7].stamp_ns);
+    EXPECT_EQ(late.size(), 5u);
+    ExpectSameScans(late, ReadScans(**store, INT64_MAX, nullptr, direct[7].stamp_ns));
   }
 }
 

@@ -66,7 +66,7 @@ class SweepStoreSource : public SensorSource {
   /// At least one sweep is in memory.
   bool held() const { return held_; }
   /// Every sweep of the topic is in memory.
-  bool complete() const { return held_ && complete_; }
+  bool complete() const { return held_ && sweeps_.size() == stamps_.size(); }
   int64_t sweeps() const { return static_cast<int64_t>(sweeps_.size()); }
   int64_t bytes() const { return bytes_; }
   /// header.frame_id of the topic's first sweep ("" if none).
@@ -99,7 +99,6 @@ class SweepStoreSource : public SensorSource {
   std::string topic_;
   TimeFieldSpec time_;
   bool held_ = false;
-  bool complete_ = false;  // every sweep held
   std::vector<int64_t> stamps_;  // of every sweep the load's read delivered, held or not
   std::string not_held_reason_;  // why not all are held
   std::vector<Sweep> sweeps_;
