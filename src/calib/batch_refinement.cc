@@ -60,7 +60,7 @@ StatusOr<BatchSolution> RefineBatch(const CalibrationData& d, CalibrationMode mo
     double rematch_s = 0;
     if (it > 0 && !last_pass) {
       const auto r0 = std::chrono::steady_clock::now();
-      auto re = Rematch(d, mode, s, nodes, obs.first_scan_node, measurement, bp.Threads(), o.progress);
+      auto re = Rematch(d, mode, s, nodes, obs.first_scan_node, measurement, o.rematch_map, bp.Threads(), o.progress);
       if (!re.ok()) return re.status();
       if (re->first_scan_node != obs.first_scan_node) {
         LOG(WARNING) << "the first sweep did not match again; keeping the previous observations";

@@ -8,6 +8,7 @@
 #include "lvicalib/imu_integration.h"
 #include "lvicalib/progress.h"
 #include "lvicalib/residuals/lidar_imu_pose.h"
+#include "lvicalib/units.h"
 
 namespace lvicalib {
 namespace {
@@ -66,12 +67,15 @@ void ReferToPreviousSweep(Observations* obs) {
 
 StatusOr<Observations> Rematch(const CalibrationData& d, CalibrationMode mode, const State& s,
                                const std::vector<TrajectoryNode>& nodes, int first_scan_node,
-                               const MeasurementModelOptions& mm, int threads, bool progress_on) {
+                               const MeasurementModelOptions& mm, RematchMap map, int threads, bool progress_on) {
   auto traj = SmoothedTrajectory(s, nodes, *d.imu);
   if (!traj.ok()) return traj.status();
   Observations out;
   std::optional<ScanToMapMatcher> matcher;
   const Pose T_I_L = s.L();
+  const bool trajectory_map =
+      d.MatcherBase().kind == MatcherKind::kPointToPlane &&
+      (map == RematchMap::kTrajectory || (map == RematchMap::kTrajectoryInJoint && mode == CalibrationMode::kJoint));
   // Sweeps by their LiDAR stamps onto the nodes the filter placed them at.
   std::map<int64_t, int> node_of_stamp;
   for (size_t k = 0; k < nodes.size(); ++k) {
@@ -110,6 +114,9 @@ StatusOr<Observations> Rematch(const CalibrationData& d, CalibrationMode mode, c
     }
     p->has_plane = p->partner >= 0 && FindSweepBoardPlane(d, mm, scan, p->T_W_Ik, T_I_L, dt_C, &p->plane);
   };
+  // With the trajectory's map the sweeps are matched after all are
+  // prepared (the map needs every keyframe first): they are held here.
+  std::vector<Prepared> held;
   auto consume = [&](const Prepared& p) {
     if (!p.usable) return;
     if (out.first_scan_node < 0 && p.node != first_scan_node) return;
@@ -145,7 +152,13 @@ StatusOr<Observations> Rematch(const CalibrationData& d, CalibrationMode mode, c
     const int n = static_cast<int>(batch.size());
 #pragma omp parallel for schedule(dynamic, 1) num_threads(std::max(1, threads))
     for (int i = 0; i < n; ++i) prepare(batch[i], &prepared[i]);
-    for (const Prepared& p : prepared) consume(p);
+    for (Prepared& p : prepared) {
+      if (!trajectory_map) {
+        consume(p);
+      } else if (p.usable) {
+        held.push_back(std::move(p));
+      }
+    }
     batch.clear();
   };
   LVICALIB_RETURN_IF_ERROR(d.ForEachSweep("re-matching sweeps", progress_on, [&](LidarScan&& scan) {
@@ -153,6 +166,40 @@ StatusOr<Observations> Rematch(const CalibrationData& d, CalibrationMode mode, c
     if (batch.size() >= batch_size) run_batch();
   }));
   run_batch();
+  if (trajectory_map) {
+    // The first sweep defines L1 and seeds the map, as in the odometry.
+    const auto first = std::find_if(held.begin(), held.end(),
+                                    [&](const Prepared& p) { return p.node == first_scan_node; });
+    if (first == held.end()) return out;  // the caller keeps the previous observations
+    consume(*first);
+    if (out.first_scan_node < 0) return out;
+    // The keyframes along the trajectory, by the odometry's motion rule,
+    // all in the map before any sweep is matched.
+    const Pose T_W_I1 = ScanShift(nodes[first_scan_node]).At(s.NodePose(first_scan_node), s.dt_I_L);
+    const ScanMatcherOptions& mo = *first->matcher;
+    const size_t begin = static_cast<size_t>(first - held.begin()) + 1;
+    std::vector<Pose> T_L1_Lk(held.size());
+    std::vector<char> keyframe(held.size(), 0);
+    Pose last;  // the first sweep's, L1 itself
+    for (size_t i = begin; i < held.size(); ++i) {
+      T_L1_Lk[i] = PredictedScanPose(T_W_I1, held[i].T_W_Ik, T_I_L);
+      const Vec6 moved = Minus(T_L1_Lk[i], last);
+      if (moved.tail<3>().norm() > mo.keyframe_distance_m ||
+          moved.head<3>().norm() * kDegPerRad > mo.keyframe_angle_deg) {
+        keyframe[i] = 1;
+        last = T_L1_Lk[i];
+        matcher->AddToMap(held[i].points, T_L1_Lk[i]);
+      }
+    }
+    matcher->FreezeMap();
+    // Each sweep against the others: a keyframe's own points leave the map
+    // for its match, or the match would find its prediction by construction.
+    for (size_t i = begin; i < held.size(); ++i) {
+      if (keyframe[i]) matcher->RemoveFromMap(held[i].points, T_L1_Lk[i]);
+      consume(held[i]);
+      if (keyframe[i]) matcher->AddToMap(held[i].points, T_L1_Lk[i]);
+    }
+  }
   return out;
 }
 

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "batch_state.h"
+#include "lvicalib/calib/batch_refinement.h"
 #include "lvicalib/calib/measurement_models.h"
 #include "lvicalib/pose_trajectory.h"
 
@@ -25,11 +26,18 @@ void ReferToPreviousSweep(Observations* obs);
 /// T_I_L, and re-extracts the board planes, onto the existing nodes; the
 /// scan poses get the measurement model's covariance (MeasurementModelOptions;
 /// the batch estimates its scale).
+/// The map (BatchOptions::rematch_map, in `mode`): the odometry's, built
+/// sweep by sweep from its own matches, or the trajectory's, its keyframes
+/// placed at T_L1_Lk = T_I_L^-1 T_W_I1^-1 T_W_Ik T_I_L before any match,
+/// a keyframe's own points left out of its match. The trajectory's map
+/// holds the filtered sweeps in memory until the matches (40 MB more peak
+/// on the 60 s default suite's 599 Ouster-128 sweeps) and needs the
+/// point-to-plane matcher: with GICP or NDT the odometry's is used.
 /// Each sweep's deskew, filter and plane run on `threads` threads, the
 /// matches in time order: the result does not depend on the thread count.
 StatusOr<Observations> Rematch(const CalibrationData& d, CalibrationMode mode, const State& s,
                                const std::vector<TrajectoryNode>& nodes, int first_scan_node,
-                               const MeasurementModelOptions& mm, int threads,
+                               const MeasurementModelOptions& mm, RematchMap map, int threads,
                                bool progress_on);
 
 }  // namespace lvicalib

@@ -411,6 +411,27 @@ TEST(CalibrateCommand, SparseVelodyneLayoutAndCompressedImages) {
   ASSERT_EQ(c.exit_code, 0) << c.output;
   EXPECT_NE(c.output.find("199 of 199 sweeps matched"), std::string::npos) << c.output;
   ExpectSmoothedWithin(dir + "/sim", dir + "/out", "VLP-16 variant, 20 s", {0.15, 5e-3, 0.05, 3e-3});
+  // The re-matching against the trajectory's map (the default in the joint
+  // mode, BatchOptions::rematch_map) against the odometry's: the odometry's
+  // map drifts, and its error, which noise draws share, shows in T_I_L's
+  // rotation (4 draws of 30 s at 2 cm: roll -0.066 against -0.016 degree).
+  std::ifstream in(dir + "/sim/rig.yaml");
+  std::stringstream rig;
+  rig << in.rdbuf();
+  std::ofstream(dir + "/sim/rig_odometry.yaml") << rig.str() << "estimation:\n  batch:\n    rematch_map: odometry\n";
+  std::string odometry_args = args;
+  const std::string rig_path = dir + "/sim/rig.yaml";
+  odometry_args.replace(odometry_args.find(rig_path), rig_path.size(), dir + "/sim/rig_odometry.yaml");
+  CliRun o = RunCli("calibrate " + odometry_args + " --out " + dir + "/out_odometry --outer-iterations 2");
+  ASSERT_EQ(o.exit_code == 0 || o.exit_code == 3, true) << o.output;
+  auto gt = LoadGroundTruth(dir + "/sim/gt.yaml");
+  ASSERT_TRUE(gt.ok());
+  const PoseError e_map = ErrorOf(PoseOf(YAML::LoadFile(dir + "/out/results.yaml")["smoothed"]["T_I_L"]), gt->T_I_L);
+  const PoseError e_odo =
+      ErrorOf(PoseOf(YAML::LoadFile(dir + "/out_odometry/results.yaml")["smoothed"]["T_I_L"]), gt->T_I_L);
+  std::printf("VLP-16 variant, joint smoothed T_I_L: %.4f deg with the trajectory's map, %.4f with the odometry's\n",
+              e_map.rotation_deg, e_odo.rotation_deg);
+  EXPECT_LT(e_map.rotation_deg, 0.6 * e_odo.rotation_deg);
 }
 
 TEST(CalibrateCommand, KalibrAprilGridEndToEnd) {

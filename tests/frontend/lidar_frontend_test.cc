@@ -216,6 +216,75 @@ TEST(ScanMatching, TrueTrajectoryBothMatchersAndTheEffectOfDeskewing) {
   EXPECT_GE(ndt.accepted, 1);
 }
 
+// The batch's re-matching against a map placed by a trajectory
+// (BatchOptions::rematch_map): with the true trajectory the map does not
+// drift, so its matches are several times closer to the truth than the
+// odometry's, whose map takes each keyframe at its own matched pose; and a
+// sweep taken out of the map again leaves it as it was.
+TEST(ScanMatching, AMapPlacedByTheTrajectoryDoesNotDrift) {
+  const SimRun r = MakeRun("vlp16");
+  const Pose T_I_L = r.s.T_I_L();
+  const int sweeps = std::min(r.tl->scans, 120);
+  std::vector<PointsL> points;
+  std::vector<Pose> truth;  // T_L1_Lk
+  std::vector<int64_t> stamps;
+  ScanMatcherOptions o;
+  for (int k = 0; k < sweeps; ++k) {
+    sim::SimScan sim = sim::SimulateLidarScan(r.s, *r.tl, *r.motion, *r.scene, k);
+    ASSERT_TRUE(DeskewScan(r.truth, T_I_L, &sim.scan).ok());
+    if (k == 0) o = MatcherOptionsFor(sim.scan, o);
+    points.push_back(FilterScan(sim.scan, ScanFilterOptions{}));
+    const Pose T_W_Lk = r.truth.At(sim.scan.stamp_ns) * T_I_L;
+    truth.push_back(k == 0 ? Pose() : (r.truth.At(stamps[0]) * T_I_L).Inverse() * T_W_Lk);
+    stamps.push_back(sim.scan.stamp_ns);
+  }
+  auto median = [](std::vector<double> v) {
+    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+    return v[v.size() / 2];
+  };
+  // The moving part only (after the still start and the ramp).
+  auto moving = [&](int k) { return r.tl->ScanStart(k) >= r.s.motion.static_start_s + r.s.motion.ramp_s; };
+  // The odometry, predicted by the truth.
+  std::vector<double> odo_t, odo_r;
+  {
+    ScanToMapMatcher m(o);
+    for (int k = 0; k < sweeps; ++k) {
+      const ScanMatch s = m.Add(stamps[k], points[k], k == 0 ? std::nullopt : std::optional<Pose>(truth[k]));
+      if (k == 0 || !s.accepted || !moving(k)) continue;
+      odo_t.push_back((s.T_L1_Lk.t - truth[k].t).norm());
+      odo_r.push_back(AngleBetween(s.T_L1_Lk.q, truth[k].q) * 180 / M_PI);
+    }
+  }
+  // The map of every fifth sweep at its true pose; each sweep matched
+  // against the others.
+  std::vector<double> map_t, map_r;
+  ScanToMapMatcher m(o);
+  ASSERT_TRUE(m.Add(stamps[0], points[0], std::nullopt).accepted);
+  for (int k = 5; k < sweeps; k += 5) m.AddToMap(points[k], truth[k]);
+  m.FreezeMap();
+  const ScanMatch before = m.Add(stamps[3], points[3], truth[3]);
+  m.AddToMap(points[3], truth[3]);
+  m.RemoveFromMap(points[3], truth[3]);
+  const ScanMatch after = m.Add(stamps[3], points[3], truth[3]);
+  ASSERT_TRUE(before.accepted && after.accepted);
+  EXPECT_LT(Minus(before.T_L1_Lk, after.T_L1_Lk).norm(), 1e-9) << "a sweep added and taken out again changed the map";
+  for (int k = 1; k < sweeps; ++k) {
+    const bool keyframe = k % 5 == 0;
+    if (keyframe) m.RemoveFromMap(points[k], truth[k]);
+    const ScanMatch s = m.Add(stamps[k], points[k], truth[k]);
+    if (keyframe) m.AddToMap(points[k], truth[k]);
+    if (!s.accepted || !moving(k)) continue;
+    map_t.push_back((s.T_L1_Lk.t - truth[k].t).norm());
+    map_r.push_back(AngleBetween(s.T_L1_Lk.q, truth[k].q) * 180 / M_PI);
+  }
+  ASSERT_GE(odo_t.size(), 50u);
+  ASSERT_GE(map_t.size(), odo_t.size());
+  std::printf("VLP-16, 2 cm: median error odometry %.2f mm %.4f deg, map placed by the truth %.2f mm %.4f deg\n",
+              1e3 * median(odo_t), median(odo_r), 1e3 * median(map_t), median(map_r));
+  EXPECT_LT(median(map_t), median(odo_t) / 3);
+  EXPECT_LT(median(map_r), median(odo_r) / 3);
+}
+
 }  // namespace
 }  // namespace lvicalib
 

@@ -37,6 +37,20 @@ enum class ScanPoseReference {
   kPreviousScan,  ///< the previous matched sweep: z_prev^-1 z_k (RelativeScanPoseBetween)
 };
 
+/// The map each sweep is matched against when the batch re-matches
+/// (src/calib/sweep_rematch.h).
+enum class RematchMap {
+  /// Scan-to-map odometry, as in the filter's pass: each keyframe joins the
+  /// map at its own matched pose, so the map drifts with the odometry.
+  kOdometry,
+  /// The keyframes placed at the smoothed trajectory's poses (T_W_Ik and
+  /// T_I_L of the last solve), each sweep matched against all of them, a
+  /// keyframe with its own points left out.
+  kTrajectory,
+  /// kTrajectory in the joint mode, kOdometry in the LiDAR-IMU mode.
+  kTrajectoryInJoint,
+};
+
 struct BatchOptions {
   std::string linear_solver = "sparse_normal_cholesky";  ///< or "sparse_schur"
   std::string loss = "huber";                            ///< "huber", "cauchy" or "none"
@@ -107,6 +121,25 @@ struct BatchOptions {
   /// it erred 0.003-0.03 on the same rigs, one of them 5.7 sigma out, so
   /// the first stays the default.
   ScanPoseReference scan_pose_reference = ScanPoseReference::kFirstScan;
+  /// The re-matching's map. The odometry's map drifts: its error is common
+  /// to every later sweep and does not average out over noise draws (the
+  /// scan poses' errors at the truth are mostly drift: their increments'
+  /// white part came out negative on vlp16). Placed by the smoothed
+  /// trajectory, the map holds no odometry drift, and a sweep's own points
+  /// are left out so that a match does not agree with its prediction by
+  /// construction; the first outer iteration still solves with the filter's
+  /// odometry poses, and each later one re-places the map. Measured with
+  /// tools/consistency.sh on vlp16 (4 draws each; README, "Consistency"):
+  /// the joint smoothed T_I_L roll erred -0.016 +- 0.005 degree against
+  /// -0.066 +- 0.011 with the odometry map at 2 cm range noise, -0.007 +-
+  /// 0.002 against -0.025 +- 0.007 at 0.5 cm, and dt_I_L -11 +- 5 us against
+  /// +85 +- 27 us; on the 60 s default suite the errors stayed within
+  /// 0.0003 degree / 0.02 mm, the run took 6 % longer and 40 MB more (the
+  /// filtered sweeps are held for the second pass). In the LiDAR-IMU mode
+  /// the trajectory is the LiDAR's own, so the map carries the lever arm's
+  /// error back into the matches: on vlp16 at 2 cm its smoothed NEES rose
+  /// from 17 to 33 of 7 with its errors about unchanged, hence the default.
+  RematchMap rematch_map = RematchMap::kTrajectoryInJoint;
   /// The map's drift as a state (residuals/lidar_imu_pose.h, "The drift as
   /// a state"): each matched sweep k gets a drift d_k (6), a random walk
   /// from the first sweep, the map's origin; the scan-pose factor

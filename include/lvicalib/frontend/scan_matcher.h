@@ -134,6 +134,16 @@ class ScanToMapMatcher {
 
   size_t map_size() const;
 
+  /// A map placed from outside (point-to-plane, after the first Add): the
+  /// points of a sweep at T_L1_Lk join the plane map, or leave it again
+  /// (the cells' sums are additive, so the map is what it was, to rounding).
+  /// FreezeMap stops Add from adding keyframes of its own: it then only
+  /// matches. The batch's re-matching against its trajectory uses them
+  /// (BatchOptions::rematch_map).
+  void AddToMap(const PointsL& points, const Pose& T_L1_Lk);
+  void RemoveFromMap(const PointsL& points, const Pose& T_L1_Lk);
+  void FreezeMap();
+
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;

@@ -92,14 +92,16 @@ class PlaneVoxelMap {
     return flat[flat.size() / 2];
   }
 
-  void Insert(const std::vector<Vec3>& pts) {
+  /// Adds the points to their cells (sign +1), or takes points added before
+  /// out again (sign -1), and refits the cells touched.
+  void Insert(const std::vector<Vec3>& pts, int sign = 1) {
     std::vector<Key> touched;
     for (const Vec3& p : pts) {
       const Key k = KeyOf(p);
       Cell& c = cells_[k];
-      c.sum += p;
-      c.outer += p * p.transpose();
-      ++c.n;
+      c.sum += sign * p;
+      c.outer += sign * (p * p.transpose());
+      c.n += sign;
       if (!c.dirty) {
         c.dirty = true;
         touched.push_back(k);
@@ -173,6 +175,7 @@ struct ScanToMapMatcher::Impl {
   std::unique_ptr<pcl::GeneralizedIterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ>> gicp;
   std::unique_ptr<pcl::NormalDistributionsTransform<pcl::PointXYZ, pcl::PointXYZ>> ndt;
   bool started = false;
+  bool frozen = false;  // FreezeMap: Add only matches
   double noise_m = 0;  // sigma_n in use
   double planar_share = 1;  // share of the first sweep's points in plane cells of its own map
   double first_fitness_m2 = -1;  // the first converged match's mean squared residual
@@ -353,6 +356,23 @@ ScanToMapMatcher::ScanToMapMatcher(const ScanMatcherOptions& options)
 }
 ScanToMapMatcher::~ScanToMapMatcher() = default;
 size_t ScanToMapMatcher::map_size() const { return impl_->map_points.size(); }
+namespace {
+std::vector<Vec3> InL1(const PointsL& points, const Pose& T_L1_Lk) {
+  std::vector<Vec3> out;
+  out.reserve(points.size());
+  for (const auto& p : points) out.push_back(T_L1_Lk * p.cast<double>());
+  return out;
+}
+}  // namespace
+void ScanToMapMatcher::AddToMap(const PointsL& points, const Pose& T_L1_Lk) {
+  CHECK(impl_->planes != nullptr) << "AddToMap needs the point-to-plane matcher after its first sweep";
+  impl_->planes->Insert(InL1(points, T_L1_Lk), +1);
+}
+void ScanToMapMatcher::RemoveFromMap(const PointsL& points, const Pose& T_L1_Lk) {
+  CHECK(impl_->planes != nullptr) << "RemoveFromMap needs the point-to-plane matcher after its first sweep";
+  impl_->planes->Insert(InL1(points, T_L1_Lk), -1);
+}
+void ScanToMapMatcher::FreezeMap() { impl_->frozen = true; }
 double ScanToMapMatcher::point_noise_m() const { return impl_->noise_m; }
 
 ScanMatch ScanToMapMatcher::Add(int64_t stamp_ns, const PointsL& points,
@@ -463,6 +483,7 @@ ScanMatch ScanToMapMatcher::Add(int64_t stamp_ns, const PointsL& points,
   m.prev_stamp = m.last_stamp;
   m.last_pose = out.T_L1_Lk;
   m.last_stamp = stamp_ns;
+  if (m.frozen) return out;
   const Vec6 moved = Minus(out.T_L1_Lk, m.last_keyframe);
   if (moved.tail<3>().norm() > m.o.keyframe_distance_m ||
       moved.head<3>().norm() * kDegPerRad > m.o.keyframe_angle_deg) {
