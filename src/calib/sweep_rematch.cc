@@ -8,7 +8,6 @@
 #include "lvicalib/imu_integration.h"
 #include "lvicalib/progress.h"
 #include "lvicalib/residuals/lidar_imu_pose.h"
-#include "lvicalib/units.h"
 
 namespace lvicalib {
 namespace {
@@ -73,6 +72,10 @@ StatusOr<Observations> Rematch(const CalibrationData& d, CalibrationMode mode, c
   Observations out;
   std::optional<ScanToMapMatcher> matcher;
   const Pose T_I_L = s.L();
+  // The first sweep's IMU pose, L1's (the predictions' reference; none
+  // when no sweep matched in the filter).
+  const Pose T_W_I1 =
+      first_scan_node >= 0 ? ScanShift(nodes[first_scan_node]).At(s.NodePose(first_scan_node), s.dt_I_L) : Pose();
   const bool trajectory_map =
       d.MatcherBase().kind == MatcherKind::kPointToPlane &&
       (map == RematchMap::kTrajectory || (map == RematchMap::kTrajectoryInJoint && mode == CalibrationMode::kJoint));
@@ -121,10 +124,7 @@ StatusOr<Observations> Rematch(const CalibrationData& d, CalibrationMode mode, c
     if (!p.usable) return;
     if (out.first_scan_node < 0 && p.node != first_scan_node) return;
     std::optional<Pose> predicted;
-    if (out.first_scan_node >= 0) {
-      const Pose T_W_I1 = ScanShift(nodes[first_scan_node]).At(s.NodePose(first_scan_node), s.dt_I_L);
-      predicted = PredictedScanPose(T_W_I1, p.T_W_Ik, T_I_L);
-    }
+    if (out.first_scan_node >= 0) predicted = PredictedScanPose(T_W_I1, p.T_W_Ik, T_I_L);
     if (!matcher) matcher.emplace(*p.matcher);  // p is the first sweep's (above)
     const ScanMatch m = matcher->Add(p.stamp_ns, p.points, predicted);
     if (out.first_scan_node < 0) {
@@ -175,17 +175,13 @@ StatusOr<Observations> Rematch(const CalibrationData& d, CalibrationMode mode, c
     if (out.first_scan_node < 0) return out;
     // The keyframes along the trajectory, by the odometry's motion rule,
     // all in the map before any sweep is matched.
-    const Pose T_W_I1 = ScanShift(nodes[first_scan_node]).At(s.NodePose(first_scan_node), s.dt_I_L);
-    const ScanMatcherOptions& mo = *first->matcher;
     const size_t begin = static_cast<size_t>(first - held.begin()) + 1;
     std::vector<Pose> T_L1_Lk(held.size());
     std::vector<char> keyframe(held.size(), 0);
     Pose last;  // the first sweep's, L1 itself
     for (size_t i = begin; i < held.size(); ++i) {
       T_L1_Lk[i] = PredictedScanPose(T_W_I1, held[i].T_W_Ik, T_I_L);
-      const Vec6 moved = Minus(T_L1_Lk[i], last);
-      if (moved.tail<3>().norm() > mo.keyframe_distance_m ||
-          moved.head<3>().norm() * kDegPerRad > mo.keyframe_angle_deg) {
+      if (PastKeyframe(*first->matcher, last, T_L1_Lk[i])) {
         keyframe[i] = 1;
         last = T_L1_Lk[i];
         matcher->AddToMap(held[i].points, T_L1_Lk[i]);

@@ -84,6 +84,20 @@ void ExpectTruthInside3Sigma(const YAML::Node& sol, const char* name, const Pose
   }
 }
 
+// `args` (from Simulate) with the rig YAML replaced by a copy named `name`
+// that ends with an estimation: block.
+std::string WithEstimation(const std::string& dir, const std::string& args, const std::string& name,
+                           const std::string& block) {
+  std::ifstream in(dir + "/sim/rig.yaml");
+  std::stringstream rig;
+  rig << in.rdbuf();
+  std::ofstream(dir + "/sim/" + name) << rig.str() << "estimation:\n" << block;
+  const std::string rig_path = dir + "/sim/rig.yaml";
+  std::string a = args;
+  a.replace(a.find(rig_path), rig_path.size(), dir + "/sim/" + name);
+  return a;
+}
+
 TEST(CalibrateCommand, JointAndIndividualModesOnTheShortSuite) {
   const std::string dir = testing::TempDir("calibrate");
   const std::string args = Simulate(dir + "/sim", kShort);
@@ -320,15 +334,8 @@ TEST(CalibrateCommand, DegenerateAndBadInputsSayWhatIsMissing) {
   // The rig YAML's estimation: block reaches the run, a flag given on the
   // command line wins over it, and a wrong key is refused before any work.
   {
-    std::ifstream in(dir + "/sim/rig.yaml");
-    std::stringstream rig;
-    rig << in.rdbuf();
-    const std::string rig_path = dir + "/sim/rig.yaml";
     auto with_rig = [&](const std::string& name, const std::string& block) {
-      std::ofstream(dir + "/sim/" + name) << rig.str() << "estimation:\n" << block;
-      std::string a = args;
-      a.replace(a.find(rig_path), rig_path.size(), dir + "/sim/" + name);
-      return a;
+      return WithEstimation(dir, args, name, block);
     };
     const std::string strict =
         with_rig("rig_strict.yaml", "  calibrate:\n    min_accepted_frames: 100000\n    camera_rate_hz: 2\n");
@@ -415,13 +422,8 @@ TEST(CalibrateCommand, SparseVelodyneLayoutAndCompressedImages) {
   // mode, BatchOptions::rematch_map) against the odometry's: the odometry's
   // map drifts, and its error, which noise draws share, shows in T_I_L's
   // rotation (4 draws of 30 s at 2 cm: roll -0.066 against -0.016 degree).
-  std::ifstream in(dir + "/sim/rig.yaml");
-  std::stringstream rig;
-  rig << in.rdbuf();
-  std::ofstream(dir + "/sim/rig_odometry.yaml") << rig.str() << "estimation:\n  batch:\n    rematch_map: odometry\n";
-  std::string odometry_args = args;
-  const std::string rig_path = dir + "/sim/rig.yaml";
-  odometry_args.replace(odometry_args.find(rig_path), rig_path.size(), dir + "/sim/rig_odometry.yaml");
+  const std::string odometry_args =
+      WithEstimation(dir, args, "rig_odometry.yaml", "  batch:\n    rematch_map: odometry\n");
   CliRun o = RunCli("calibrate " + odometry_args + " --out " + dir + "/out_odometry --outer-iterations 2");
   ASSERT_EQ(o.exit_code == 0 || o.exit_code == 3, true) << o.output;
   auto gt = LoadGroundTruth(dir + "/sim/gt.yaml");

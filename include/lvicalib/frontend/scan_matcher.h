@@ -105,6 +105,11 @@ struct ScanMatcherOptions {
 /// match all 299 sweeps of the simulated VLP-16 (measured; at 0.3 m, 24).
 ScanMatcherOptions MatcherOptionsFor(const LidarScan& scan, ScanMatcherOptions base = ScanMatcherOptions{});
 
+/// The keyframe rule: a sweep at T_L1_Lk becomes a keyframe when it moved
+/// past keyframe_distance_m or keyframe_angle_deg from the last one at
+/// T_L1_Lkf. The odometry and the batch's trajectory map share it.
+bool PastKeyframe(const ScanMatcherOptions& o, const Pose& T_L1_Lkf, const Pose& T_L1_Lk);
+
 struct ScanMatch {
   int64_t stamp_ns = 0;
   Pose T_L1_Lk;

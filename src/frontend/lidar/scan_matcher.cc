@@ -30,6 +30,11 @@ ScanMatcherOptions MatcherOptionsFor(const LidarScan& scan, ScanMatcherOptions o
   return o;
 }
 
+bool PastKeyframe(const ScanMatcherOptions& o, const Pose& T_L1_Lkf, const Pose& T_L1_Lk) {
+  const Vec6 moved = Minus(T_L1_Lk, T_L1_Lkf);
+  return moved.tail<3>().norm() > o.keyframe_distance_m || moved.head<3>().norm() * kDegPerRad > o.keyframe_angle_deg;
+}
+
 std::string MatcherKindName(MatcherKind k) {
   switch (k) {
     case MatcherKind::kPointToPlane:
@@ -484,9 +489,7 @@ ScanMatch ScanToMapMatcher::Add(int64_t stamp_ns, const PointsL& points,
   m.last_pose = out.T_L1_Lk;
   m.last_stamp = stamp_ns;
   if (m.frozen) return out;
-  const Vec6 moved = Minus(out.T_L1_Lk, m.last_keyframe);
-  if (moved.tail<3>().norm() > m.o.keyframe_distance_m ||
-      moved.head<3>().norm() * kDegPerRad > m.o.keyframe_angle_deg) {
+  if (PastKeyframe(m.o, m.last_keyframe, out.T_L1_Lk)) {
     m.AddKeyframe(points, out.T_L1_Lk);
     out.keyframe = true;
   }
