@@ -1,8 +1,10 @@
 #include "sweep_rematch.h"
 
 #include <algorithm>
+#include <functional>
 #include <map>
 #include <optional>
+#include <string>
 #include <utility>
 
 #include "lvicalib/imu_integration.h"
@@ -96,7 +98,9 @@ StatusOr<Observations> Rematch(const CalibrationData& d, CalibrationMode mode, c
     bool has_plane = false;
     PlanePairObservation plane;
   };
-  auto prepare = [&](LidarScan& scan, Prepared* p) {
+  // `with_plane`: the board plane is found too (the trajectory map's second
+  // pass has it from the first).
+  auto prepare = [&](LidarScan& scan, bool with_plane, Prepared* p) {
     if (scan.points.empty()) return;
     auto it = node_of_stamp.find(scan.stamp_ns);
     if (it == node_of_stamp.end() || it->second < first_scan_node) return;
@@ -108,7 +112,7 @@ StatusOr<Observations> Rematch(const CalibrationData& d, CalibrationMode mode, c
     p->T_W_Ik = ScanShift(nodes[p->node]).At(s.NodePose(p->node), s.dt_I_L);
     if (p->node == first_scan_node) p->matcher = MatcherOptionsFor(scan, d.MatcherBase());
     p->points = FilterScan(scan, d.scan_filter);
-    if (mode != CalibrationMode::kJoint) return;
+    if (mode != CalibrationMode::kJoint || !with_plane) return;
     for (size_t k = p->node + 1; k < nodes.size(); ++k) {
       if (nodes[k].frame >= 0) {
         p->partner = static_cast<int>(k);
@@ -117,9 +121,6 @@ StatusOr<Observations> Rematch(const CalibrationData& d, CalibrationMode mode, c
     }
     p->has_plane = p->partner >= 0 && FindSweepBoardPlane(d, mm, scan, p->T_W_Ik, T_I_L, dt_C, &p->plane);
   };
-  // With the trajectory's map the sweeps are matched after all are
-  // prepared (the map needs every keyframe first): they are held here.
-  std::vector<Prepared> held;
   auto consume = [&](const Prepared& p) {
     if (!p.usable) return;
     if (out.first_scan_node < 0 && p.node != first_scan_node) return;
@@ -143,59 +144,82 @@ StatusOr<Observations> Rematch(const CalibrationData& d, CalibrationMode mode, c
     pp.covariance_C = CameraPlaneNoise(f, d.board_extent ? &*d.board_extent : nullptr, mm);
     out.planes.push_back(pp);
   };
-  // A few sweeps per thread at a time: enough to keep the threads busy,
-  // few enough to hold (an Ouster-128 sweep is about 3 MB).
+  // Prepares the sweeps a few per thread at a time (enough to keep the
+  // threads busy, few enough to hold: an Ouster-128 sweep is about 3 MB)
+  // and hands them on in time order.
   const size_t batch_size = 4 * static_cast<size_t>(std::max(1, threads));
-  std::vector<LidarScan> batch;
-  auto run_batch = [&] {
-    std::vector<Prepared> prepared(batch.size());
-    const int n = static_cast<int>(batch.size());
+  auto each_prepared = [&](const std::string& stage, bool with_plane,
+                           const std::function<void(Prepared&)>& on_prepared) -> Status {
+    std::vector<LidarScan> batch;
+    auto run_batch = [&] {
+      std::vector<Prepared> prepared(batch.size());
+      const int n = static_cast<int>(batch.size());
 #pragma omp parallel for schedule(dynamic, 1) num_threads(std::max(1, threads))
-    for (int i = 0; i < n; ++i) prepare(batch[i], &prepared[i]);
-    for (Prepared& p : prepared) {
-      if (!trajectory_map) {
-        consume(p);
-      } else if (p.usable) {
-        held.push_back(std::move(p));
-      }
-    }
-    batch.clear();
+      for (int i = 0; i < n; ++i) prepare(batch[i], with_plane, &prepared[i]);
+      for (Prepared& p : prepared) on_prepared(p);
+      batch.clear();
+    };
+    LVICALIB_RETURN_IF_ERROR(d.ForEachSweep(stage, progress_on, [&](LidarScan&& scan) {
+      batch.push_back(std::move(scan));
+      if (batch.size() >= batch_size) run_batch();
+    }));
+    run_batch();
+    return Status::Ok();
   };
-  LVICALIB_RETURN_IF_ERROR(d.ForEachSweep("re-matching sweeps", progress_on, [&](LidarScan&& scan) {
-    batch.push_back(std::move(scan));
-    if (batch.size() >= batch_size) run_batch();
-  }));
-  run_batch();
-  if (trajectory_map) {
-    // The first sweep defines L1 and seeds the map, as in the odometry.
-    const auto first = std::find_if(held.begin(), held.end(),
-                                    [&](const Prepared& p) { return p.node == first_scan_node; });
-    if (first == held.end()) return out;  // the caller keeps the previous observations
-    consume(*first);
-    if (out.first_scan_node < 0) return out;
-    // The keyframes along the trajectory, by the odometry's motion rule,
-    // all in the map before any sweep is matched.
-    const size_t begin = static_cast<size_t>(first - held.begin()) + 1;
-    std::vector<Pose> T_L1_Lk(held.size());
-    std::vector<char> keyframe(held.size(), 0);
-    Pose last;  // the first sweep's, L1 itself
-    for (size_t i = begin; i < held.size(); ++i) {
-      T_L1_Lk[i] = PredictedScanPose(T_W_I1, held[i].T_W_Ik, T_I_L);
-      if (PastKeyframe(*first->matcher, last, T_L1_Lk[i])) {
-        keyframe[i] = 1;
-        last = T_L1_Lk[i];
-        matcher->AddToMap(held[i].points, T_L1_Lk[i]);
-      }
-    }
-    matcher->FreezeMap();
-    // Each sweep against the others: a keyframe's own points leave the map
-    // for its match, or the match would find its prediction by construction.
-    for (size_t i = begin; i < held.size(); ++i) {
-      if (keyframe[i]) matcher->RemoveFromMap(held[i].points, T_L1_Lk[i]);
-      consume(held[i]);
-      if (keyframe[i]) matcher->AddToMap(held[i].points, T_L1_Lk[i]);
-    }
+  if (!trajectory_map) {
+    LVICALIB_RETURN_IF_ERROR(each_prepared("re-matching sweeps", true, consume));
+    return out;
   }
+  // The trajectory's map, in two passes over the recording, so that no
+  // sweep's points are held between them (issue 11's memory bound; the
+  // second deskews and filters every sweep again, the same way).
+  // Pass 1: the first sweep defines L1 and seeds the map, as in the
+  // odometry; the keyframes after it, by the odometry's motion rule, go
+  // into the map at their predicted poses; every sweep keeps its stamp,
+  // node, pose and board plane, and drops its points.
+  std::optional<ScanMatcherOptions> first_options;
+  std::vector<Prepared> placed;  // after the first sweep, in time order, without points
+  std::map<int64_t, size_t> placed_of_stamp;
+  std::vector<Pose> T_L1_Lk;
+  std::vector<char> keyframe;
+  Pose last;  // the last keyframe's pose; the first sweep's is L1 itself
+  LVICALIB_RETURN_IF_ERROR(each_prepared("placing the trajectory's map", true, [&](Prepared& p) {
+    if (!p.usable) return;
+    if (!first_options) {
+      if (p.node != first_scan_node) return;
+      first_options = *p.matcher;
+      consume(p);
+      return;
+    }
+    if (out.first_scan_node < 0) return;  // the first sweep did not match
+    T_L1_Lk.push_back(PredictedScanPose(T_W_I1, p.T_W_Ik, T_I_L));
+    const bool is_keyframe = PastKeyframe(*first_options, last, T_L1_Lk.back());
+    keyframe.push_back(is_keyframe ? 1 : 0);
+    if (is_keyframe) {
+      last = T_L1_Lk.back();
+      matcher->AddToMap(p.points, last);
+    }
+    p.points = PointsL();
+    placed_of_stamp[p.stamp_ns] = placed.size();
+    placed.push_back(std::move(p));
+  }));
+  if (out.first_scan_node < 0) return out;  // the caller keeps the previous observations
+  matcher->FreezeMap();
+  // Pass 2: each sweep against the others. A keyframe's own points leave
+  // the map for its match, or the match would find its prediction by
+  // construction. The sweeps come out of the same deskew and filter as in
+  // pass 1, so removing a keyframe undoes its insertion exactly.
+  LVICALIB_RETURN_IF_ERROR(each_prepared("re-matching sweeps", false, [&](Prepared& p) {
+    const auto it = placed_of_stamp.find(p.stamp_ns);
+    if (!p.usable || it == placed_of_stamp.end()) return;
+    const size_t i = it->second;
+    p.partner = placed[i].partner;
+    p.has_plane = placed[i].has_plane;
+    p.plane = placed[i].plane;
+    if (keyframe[i]) matcher->RemoveFromMap(p.points, T_L1_Lk[i]);
+    consume(p);
+    if (keyframe[i]) matcher->AddToMap(p.points, T_L1_Lk[i]);
+  }));
   return out;
 }
 

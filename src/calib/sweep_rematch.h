@@ -30,9 +30,10 @@ void ReferToPreviousSweep(Observations* obs);
 /// sweep by sweep from its own matches, or the trajectory's, its keyframes
 /// placed at T_L1_Lk = T_I_L^-1 T_W_I1^-1 T_W_Ik T_I_L before any match,
 /// a keyframe's own points left out of its match. The trajectory's map
-/// holds the filtered sweeps in memory until the matches (40 MB more peak
-/// on the 60 s default suite's 599 Ouster-128 sweeps) and needs the
-/// point-to-plane matcher: with GICP or NDT the odometry's is used.
+/// takes two passes over the sweeps (the map's, then the matches'), each
+/// deskewing and filtering them, so that no sweep is held between them;
+/// it needs the point-to-plane matcher: with GICP or NDT the odometry's
+/// is used.
 /// Each sweep's deskew, filter and plane run on `threads` threads, the
 /// matches in time order: the result does not depend on the thread count.
 StatusOr<Observations> Rematch(const CalibrationData& d, CalibrationMode mode, const State& s,

@@ -134,8 +134,9 @@ struct BatchOptions {
   /// -0.066 +- 0.011 with the odometry map at 2 cm range noise, -0.007 +-
   /// 0.002 against -0.025 +- 0.007 at 0.5 cm, and dt_I_L -11 +- 5 us against
   /// +85 +- 27 us; on the 60 s default suite the errors stayed within
-  /// 0.0003 degree / 0.02 mm, the run took 6 % longer and 40 MB more (the
-  /// filtered sweeps are held for the second pass). In the LiDAR-IMU mode
+  /// 0.0003 degree / 0.02 mm and the run took 6 % longer; since the map is
+  /// placed in a pass of its own over the sweeps (sweep_rematch.h), the
+  /// peak RSS is no higher than the odometry map's. In the LiDAR-IMU mode
   /// the trajectory is the LiDAR's own, so the map carries the lever arm's
   /// error back into the matches: on vlp16 at 2 cm its smoothed NEES rose
   /// from 17 to 33 of 7 with its errors about unchanged, hence the default.
