@@ -520,10 +520,52 @@ double CorrelationInflationOf(const std::vector<double>& r, int rows, int max_la
   return inflation;
 }
 
+ResidualBias BatchProblem::WhitenedBias(const std::vector<ceres::ResidualBlockId>& blocks, int rows) const {
+  ResidualBias out;
+  out.rows = rows;
+  if (blocks.empty()) return out;
+  ceres::Problem::EvaluateOptions eo;
+  eo.residual_blocks = blocks;
+  eo.apply_loss_function = false;
+  eo.num_threads = Threads();
+  std::vector<double> r;
+  if (!problem_->Evaluate(eo, nullptr, &r, nullptr, nullptr) || r.size() != blocks.size() * rows) return out;
+  std::vector<double> sum_wr(rows, 0.0);
+  double sum_w = 0, sum_w2 = 0;
+  for (size_t b = 0; b < blocks.size(); ++b) {
+    const double* rb = &r[b * rows];
+    double w = 1;
+    if (const ceres::LossFunction* loss = problem_->GetLossFunctionForResidualBlock(blocks[b])) {
+      double sq = 0;
+      for (int j = 0; j < rows; ++j) sq += rb[j] * rb[j];
+      double rho[3];
+      loss->Evaluate(sq, rho);
+      w = rho[1];
+    }
+    for (int j = 0; j < rows; ++j) sum_wr[j] += w * rb[j];
+    sum_w += w;
+    sum_w2 += w * w;
+  }
+  out.observations = static_cast<int>(blocks.size());
+  if (!(sum_w2 > 0)) return out;
+  for (int j = 0; j < rows; ++j) {
+    const double z = sum_wr[j] / std::sqrt(sum_w2);
+    if (out.row < 0 || std::abs(z) > std::abs(out.z)) {
+      out.row = j;
+      out.z = z;
+      out.mean = sum_wr[j] / sum_w;
+    }
+  }
+  return out;
+}
+
 void BatchProblem::Whitened(ResidualRms* r) const {
   r->whitened_corner = WhitenedRms(corner_blocks_);
   r->whitened_pose = WhitenedRms(pose_blocks_);
   r->whitened_plane = WhitenedRms(plane_blocks_);
+  r->bias_corner = WhitenedBias(corner_blocks_, 2);
+  r->bias_pose = WhitenedBias(pose_blocks_, 6);
+  r->bias_plane = WhitenedBias(plane_blocks_, 4);
 }
 
 }  // namespace lvicalib

@@ -148,6 +148,9 @@ class BatchProblem {
   /// max_lag): N correlated residuals carry the information of N / that
   /// many independent ones. 1 when they are white.
   double CorrelationInflation(const std::vector<ceres::ResidualBlockId>& blocks, int rows, int max_lag) const;
+  /// The shared bias of a family's whitened residuals (ResidualBias), `rows`
+  /// per block.
+  ResidualBias WhitenedBias(const std::vector<ceres::ResidualBlockId>& blocks, int rows) const;
   void Whitened(ResidualRms* r) const;
   /// The redundancy of a family: its residual rows m_f less the share of
   /// them the estimate absorbs, tr(H^-1 H_f) (H: the information of all the

@@ -347,6 +347,9 @@ const std::vector<Tunable>& Tunables() {
              kPositive, LVICALIB_FIELD(quality.max_whitened_rms)),
       Number("quality.max_filter_smoother_sigmas", "sigma", "|smoothed - filtered| above which the run is suspect",
              kPositive, LVICALIB_FIELD(quality.max_filter_smoother_sigmas)),
+      Number("quality.max_residual_bias_sigmas", "sigma",
+             "a family's shared whitened residual bias, in sigmas of its mean, above which the run is suspect",
+             kPositive, LVICALIB_FIELD(quality.max_residual_bias_sigmas)),
   };
   return kTunables;
 }

@@ -57,6 +57,26 @@ std::vector<std::string> CheckBatchQuality(const BatchSolution& b, const FilterS
                            fam.rms, o.max_whitened_rms));
     }
   }
+  // A bias the observations share: their errors are not independent, so
+  // the covariance that assumes them so is too small.
+  struct Biased {
+    const char* name;
+    const char* observations;
+    const ResidualBias& bias;
+  };
+  for (const Biased& fam : {Biased{"corner reprojection", "corners", b.rms.bias_corner},
+                            Biased{"scan-pose", "scan poses", b.rms.bias_pose},
+                            Biased{"plane", "planes", b.rms.bias_plane}}) {
+    const ResidualBias& r = fam.bias;
+    if (r.row < 0 || !(std::abs(r.z) > o.max_residual_bias_sigmas)) continue;
+    out.push_back(std::string("batch: ") + fam.name + " residuals share a bias: row " + std::to_string(r.row + 1) +
+                  " of " + std::to_string(r.rows) + Format(" averages %+.2f sigmas over ", r.mean, 0) +
+                  std::to_string(r.observations) + " " + fam.observations +
+                  Format(", %.1f sigmas of its mean (above %.1f): ", std::abs(r.z), o.max_residual_bias_sigmas) +
+                  "their errors are not independent (a systematic error: for example a wrong board size, a LiDAR "
+                  "range offset, or a biased plane fit or scan match), so the estimate may have moved by up to about that many "
+                  "of its own sigmas, which are too small");
+  }
   // Filtered against smoothed, in the filter's sigma.
   const Vec6 sC = f.SigmaI_C(), sL = f.SigmaI_L();
   auto compare = [&](const char* name, const Pose& smoothed, const Pose& filtered, const Vec6& sigma) {

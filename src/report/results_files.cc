@@ -116,6 +116,20 @@ void WriteSolution(std::ostream& y, const std::string& indent, const ReportedSol
     y << indent << "# per family, residual RMS in units of the noise the problem assumed (1: the model fits)\n";
     y << indent << "whitened_residual_rms: {corners: " << b.rms.whitened_corner << ", scan_poses: "
       << b.rms.whitened_pose << ", planes: " << b.rms.whitened_plane << "}\n";
+    y << indent << "# per family, the bias its observations share (the row of its whitened residual with the\n";
+    y << indent << "# largest weighted mean): z in sigmas of that mean (about N(0, 1) for independent errors),\n";
+    y << indent << "# the mean itself in sigmas of one observation, the row (1-based) of how many\n";
+    auto bias = [&](const char* name, const ResidualBias& r) {
+      y << name << ": {z: " << r.z << ", mean: " << r.mean << ", row: " << r.row + 1 << ", rows: " << r.rows
+        << ", observations: " << r.observations << "}";
+    };
+    y << indent << "whitened_residual_bias: {";
+    bias("corners", b.rms.bias_corner);
+    y << ", ";
+    bias("scan_poses", b.rms.bias_pose);
+    y << ", ";
+    bias("planes", b.rms.bias_plane);
+    y << "}\n";
     y << indent << "# the noise (variance) scales the batch estimated from those residuals (1: as modelled)\n";
     y << indent << "noise_scales: {scan_poses: " << b.scan_pose_noise_scale << ", planes: " << b.plane_noise_scale
       << "}\n";

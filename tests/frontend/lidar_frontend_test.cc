@@ -4,6 +4,7 @@
 #include <cmath>
 #include <set>
 #include <cstring>
+#include <limits>
 #include <map>
 #include <optional>
 #include <random>
@@ -341,6 +342,73 @@ TEST(BoardPlane, SimulatedBoardWithTheTrueTrajectory) {
               found, tried, angles[angles.size() / 2], 1e3 * dists[dists.size() / 2]);
   EXPECT_LE(angles[angles.size() / 2], 0.3);
   EXPECT_LE(dists[dists.size() / 2], 3e-3);
+}
+
+// A small board on a stand (random rig 2's: 0.54 x 0.36 m at 2.7 m, a
+// 25 mm pole below it in its plane) seen 35 degrees off its normal by a
+// 64-ring LiDAR with 1.6 cm of range noise, rays cast on both. The pole's
+// points pass every distance test; left in, they tilt the fitted normal
+// the same way in every sweep (that rig's joint smoothed NEES was 114 of
+// 14). The outline placed on the points keeps them out.
+TEST(BoardPlane, AStandBelowTheBoardIsLeftOutOfTheFit) {
+  const double width = 0.54, height = 0.36, radius = 0.025, pole = 1.0, sigma_r = 0.016;
+  // The board's centre frame in L: 2.7 m ahead, turned 35 degrees about L's z;
+  // its y axis points down, the pole runs from its lower edge along +y.
+  const Mat3 R_L_B = (Eigen::AngleAxisd(35 * M_PI / 180, Vec3::UnitZ()) *
+                      Eigen::AngleAxisd(M_PI / 2, Vec3::UnitY()) * Eigen::AngleAxisd(M_PI / 2, Vec3::UnitZ()))
+                         .toRotationMatrix();
+  const Pose T_L_Bc(Quat(R_L_B), Vec3(2.7, 0.3, 0.2));
+  const Vec3 n = R_L_B.col(2), x = R_L_B.col(0), y = R_L_B.col(1);
+  ASSERT_NEAR(std::abs(y.z()), 1.0, 1e-9);
+  const Vec3 pole_base = T_L_Bc.t + 0.5 * height * y;
+  std::mt19937 rng(3);
+  std::normal_distribution<double> noise(0.0, sigma_r);
+  double sum_tilt[2] = {0, 0};
+  size_t pole_left_in = 0;
+  const int sweeps = 20;
+  for (int k = 0; k < sweeps; ++k) {
+    std::vector<Vec3> pts;
+    for (double el = -12.0; el <= 12.0; el += 0.42) {        // 64 rings over 26.9 degrees
+      for (double az = -25.0; az <= 25.0; az += 0.35) {
+        const double e = el * M_PI / 180, a = az * M_PI / 180;
+        const Vec3 b(std::cos(e) * std::cos(a), std::cos(e) * std::sin(a), std::sin(e));
+        double t = std::numeric_limits<double>::infinity();
+        // The board: n.(p - c) = 0 inside its outline.
+        const double tb = n.dot(T_L_Bc.t) / n.dot(b);
+        const Vec3 q = tb * b - T_L_Bc.t;
+        if (tb > 0 && std::abs(x.dot(q)) <= 0.5 * width && std::abs(y.dot(q)) <= 0.5 * height) t = tb;
+        // The pole: |(p - base) - ((p - base).y) y| = radius, 0 <= (p - base).y <= pole.
+        const Vec3 bp = b - b.dot(y) * y, cp = -pole_base - (-pole_base).dot(y) * y;
+        const double A = bp.squaredNorm(), B = 2 * bp.dot(cp), C = cp.squaredNorm() - radius * radius;
+        const double disc = B * B - 4 * A * C;
+        if (disc >= 0) {
+          const double tp = (-B - std::sqrt(disc)) / (2 * A);
+          const double along = (tp * b - pole_base).dot(y);
+          if (tp > 0 && tp < t && along >= 0 && along <= pole) t = tp;
+        }
+        if (std::isfinite(t)) pts.push_back((t + noise(rng)) * b);
+      }
+    }
+    BoardPrediction pred{Pose(T_L_Bc.q, T_L_Bc.t + 0.03 * x - 0.02 * y), width, height};  // 3.6 cm off
+    BoardPlaneOptions with, without;
+    without.trim_to_outline = false;
+    auto a = ExtractBoardPlane(pts, pred, with);
+    auto b = ExtractBoardPlane(pts, pred, without);
+    ASSERT_TRUE(a.ok()) << a.status().message();
+    ASSERT_TRUE(b.ok()) << b.status().message();
+    // The normal's tilt towards y (the pole's direction) and x, in degrees.
+    sum_tilt[0] += std::asin(a->n_L.dot(y) * (a->n_L.dot(n) < 0 ? -1 : 1)) * 180 / M_PI;
+    sum_tilt[1] += std::asin(b->n_L.dot(y) * (b->n_L.dot(n) < 0 ? -1 : 1)) * 180 / M_PI;
+    // Beyond the outline's margin (4 sigma_r sin(theta) at most 4 sigma_r).
+    for (const Vec3& p : a->inliers) pole_left_in += (p - T_L_Bc.t).dot(y) > 0.5 * height + 4 * sigma_r;
+  }
+  const double tilt_trimmed = sum_tilt[0] / sweeps, tilt_untrimmed = sum_tilt[1] / sweeps;
+  std::printf("board on a stand: mean tilt towards the pole %.3f deg with the outline, %.3f deg without; "
+              "%zu pole points beyond the margin left in over %d sweeps\n",
+              tilt_trimmed, tilt_untrimmed, pole_left_in, sweeps);
+  EXPECT_GT(std::abs(tilt_untrimmed), 0.1) << "the pole should bias an untrimmed fit";
+  EXPECT_LT(std::abs(tilt_trimmed), std::abs(tilt_untrimmed) / 4);
+  EXPECT_EQ(pole_left_in, 0u);
 }
 
 TEST(BoardPlane, EmptyTinyAndOutOfRangeCloudsAreSkippedWithAReason) {

@@ -208,6 +208,24 @@ struct BatchIteration {
   int scans_matched = 0, plane_pairs = 0;  ///< observations the solve used
 };
 
+/// A bias the observations of a family share: per row r_j of its whitened
+/// residual (no robust loss), over its n observations,
+///   z_j = sum_i w_i r_ij / sqrt(sum_i w_i^2),
+/// w_i the robust loss's rho' at observation i (an outlier the solve
+/// down-weighted counts as little here). With independent zero-mean errors
+/// of the assumed noise z_j ~ N(0, 1) (less after the fit, which absorbs
+/// part of every mean); a bias b (in sigmas) that the observations share
+/// and the estimate cannot absorb gives z_j ~ b sqrt(n), and moves the
+/// estimate by about |z_j| of its own sigmas (its covariance assumes the
+/// errors independent). The row with the largest |z|.
+struct ResidualBias {
+  int observations = 0;
+  int rows = 0;
+  int row = -1;      ///< 0-based, in the family's residual order (residuals/*.h)
+  double mean = 0;   ///< the weighted mean of that row, in sigmas: sum w r / sum w
+  double z = 0;      ///< its statistic (above)
+};
+
 struct ResidualRms {
   double pixels = 0;                              ///< corner reprojection, px
   double pose_rotation_deg = 0, pose_translation_m = 0;  ///< LiDAR-IMU
@@ -216,6 +234,8 @@ struct ResidualRms {
   /// problem assumed (whitened, no robust loss): about 1 when the noise
   /// model fits the data, below 1 when it is conservative. 0 if unused.
   double whitened_corner = 0, whitened_pose = 0, whitened_plane = 0;
+  /// Per family, the shared bias of its whitened residuals.
+  ResidualBias bias_corner, bias_pose, bias_plane;
 };
 
 /// One direction of the extrinsics' information from the data alone (the

@@ -27,12 +27,22 @@ struct QualityOptions {
   /// filter's own 1-sigma, above which the run is suspect: both use the same
   /// data, so a consistent pair differs by well under one sigma.
   double max_filter_smoother_sigmas = 3.0;
+  /// A family's shared residual bias |z| (ResidualBias, batch_refinement.h)
+  /// above which the run is suspect, in sigmas of the mean: about that many
+  /// of its own sigmas is how far the bias moved the estimate. With
+  /// independent errors each of the 12 rows (corners 2, scan poses 6,
+  /// planes 4) is N(0, 1): 4.5 keeps the family-wise false alarm under
+  /// 1e-4. Measured: 0.5-1.1 on the default suite and vlp16 (planes), 3.3
+  /// on vlp16's scan poses (its drift); 12.6 on random rig 2's planes,
+  /// whose smoothed NEES was 114 of 14 (10 without the planes).
+  double max_residual_bias_sigmas = 4.5;
 };
 
 /// The filter's checks: per family, the gated share.
 std::vector<std::string> CheckFilterQuality(const FilterSolution& filter, const QualityOptions& options);
 
-/// The batch's checks: the whitened residuals, and the agreement of the
+/// The batch's checks: the whitened residuals' size and shared bias, and
+/// the agreement of the
 /// smoothed solution with the filtered one it started from.
 std::vector<std::string> CheckBatchQuality(const BatchSolution& batch, const FilterSolution& filter,
                                            const QualityOptions& options);

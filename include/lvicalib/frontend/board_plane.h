@@ -1,8 +1,9 @@
 // The board plane in a LiDAR scan (DESIGN.md section 7): the points near the
 // board's predicted pose (from the current extrinsic and the camera's board
 // pose at the nearest image), a RANSAC plane among them, a least-squares
-// refit on its inliers, and checks against the board's size and the
-// prediction. Output [n_L, d_L] with n_L^T x + d_L = 0, n_L towards the
+// refit on its inliers, checks against the board's size and the
+// prediction, and a last fit on the inliers within the board's outline
+// (not its stand). Output [n_L, d_L] with n_L^T x + d_L = 0, n_L towards the
 // LiDAR (d_L > 0 is the LiDAR's distance to the plane).
 #pragma once
 
@@ -45,6 +46,16 @@ struct BoardPlaneOptions {
   /// left out once in 16000.
   double refit_sigmas = 4.0;
   int refit_iterations = 3;
+  /// After the refits and the checks below (which see every inlier: a wall
+  /// cut to the board's outline would pass them), the inliers outside the
+  /// board's outline leave and the plane is fitted once more
+  /// (WithinOutline). A board's stand (or a
+  /// hand or a wall at its edge) lies in the board's plane within the range
+  /// noise and passes every distance test. Measured on random rig 2 (a
+  /// 0.54 x 0.36 m board on a 25 mm stand, 64-ring Velodyne at 1.6 cm): the
+  /// joint smoothed NEES was 114 of 14 with the stand in the fit and 14.5
+  /// with a 1 mm stand.
+  bool trim_to_outline = true;
   int min_inliers = 30;
   double max_angle_deg = 20.0;      ///< fitted vs predicted normal
   double max_size_excess_m = 0.15;  ///< inlier extent beyond the board's size
@@ -85,6 +96,19 @@ inline BoardPrediction PredictBoard(const Pose& T_Lk_Cj, const Pose& T_Cj_B, con
 StatusOr<LidarBoardPlane> ExtractBoardPlane(const std::vector<Vec3>& points_L,
                                             const BoardPrediction& prediction,
                                             const BoardPlaneOptions& options);
+
+struct RangeNoisePlaneFit;
+
+/// The inliers on the board itself: the board's outline (width x height,
+/// along the prediction's in-plane axes) placed on the points, along each
+/// axis where a window of the board's size holds the most of them (the
+/// middle of the optimal placements: the prediction may be centimetres
+/// off, the points not), grown for each point by `sigmas` times its
+/// in-plane spread sigma_r sin(theta) (theta between its beam and the
+/// plane's normal, sigma_r the fit's). What lies beyond, a stand below the
+/// board or a hand at its edge, leaves.
+std::vector<Vec3> WithinOutline(const std::vector<Vec3>& inliers, const BoardPrediction& prediction,
+                                const RangeNoisePlaneFit& fit, double sigmas);
 
 /// Least-squares plane through points, normal towards the origin.
 void FitPlane(const std::vector<Vec3>& points, Vec3* n, double* d, double* rms);

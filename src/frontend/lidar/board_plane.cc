@@ -89,6 +89,59 @@ RangeNoisePlaneFit FitPlaneWithRangeNoise(const std::vector<Vec3>& pts, int iter
   return out;
 }
 
+namespace {
+
+// The placement [a, a + w] of a window of width w over the sorted values s
+// holding the most of them: the middle of the optimal placements (from the
+// lowest whose left edge is at a value to the highest whose right edge is).
+double WindowCentre(const std::vector<double>& s, double w) {
+  size_t best = 0;
+  double lo = s.front(), hi = s.front();
+  for (size_t i = 0, j = 0; i < s.size(); ++i) {  // left edge at s[i]
+    while (j < s.size() && s[j] <= s[i] + w) ++j;
+    if (j - i > best) {
+      best = j - i;
+      lo = s[i];
+    }
+  }
+  for (size_t j = s.size(), i = s.size(); j-- > 0;) {  // right edge at s[j]
+    while (i > 0 && s[i - 1] >= s[j] - w) --i;
+    if (j + 1 - i == best) {
+      hi = s[j] - w;
+      break;
+    }
+  }
+  return 0.5 * (lo + std::max(lo, hi)) + 0.5 * w;
+}
+
+}  // namespace
+
+std::vector<Vec3> WithinOutline(const std::vector<Vec3>& inliers, const BoardPrediction& pred,
+                                const RangeNoisePlaneFit& fit, double sigmas) {
+  if (inliers.empty()) return inliers;
+  const Vec3 o = pred.T_L_Bc.t;
+  const Vec3 x = pred.T_L_Bc.R().col(0), y = pred.T_L_Bc.R().col(1);
+  std::vector<double> u(inliers.size()), v(inliers.size());
+  for (size_t i = 0; i < inliers.size(); ++i) {
+    u[i] = x.dot(inliers[i] - o);
+    v[i] = y.dot(inliers[i] - o);
+  }
+  std::vector<double> su = u, sv = v;
+  std::sort(su.begin(), su.end());
+  std::sort(sv.begin(), sv.end());
+  const double cu = WindowCentre(su, pred.width_m), cv = WindowCentre(sv, pred.height_m);
+  std::vector<Vec3> kept;
+  kept.reserve(inliers.size());
+  for (size_t i = 0; i < inliers.size(); ++i) {
+    const double cos_b = std::min(1.0, std::abs(fit.n.dot(inliers[i].normalized())));
+    const double margin = sigmas * fit.range_sigma_m * std::sqrt(1.0 - cos_b * cos_b);
+    if (std::abs(u[i] - cu) <= 0.5 * pred.width_m + margin && std::abs(v[i] - cv) <= 0.5 * pred.height_m + margin) {
+      kept.push_back(inliers[i]);
+    }
+  }
+  return kept;
+}
+
 StatusOr<LidarBoardPlane> ExtractBoardPlane(const std::vector<Vec3>& pts,
                                             const BoardPrediction& pred,
                                             const BoardPlaneOptions& o) {
@@ -185,6 +238,20 @@ StatusOr<LidarBoardPlane> ExtractBoardPlane(const std::vector<Vec3>& pts,
   }
   if (ext[0] < o.min_coverage * big) {
     return Status::Error("plane of " + std::to_string(ext[0]) + " m covers too little of the board");
+  }
+  // The checks above ran on every inlier (a wall cut to the board's
+  // outline would pass them); the plane is the board's alone.
+  if (o.trim_to_outline) {
+    std::vector<Vec3> kept = WithinOutline(out.inliers, pred, fit, o.refit_sigmas);
+    if (kept.size() < out.inliers.size() && static_cast<int>(kept.size()) >= o.min_inliers) {
+      out.inliers = std::move(kept);
+      fit = FitPlaneWithRangeNoise(out.inliers);
+      out.n_L = fit.n;
+      out.d_L = fit.d;
+      out.rms_m = fit.rms_m;
+      out.covariance = fit.covariance;
+      out.centroid_L = fit.centroid;
+    }
   }
   return out;
 }
