@@ -58,14 +58,17 @@ std::vector<std::string> CheckBatchQuality(const BatchSolution& b, const FilterS
     }
   }
   // A bias the observations share: their errors are not independent, so
-  // the covariance that assumes them so is too small.
+  // the covariance that assumes them so is too small. Corners and planes
+  // only: a scan pose's error against the first sweep is the odometry's
+  // drift, a random walk whose mean over one recording is not zero by
+  // construction; its correlation has its own treatment (BatchOptions'
+  // max_correlation_lag inflation and scan_pose_drift).
   struct Biased {
     const char* name;
     const char* observations;
     const ResidualBias& bias;
   };
   for (const Biased& fam : {Biased{"corner reprojection", "corners", b.rms.bias_corner},
-                            Biased{"scan-pose", "scan poses", b.rms.bias_pose},
                             Biased{"plane", "planes", b.rms.bias_plane}}) {
     const ResidualBias& r = fam.bias;
     if (r.row < 0 || !(std::abs(r.z) > o.max_residual_bias_sigmas)) continue;
@@ -73,9 +76,10 @@ std::vector<std::string> CheckBatchQuality(const BatchSolution& b, const FilterS
                   " of " + std::to_string(r.rows) + Format(" averages %+.2f sigmas over ", r.mean, 0) +
                   std::to_string(r.observations) + " " + fam.observations +
                   Format(", %.1f sigmas of its mean (above %.1f): ", std::abs(r.z), o.max_residual_bias_sigmas) +
-                  "their errors are not independent (a systematic error: for example a wrong board size, a LiDAR "
-                  "range offset, or a biased plane fit or scan match), so the estimate may have moved by up to about that many "
-                  "of its own sigmas, which are too small");
+                  "their errors are not independent (a systematic error: for example something in the board's "
+                  "plane beside the board, such as its stand, in the LiDAR's plane fit), "
+                  "so the estimate may have moved by up to about that many of its own sigmas, which are too "
+                  "small");
   }
   // Filtered against smoothed, in the filter's sigma.
   const Vec6 sC = f.SigmaI_C(), sL = f.SigmaI_L();

@@ -866,6 +866,30 @@ TEST(CalibrateCommand, ConfidentlyWrongRunsAreMarkedSuspect) {
   EXPECT_EQ(YAML::LoadFile(dir + "/ok/results.yaml")["status"].as<std::string>(), "ok");
 }
 
+// A board's stand in the LiDAR's plane fit biases every board plane the same
+// way (random rig 2: a 0.54 x 0.36 m board on a 25 mm stand, 64-ring
+// Velodyne at 1.6 cm). With the fit left on every inlier the planes share a
+// bias and the run is suspect with the figures; with the fit on the board's
+// outline (the default) that check passes.
+TEST(CalibrateCommand, PlanesThatShareABiasAreMarkedSuspect) {
+  const std::string dir = testing::TempDir("calibrate_plane_bias");
+  const std::string args = Simulate(dir + "/sim", std::string(LVICALIB_SOURCE_DIR) + "/configs/sim/paper_suite.yaml",
+                                     "--random-rig 2 --duration 20");
+  const std::string untrimmed =
+      WithEstimation(dir, args, "rig_untrimmed.yaml", "  measurement:\n    board_plane_trim_to_outline: false\n");
+  CliRun u = RunCli("calibrate " + untrimmed + " --out " + dir + "/untrimmed");
+  EXPECT_EQ(u.exit_code, 3) << u.output;
+  EXPECT_NE(u.output.find("plane residuals share a bias"), std::string::npos) << u.output;
+  const YAML::Node yu = YAML::LoadFile(dir + "/untrimmed/results.yaml");
+  EXPECT_EQ(yu["status"].as<std::string>(), "suspect");
+  EXPECT_GT(std::abs(yu["smoothed"]["whitened_residual_bias"]["planes"]["z"].as<double>()), 4.5);
+  CliRun t = RunCli("calibrate " + args + " --out " + dir + "/trimmed");
+  ASSERT_TRUE(t.exit_code == 0 || t.exit_code == 3) << t.output;
+  EXPECT_EQ(t.output.find("share a bias"), std::string::npos) << t.output;
+  const YAML::Node yt = YAML::LoadFile(dir + "/trimmed/results.yaml");
+  EXPECT_LT(std::abs(yt["smoothed"]["whitened_residual_bias"]["planes"]["z"].as<double>()), 3.0);
+}
+
 // LiDARs at their datasheet noise (VLP-16: 3 cm): every sweep matches, the
 // errors stay within the 1 cm bounds of JointAndIndividualModesOnTheShortSuite
 // scaled by the noise ratio, and a run is either ok with the truth inside 3

@@ -27,14 +27,17 @@ struct QualityOptions {
   /// filter's own 1-sigma, above which the run is suspect: both use the same
   /// data, so a consistent pair differs by well under one sigma.
   double max_filter_smoother_sigmas = 3.0;
-  /// A family's shared residual bias |z| (ResidualBias, batch_refinement.h)
-  /// above which the run is suspect, in sigmas of the mean: about that many
-  /// of its own sigmas is how far the bias moved the estimate. With
-  /// independent errors each of the 12 rows (corners 2, scan poses 6,
-  /// planes 4) is N(0, 1): 4.5 keeps the family-wise false alarm under
-  /// 1e-4. Measured: 0.5-1.1 on the default suite and vlp16 (planes), 3.3
-  /// on vlp16's scan poses (its drift); 12.6 on random rig 2's planes,
-  /// whose smoothed NEES was 114 of 14 (10 without the planes).
+  /// The corners' or planes' shared residual bias |z| (ResidualBias,
+  /// batch_refinement.h) above which the run is suspect, in sigmas of the
+  /// mean: up to about that many of its own sigmas is how far the bias
+  /// moved the estimate. With independent errors each of the 6 rows
+  /// (corners 2, planes 4) is N(0, 1): 4.5 keeps the false alarm of the
+  /// six under 1e-4. Measured on the planes: 0.5-1.8 on the default suite
+  /// (20 and 60 s) and vlp16; 12.6 on random rig 2 with the board's stand
+  /// in the LiDAR's plane fit, whose smoothed NEES was 114 of 14 (10
+  /// without the planes, 23 with the stand left out). The scan poses'
+  /// figure is reported, not checked: it is the odometry's drift (3.3 on
+  /// vlp16 with 3 outer iterations, 8.0 with 2).
   double max_residual_bias_sigmas = 4.5;
 };
 
