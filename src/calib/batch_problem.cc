@@ -473,14 +473,18 @@ ObservationResiduals BatchProblem::Residuals(const State& s, const std::vector<T
   return out;
 }
 
-double BatchProblem::WhitenedRms(const std::vector<ceres::ResidualBlockId>& blocks) const {
-  if (blocks.empty()) return 0;
+bool BatchProblem::WhitenedResiduals(const std::vector<ceres::ResidualBlockId>& blocks,
+                                     std::vector<double>* r) const {
   ceres::Problem::EvaluateOptions eo;
   eo.residual_blocks = blocks;
   eo.apply_loss_function = false;
   eo.num_threads = Threads();
+  return !blocks.empty() && problem_->Evaluate(eo, nullptr, r, nullptr, nullptr) && !r->empty();
+}
+
+double BatchProblem::WhitenedRms(const std::vector<ceres::ResidualBlockId>& blocks) const {
   std::vector<double> r;
-  if (!problem_->Evaluate(eo, nullptr, &r, nullptr, nullptr) || r.empty()) return 0;
+  if (!WhitenedResiduals(blocks, &r)) return 0;
   double sum = 0;
   for (double v : r) sum += v * v;
   return std::sqrt(sum / r.size());
@@ -488,12 +492,8 @@ double BatchProblem::WhitenedRms(const std::vector<ceres::ResidualBlockId>& bloc
 
 double BatchProblem::CorrelationInflation(const std::vector<ceres::ResidualBlockId>& blocks, int rows, int max_lag) const {
   if (blocks.size() < 10) return 1.0;
-  ceres::Problem::EvaluateOptions eo;
-  eo.residual_blocks = blocks;
-  eo.apply_loss_function = false;
-  eo.num_threads = Threads();
   std::vector<double> r;
-  if (!problem_->Evaluate(eo, nullptr, &r, nullptr, nullptr) || r.size() != blocks.size() * rows) return 1.0;
+  if (!WhitenedResiduals(blocks, &r) || r.size() != blocks.size() * rows) return 1.0;
   return CorrelationInflationOf(r, rows, max_lag);
 }
 
@@ -520,16 +520,13 @@ double CorrelationInflationOf(const std::vector<double>& r, int rows, int max_la
   return inflation;
 }
 
-ResidualBias BatchProblem::WhitenedBias(const std::vector<ceres::ResidualBlockId>& blocks, int rows) const {
+ResidualBias BatchProblem::WhitenedBias(const std::vector<ceres::ResidualBlockId>& blocks) const {
   ResidualBias out;
-  out.rows = rows;
   if (blocks.empty()) return out;
-  ceres::Problem::EvaluateOptions eo;
-  eo.residual_blocks = blocks;
-  eo.apply_loss_function = false;
-  eo.num_threads = Threads();
+  const int rows = problem_->GetCostFunctionForResidualBlock(blocks.front())->num_residuals();
+  out.rows = rows;
   std::vector<double> r;
-  if (!problem_->Evaluate(eo, nullptr, &r, nullptr, nullptr) || r.size() != blocks.size() * rows) return out;
+  if (!WhitenedResiduals(blocks, &r) || r.size() != blocks.size() * rows) return out;
   std::vector<double> sum_wr(rows, 0.0);
   double sum_w = 0, sum_w2 = 0;
   for (size_t b = 0; b < blocks.size(); ++b) {
@@ -563,9 +560,9 @@ void BatchProblem::Whitened(ResidualRms* r) const {
   r->whitened_corner = WhitenedRms(corner_blocks_);
   r->whitened_pose = WhitenedRms(pose_blocks_);
   r->whitened_plane = WhitenedRms(plane_blocks_);
-  r->bias_corner = WhitenedBias(corner_blocks_, 2);
-  r->bias_pose = WhitenedBias(pose_blocks_, 6);
-  r->bias_plane = WhitenedBias(plane_blocks_, 4);
+  r->bias_corner = WhitenedBias(corner_blocks_);
+  r->bias_pose = WhitenedBias(pose_blocks_);
+  r->bias_plane = WhitenedBias(plane_blocks_);
 }
 
 }  // namespace lvicalib

@@ -137,6 +137,9 @@ class BatchProblem {
 
   ResidualRms Rms(const State& s, const std::vector<TrajectoryNode>& nodes, const Observations& obs) const;
 
+  // A family's whitened residuals, block after block, without the robust
+  // loss; false when there are none or they cannot be evaluated.
+  bool WhitenedResiduals(const std::vector<ceres::ResidualBlockId>& blocks, std::vector<double>* r) const;
   // Whitened residual RMS of a family's blocks, without the robust loss.
   double WhitenedRms(const std::vector<ceres::ResidualBlockId>& blocks) const;
   double ImuWhitenedRms() const { return WhitenedRms(imu_blocks_); }
@@ -148,9 +151,9 @@ class BatchProblem {
   /// max_lag): N correlated residuals carry the information of N / that
   /// many independent ones. 1 when they are white.
   double CorrelationInflation(const std::vector<ceres::ResidualBlockId>& blocks, int rows, int max_lag) const;
-  /// The shared bias of a family's whitened residuals (ResidualBias), `rows`
-  /// per block.
-  ResidualBias WhitenedBias(const std::vector<ceres::ResidualBlockId>& blocks, int rows) const;
+  /// The shared bias of a family's whitened residuals (ResidualBias); its
+  /// blocks all have the first one's number of rows.
+  ResidualBias WhitenedBias(const std::vector<ceres::ResidualBlockId>& blocks) const;
   void Whitened(ResidualRms* r) const;
   /// The redundancy of a family: its residual rows m_f less the share of
   /// them the estimate absorbs, tr(H^-1 H_f) (H: the information of all the

@@ -202,10 +202,14 @@ StatusOr<LidarBoardPlane> ExtractBoardPlane(const std::vector<Vec3>& pts,
     out.inliers = std::move(again);
     fit = FitPlaneWithRangeNoise(out.inliers);
   }
-  out.n_L = fit.n;
-  out.d_L = fit.d;
-  out.rms_m = fit.rms_m;
-  out.covariance = fit.covariance;
+  auto adopt = [&out](const RangeNoisePlaneFit& f) {
+    out.n_L = f.n;
+    out.d_L = f.d;
+    out.rms_m = f.rms_m;
+    out.covariance = f.covariance;
+    out.centroid_L = f.centroid;
+  };
+  adopt(fit);
   // Checks against the prediction and the board's size.
   const Vec3 n_pred = pred.T_L_Bc.R().col(2);
   const double angle = std::acos(std::min(1.0, std::abs(n_pred.dot(out.n_L)))) * kDegPerRad;
@@ -215,7 +219,6 @@ StatusOr<LidarBoardPlane> ExtractBoardPlane(const std::vector<Vec3>& pts,
   Vec3 mean = Vec3::Zero();
   for (const auto& p : out.inliers) mean += p;
   mean /= out.inliers.size();
-  out.centroid_L = fit.centroid;
   Mat3 cov = Mat3::Zero();
   for (const auto& p : out.inliers) cov += (p - mean) * (p - mean).transpose();
   Eigen::SelfAdjointEigenSolver<Mat3> es(cov);
@@ -245,12 +248,7 @@ StatusOr<LidarBoardPlane> ExtractBoardPlane(const std::vector<Vec3>& pts,
     std::vector<Vec3> kept = WithinOutline(out.inliers, pred, fit, o.refit_sigmas);
     if (kept.size() < out.inliers.size() && static_cast<int>(kept.size()) >= o.min_inliers) {
       out.inliers = std::move(kept);
-      fit = FitPlaneWithRangeNoise(out.inliers);
-      out.n_L = fit.n;
-      out.d_L = fit.d;
-      out.rms_m = fit.rms_m;
-      out.covariance = fit.covariance;
-      out.centroid_L = fit.centroid;
+      adopt(FitPlaneWithRangeNoise(out.inliers));
     }
   }
   return out;
