@@ -122,6 +122,42 @@ TEST(CameraFrontend, SimulatedFramesAgainstTheTruthBothMethods) {
   }
 }
 
+// A board far away in a large frame (random rig 11 of the study, where 4 of
+// 690 frames were found): 2448 x 2048 px over 94 degrees, the default
+// suite's 11 x 8 board of 80 mm squares at 4.2 m, tilted 15 degrees and
+// rolled in the image: 22 px squares, 9 px on the detector's 1000 px copy.
+// The classic detector retries such a frame at full size.
+TEST(CameraFrontend, ASmallBoardInALargeFrameIsFound) {
+  auto s = sim::LoadScenario(kConfigs + "paper_suite.yaml");
+  ASSERT_TRUE(s.ok());
+  s->camera.intrinsics = PinholeIntrinsics{1141, 1141, 1224, 1024, DistortionModel::kNone, {0, 0, 0, 0}, 0, 2448, 2048};
+  const sim::Scene scene(*s);
+  const sim::CameraRenderer renderer(*s, scene);
+  auto fe = CameraFrontend::Create(CameraOf(*s), TargetOf(*s), CameraFrontendOptions{});
+  ASSERT_TRUE(fe.ok()) << fe.status().message();
+  const Vec3 centre_B(0.5 * (s->board.cols - 1) * s->board.spacing_m, 0.5 * (s->board.rows - 1) * s->board.spacing_m, 0);
+  int found = 0, tried = 0;
+  for (const double roll_deg : {0.0, 15.0, 30.0, 45.0, 60.0, 75.0}) {
+    // The camera looks along z_B at the board's centre (z_B points away from it).
+    const Quat q_B_C = ExpQuat<double>(Vec3(15.0 * M_PI / 180, 0, 0)) * ExpQuat<double>(Vec3(0, 0, roll_deg * M_PI / 180));
+    const Pose T_B_C(q_B_C, centre_B - 4.2 * (q_B_C * Vec3::UnitZ()));
+    const Pose T_W_C = scene.T_W_B() * T_B_C;
+    const CameraFrame f = fe->ProcessFrame(AsMessage(renderer.Render(T_W_C, sim::FrameSeed(s->seed, 2, tried)), tried));
+    ++tried;
+    if (f.verdict != FrameVerdict::kAccepted) continue;
+    ++found;
+    double sq = 0;
+    for (size_t i = 0; i < f.corners_px.size(); ++i) {
+      Eigen::Vector2d uv;
+      fe->camera().Project(T_B_C.Inverse() * fe->target().CornerInBoard(static_cast<int>(i)), &uv);
+      sq += (f.corners_px[i] - uv).squaredNorm();
+    }
+    EXPECT_LT(std::sqrt(sq / f.corners_px.size()), 0.1) << "roll " << roll_deg << " deg";
+  }
+  std::printf("small board in a 2448 x 2048 frame: %d of %d found\n", found, tried);
+  EXPECT_EQ(found, tried);
+}
+
 ImageMessage FileMessage(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   EXPECT_TRUE(in) << path << " is missing";

@@ -110,6 +110,14 @@ BoardDetection BoardDetector::Detect(const Image& image) const {
       // thresholding is left out on purpose: on a partly hidden board it can
       // search for minutes (measured: 321 s on one 1600x1200 frame).
       found = cv::findChessboardCorners(small, pattern, corners, cv::CALIB_CB_FAST_CHECK);
+      if (!found && scale != 1.0) {
+        // A board far away in a large frame: its squares can shrink below
+        // what the detector resolves on the copy (random rig 11 of the
+        // study: 22 px squares at 2448 px wide, 9 px on the 1000 px copy,
+        // 1 of 92 frames found there, 92 of 92 at full size, 12 ms median).
+        found = cv::findChessboardCorners(gray, pattern, corners, cv::CALIB_CB_FAST_CHECK);
+        if (found) scale = 1.0;
+      }
       if (!found) {
         // Fallback for uneven lighting: the sector-based detector on a copy
         // of at most 640 px, whose time stays bounded (~20-100 ms).

@@ -23,8 +23,9 @@
 namespace lvicalib {
 namespace {
 
-// 2: corners and covariance written exactly; 3: the frame id; 4: corner ids
-constexpr int kCacheVersion = 4;
+// 2: corners and covariance written exactly; 3: the frame id; 4: corner ids;
+// 5: the classic detector retries a downscaled frame at full size
+constexpr int kCacheVersion = 5;
 
 uint64_t Fnv(const std::string& s, uint64_t h = 1469598103934665603ull) {
   for (unsigned char c : s) {
