@@ -35,6 +35,7 @@ StatusOr<FilterSolution> RunExtrinsicFilter(const CalibrationData& d, Calibratio
   eo.pixel_sigma = o.measurement.pixel_sigma;
   eo.gate_probability = o.gate_probability;
   eo.model_odometry_drift = o.model_odometry_drift;
+  eo.scan_reference = o.scan_reference;
   ExtrinsicEkf ekf(start->x0, start->g_W, d.T_I_C0, d.T_I_L0, d.dt_I_C0, d.dt_I_L0, start->P0, d.noise, eo);
   FilterDriver driver(d, mode, o, &ekf, start->imu_index, start->sample);
 

@@ -30,8 +30,9 @@ DEFINE_string(plane_noise, "independent",
               "sigmas, n and d independent) or coupled (full covariances from the fit statistics; for studies).");
 DEFINE_bool(odometry_drift, false,
             "The filter carries the LiDAR odometry's drift as a state, a random walk stepping at each keyframe "
-            "(ExtrinsicEkf::Options::model_odometry_drift; for studies). Off (the default): each scan pose is "
-            "independent, the paper's form.");
+            "(ExtrinsicEkf::Options::model_odometry_drift; for studies), each scan pose then measured from the "
+            "first sweep. Off (the default): each scan pose is measured from the first sweep until the gate refuses one, "
+            "then from the odometry's last keyframe (estimation key filter.scan_reference).");
 DEFINE_string(batch_scan_pose_reference, "first",
               "The same for the batch's scan-pose factors (BatchOptions::scan_pose_reference): first (default; "
               "long baselines, the drift taken up by the correlation inflation) or previous (for studies).");

@@ -200,32 +200,55 @@ Mat6 LeftOfRight(const Pose& z) {
 }  // namespace
 
 Pose ExtrinsicEkf::PredictScanPose() const {
-  const Pose h = PredictedScanPose(T_W_I1_, imu_.nav.T_W_I, T_I_L_);
+  const Pose h = z_ref_ * PredictedScanPose(T_W_I1_, imu_.nav.T_W_I, T_I_L_);
   const Quat q = ExpQuat<double>(Vec3(e_odo_.head<3>()));
   return Pose(q * h.q, q * (h.t + e_odo_.tail<3>()));
 }
 
+void ExtrinsicEkf::CloneReference() {
+  // The clone's error equals the pose's error.
+  T_W_I1_ = imu_.nav.T_W_I;
+  rate_I1_ = rate();
+  dt_I_L_at_I1_ = dt_I_L_;
+  P_.block<6, kDim>(kClone, 0) = P_.block<6, kDim>(0, 0);
+  P_.block<kDim, 6>(0, kClone) = P_.block<kDim, 6>(0, 0);
+  P_.block<6, 6>(kClone, kClone) = P_.block<6, 6>(0, 0);
+}
+
 bool ExtrinsicEkf::UpdateScanPose(const Pose& z_T_L1_Lk, const Mat6& covariance, bool keyframe) {
   if (!cloned_) {
-    // The first scan defines L1; clone its pose (the clone's error equals the pose's error).
+    // The first scan defines L1.
     cloned_ = true;
-    T_W_I1_ = imu_.nav.T_W_I;
-    rate_I1_ = rate();
-    dt_I_L_at_I1_ = dt_I_L_;
-    P_.block<6, kDim>(kClone, 0) = P_.block<6, kDim>(0, 0);
-    P_.block<kDim, 6>(0, kClone) = P_.block<kDim, 6>(0, 0);
-    P_.block<6, 6>(kClone, kClone) = P_.block<6, 6>(0, 0);
+    CloneReference();
     return true;
   }
-  if (!options_.model_odometry_drift) return UpdateScanPoseAgainstClone(z_T_L1_Lk, covariance, nullptr);
-  Mat6 D;
-  const Pose z = RemoveDrift(z_T_L1_Lk, e_odo_, &D);
-  const bool used = UpdateScanPoseAgainstClone(z, covariance, &D);
-  // The sweep joined the map at its estimated pose: the map's error, and so
-  // every later sweep's, takes a step of about this match's own error.
+  if (options_.model_odometry_drift) {
+    Mat6 D;
+    const Pose z = RemoveDrift(z_T_L1_Lk, e_odo_, &D);
+    const bool used = UpdateScanPoseAgainstClone(z, covariance, &D);
+    // The sweep joined the map at its estimated pose: the map's error, and so
+    // every later sweep's, takes a step of about this match's own error.
+    if (keyframe) {
+      const Mat6 J = LeftOfRight(z_T_L1_Lk);
+      P_.block<6, 6>(kOdo, kOdo) += J * (0.5 * (covariance + covariance.transpose())) * J.transpose();
+    }
+    return used;
+  }
+  if (options_.scan_reference == ScanReference::kFirstScan) {
+    return UpdateScanPoseAgainstClone(z_T_L1_Lk, covariance, nullptr);
+  }
+  const bool moving = options_.scan_reference == ScanReference::kLastKeyframe || gated_from_first_;
+  if (!moving) {
+    const bool used = UpdateScanPoseAgainstClone(z_T_L1_Lk, covariance, nullptr);
+    gated_from_first_ = !used;
+    return used;
+  }
+  const RelativeScanPose rel = RelativeScanPoseBetween(z_ref_, C_ref_, z_T_L1_Lk, covariance);
+  const bool used = UpdateScanPoseAgainstClone(rel.z_T_La_Lk, rel.covariance, nullptr);
   if (keyframe) {
-    const Mat6 J = LeftOfRight(z_T_L1_Lk);
-    P_.block<6, 6>(kOdo, kOdo) += J * (0.5 * (covariance + covariance.transpose())) * J.transpose();
+    CloneReference();
+    z_ref_ = z_T_L1_Lk;
+    C_ref_ = covariance;
   }
   return used;
 }

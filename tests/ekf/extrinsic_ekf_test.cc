@@ -19,6 +19,7 @@ namespace {
 struct ScanError {
   bool drift = false;
   bool model_drift = false;  ///< ExtrinsicEkf::Options::model_odometry_drift
+  ExtrinsicEkf::ScanReference reference = ExtrinsicEkf::ScanReference::kLastKeyframe;
   bool expect_consistent = true;
 };
 
@@ -71,6 +72,7 @@ double RunFilter(bool use_lidar, bool use_planes = false, ScanError scan_error =
   // Clock offsets held at zero (zero variance): the measurements here are synchronous.
   ExtrinsicEkf::Options eo;
   eo.model_odometry_drift = scan_error.model_drift;
+  eo.scan_reference = scan_error.reference;
   ExtrinsicEkf ekf(x0, g_B, T_I_C0, T_I_L0, 0.0, 0.0, P0, noise, eo);
   // Scan matching: the true T_L1_Lk with 2 mm / 0.02 degree noise, and with
   // drift a random walk that steps by the same at every fifth sweep (a
@@ -202,12 +204,36 @@ TEST(ExtrinsicEkf, OdometryDriftAsAStateKeepsTheFilterConsistent) {
   const double gated_modelled = RunFilter(true, false, modelled);
   ScanError ignored = modelled;
   ignored.model_drift = false;
+  ignored.reference = ExtrinsicEkf::ScanReference::kFirstScan;
   ignored.expect_consistent = false;
   const double gated_ignored = RunFilter(true, false, ignored);
   std::printf("drifting odometry: %.1f %% of the scan updates gated with the drift state, %.1f %% without\n",
               100 * gated_modelled, 100 * gated_ignored);
   EXPECT_LT(gated_modelled, 0.02);
   EXPECT_GT(gated_ignored, 0.2);  // the scenario does drift
+}
+
+// The same drifting odometry measured from its last keyframe (the default
+// ScanReference): the drift the two sweeps share cancels, so without the
+// drift state the filter gates few updates and keeps the truth inside 3
+// sigma (RunFilter's checks), where from the first sweep it gated over 20 %.
+TEST(ExtrinsicEkf, ScanPosesFromTheLastKeyframeLeaveTheDriftOut) {
+  ScanError from_keyframe;
+  from_keyframe.drift = true;
+  from_keyframe.model_drift = false;
+  from_keyframe.reference = ExtrinsicEkf::ScanReference::kLastKeyframe;
+  const double gated = RunFilter(true, false, from_keyframe);
+  std::printf("drifting odometry from the last keyframe: %.1f %% of the scan updates gated\n", 100 * gated);
+  EXPECT_LT(gated, 0.05);
+  // The default: from the first sweep until the gate refuses one. This
+  // odometry drifts from its first sweep, so the drift taken in before the
+  // first refusal stays in T_I_L (printed, in sigmas): only the gated share
+  // is asserted here.
+  from_keyframe.reference = ExtrinsicEkf::ScanReference::kLastKeyframeOnceGated;
+  from_keyframe.expect_consistent = false;
+  const double gated_once = RunFilter(true, false, from_keyframe);
+  std::printf("  from the first sweep until one is gated: %.1f %%\n", 100 * gated_once);
+  EXPECT_LT(gated_once, 0.05);
 }
 
 }  // namespace

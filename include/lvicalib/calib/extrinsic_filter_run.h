@@ -19,6 +19,7 @@
 #include "lvicalib/calib/calibration_data.h"
 #include "lvicalib/calib/extrinsic_chain.h"
 #include "lvicalib/calib/measurement_models.h"
+#include "lvicalib/ekf/extrinsic_ekf.h"
 
 namespace lvicalib {
 
@@ -62,6 +63,10 @@ struct FilterRunOptions {
   /// The odometry's drift as a filter state (ExtrinsicEkf::Options::
   /// model_odometry_drift; off, the default, is the paper's form).
   bool model_odometry_drift = false;
+  /// The sweep each scan pose is measured from (ExtrinsicEkf::Options::
+  /// scan_reference): the first sweep until the gate refuses one, then the
+  /// odometry's last keyframe.
+  ExtrinsicEkf::ScanReference scan_reference = ExtrinsicEkf::ScanReference::kLastKeyframeOnceGated;
   /// The initial state's 1-sigma where the data give no better (P0; the
   /// extrinsics' and offsets' come with CalibrationData). With the camera,
   /// the first IMU pose is the first board pose through the initial T_I_C:

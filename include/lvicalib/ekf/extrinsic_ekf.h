@@ -1,16 +1,18 @@
 // The error-state EKF (DESIGN.md section 5): IMU pose, velocity, biases,
 // gravity direction, T_I_C and T_I_L, the stochastic clone of T_W_I at the
-// first LiDAR scan (kept to the end), and the LiDAR odometry's drift. Updates:
-// the board corners of each image (camera-IMU family), the scan-matching pose
-// of each scan against the first (LiDAR-IMU family), and the board plane of a
-// scan against the board plane of the next image (camera-LiDAR family, the
-// paper's eq. 1): the scan's pose waits in a second clone for its image and is
-// dropped after it. The drift state e_odo (Options::model_odometry_drift) is
-// not in DESIGN.md section 5, which reads the scan poses as independent.
+// reference sweep of the scan poses (Options::scan_reference: the odometry's
+// last keyframe, or the first sweep kept to the end), and the LiDAR
+// odometry's drift. Updates: the board corners of each image (camera-IMU
+// family), the scan-matching pose of each scan against the reference
+// (LiDAR-IMU family), and the board plane of a scan against the board plane
+// of the next image (camera-LiDAR family, the paper's eq. 1): the scan's pose
+// waits in a second clone for its image and is dropped after it. DESIGN.md
+// section 5 measures each scan against the first; the keyframe reference and
+// the drift state e_odo (Options::model_odometry_drift) are not in it.
 //
 // Error state (49), right rotation perturbations (lie.h):
 //   [dtheta_W_I, dp_W_I, dv_W, db_g, db_a] (15) | dg (2) | dT_I_C (6) |
-//   dT_I_L (6) | dT_W_I1 (6, first-scan clone) | dT_W_Ii (6, pending scan clone) |
+//   dT_I_L (6) | dT_W_Ir (6, reference clone) | dT_W_Ii (6, pending scan clone) |
 //   d dt_I_C (1) | d dt_I_L (1) | e_odo (6, the odometry's drift: a motion of L1's map, [rotation; translation])
 // Clock offsets (t_I = t_S + dt_I_S, residuals/time_offset.h): the driver
 // processes an image at IMU time t_C + dt_I_C and a sweep at t_L + dt_I_L
@@ -43,9 +45,43 @@ class ExtrinsicEkf {
   static constexpr int kG = 15, kC = 17, kL = 23, kClone = 29, kScan = 35, kDtC = 41, kDtL = 42, kOdo = 43;
   using MatX = Eigen::Matrix<double, kDim, kDim>;
 
+  /// The sweep each scan pose is measured from (Options::scan_reference).
+  enum class ScanReference {
+    /// The first sweep (L1), cloned once: each update is z = T_L1_Lk as the
+    /// odometry gives it (the paper's form), the map's accumulated drift
+    /// included.
+    kFirstScan,
+    /// The odometry's last keyframe r, cloned again each time a sweep joins
+    /// the map: each update is the relative pose z_r^-1 z_k between two
+    /// sweeps matched against the same map, so the drift they share (the
+    /// map's error before the keyframe) cancels, with the two matches'
+    /// covariances (RelativeScanPoseBetween, residuals/lidar_imu_pose.h).
+    /// On random rigs 5, 15 and 25 of the study (30 s, 16 to 128 rings,
+    /// 1.7-4 cm) the filter's scan innovations against L1 were 71-77 mm
+    /// (median) on the sparse and noisy two, with a lag-1 autocorrelation
+    /// of 0.85-0.9 in translation, and gated 38-44 % of the scan updates.
+    /// Over the 40 rigs of the study (30 s) it turned 10 suspect runs
+    /// into calibrated ones and none the other way, with the smoothed
+    /// errors' percentiles about unchanged. Its cost: the short baselines
+    /// carry less of the lever arm, and on random rigs 16, 34 and 36 (their
+    /// plane updates then almost all gated, the runs marked suspect as
+    /// before) the filtered T_I_L translation ended 26-44 mm off with a
+    /// 3-sigma of 8-15 mm (NEES 139-287; the smoother 1-3 mm); on the
+    /// yaw-only recording of calibrate_command_test the filter ended 3.3
+    /// sigma (1.2 degrees) from the smoother in the directions that motion
+    /// leaves unobserved: each new clone is linearised at a new estimate.
+    kLastKeyframe,
+    /// The first sweep until the gate refuses a scan pose (the odometry's
+    /// drift then shows above the noise and the state's uncertainty), the
+    /// last keyframe from the next keyframe on: the paper's form where the
+    /// odometry holds, kLastKeyframe where it drifts.
+    kLastKeyframeOnceGated,
+  };
+
   struct Options {
     double pixel_sigma = 0.5;      ///< corner noise, px
     double gate_probability = 0.999;
+    ScanReference scan_reference = ScanReference::kLastKeyframeOnceGated;
     /// The scan poses z = T_L1_Lk come from a scan-to-map odometry whose
     /// keyframes join the map at their own estimated poses: its error is a
     /// random walk common to every later sweep, not independent per sweep.
@@ -65,7 +101,9 @@ class ExtrinsicEkf {
     /// the keyframe's inflated match covariance, is larger than their real
     /// drift), and on a yaw-only recording left the filter 3.8 sigma from the
     /// smoother in the unobservable directions. The drift's step should be
-    /// estimated from the data first (a separate issue).
+    /// estimated from the data first (a separate issue). The drift is one
+    /// of the map against L1: on, the scans are measured from the first
+    /// sweep whatever scan_reference says.
     bool model_odometry_drift = false;
   };
 
@@ -83,12 +121,16 @@ class ExtrinsicEkf {
 
   /// A scan at the current IMU time: the first one clones T_W_I (L1 is its
   /// LiDAR frame; z and the covariance are ignored); later ones update with
-  /// z = T_L1_Lk and its covariance (6x6, [rotation; translation]).
-  /// `keyframe`: the sweep joined the matcher's map (the drift's step).
-  /// Returns false when gated out.
+  /// z = T_L1_Lk and its covariance (6x6, [rotation; translation]), taken
+  /// from the reference sweep (Options::scan_reference). `keyframe`: the
+  /// sweep joined the matcher's map (it becomes the reference; the drift's
+  /// step). Returns false when gated out; a gated keyframe still becomes
+  /// the reference (its clone is the filter's pose, its z the odometry's).
   bool UpdateScanPose(const Pose& z_T_L1_Lk, const Mat6& covariance, bool keyframe = false);
   /// The scan pose T_L1_Lk that the state predicts for a scan now (the
-  /// matcher's initial guess, drift included), once the first scan is cloned.
+  /// matcher's initial guess, drift included), once the first scan is
+  /// cloned: the reference's odometry pose times the motion the state
+  /// predicts from the reference, so it lies in the odometry's own frame.
   Pose PredictScanPose() const;
 
   /// The LiDAR's board plane in a scan at the current IMU time: clones the
@@ -136,9 +178,13 @@ class ExtrinsicEkf {
   double dt_I_C_ = 0, dt_I_L_ = 0;
   Vec3 omega_I_ = Vec3::Zero();
   bool cloned_ = false;
-  Pose T_W_I1_;              // the first scan's IMU pose (the clone)
-  ImuRate rate_I1_;          // the rate at the first-scan clone
+  Pose T_W_I1_;              // the reference sweep's IMU pose (the clone)
+  ImuRate rate_I1_;          // the rate at the reference clone
   double dt_I_L_at_I1_ = 0;  // the LiDAR offset when it was cloned
+  Pose z_ref_;               // the reference sweep's T_L1_Lr from the odometry (I for L1)
+  Mat6 C_ref_ = Mat6::Zero();  // its match covariance (0 for L1)
+  bool gated_from_first_ = false;  // kLastKeyframeOnceGated: a scan pose was refused
+  void CloneReference();
   Vec6 e_odo_ = Vec6::Zero();  // the odometry's drift (state kOdo)
   bool UpdateScanPoseAgainstClone(const Pose& z, const Mat6& covariance, const Mat6* d_z_d_e_odo);
   MatX P_;
