@@ -74,7 +74,13 @@ class ExtrinsicEkf {
     /// The first sweep until the gate refuses a scan pose (the odometry's
     /// drift then shows above the noise and the state's uncertainty), the
     /// last keyframe from the next keyframe on: the paper's form where the
-    /// odometry holds, kLastKeyframe where it drifts.
+    /// odometry holds, kLastKeyframe where it drifts. Over the 40 rigs: 31
+    /// calibrated against 22 with kFirstScan, none the other way; the
+    /// yaw-only recording and the 60 s default suite, which gate no scan
+    /// pose, as with kFirstScan; rig 34's filter still 38 mm off in T_I_L
+    /// (NEES 259). What the drift put into the state before the first
+    /// refusal stays: ekf_test's odometry, drifting from its first sweep,
+    /// leaves T_I_L 5 sigma out.
     kLastKeyframeOnceGated,
   };
 
