@@ -44,9 +44,7 @@ void ExtrinsicEkf::HoldScanPlane(const PlaneObservation& plane_L, const PlaneCov
   T_W_Ii_ = imu_.nav.T_W_I;
   rate_Ii_ = rate();
   dt_I_L_at_Ii_ = dt_I_L_;
-  P_.block<6, kDim>(kScan, 0) = P_.block<6, kDim>(0, 0);
-  P_.block<kDim, 6>(0, kScan) = P_.block<kDim, 6>(0, 0);
-  P_.block<6, 6>(kScan, kScan) = P_.block<6, 6>(0, 0);
+  ClonePoseCovariance(kScan);
   plane_L_ = plane_L;
   plane_L_covariance_ = covariance;
 }
@@ -205,14 +203,18 @@ Pose ExtrinsicEkf::PredictScanPose() const {
   return Pose(q * h.q, q * (h.t + e_odo_.tail<3>()));
 }
 
+void ExtrinsicEkf::ClonePoseCovariance(int slot) {
+  // A stochastic clone of the IMU pose: its error equals the pose's error.
+  P_.block<6, kDim>(slot, 0) = P_.block<6, kDim>(0, 0);
+  P_.block<kDim, 6>(0, slot) = P_.block<kDim, 6>(0, 0);
+  P_.block<6, 6>(slot, slot) = P_.block<6, 6>(0, 0);
+}
+
 void ExtrinsicEkf::CloneReference() {
-  // The clone's error equals the pose's error.
   T_W_I1_ = imu_.nav.T_W_I;
   rate_I1_ = rate();
   dt_I_L_at_I1_ = dt_I_L_;
-  P_.block<6, kDim>(kClone, 0) = P_.block<6, kDim>(0, 0);
-  P_.block<kDim, 6>(0, kClone) = P_.block<kDim, 6>(0, 0);
-  P_.block<6, 6>(kClone, kClone) = P_.block<6, 6>(0, 0);
+  ClonePoseCovariance(kClone);
 }
 
 bool ExtrinsicEkf::UpdateScanPose(const Pose& z_T_L1_Lk, const Mat6& covariance, bool keyframe) {

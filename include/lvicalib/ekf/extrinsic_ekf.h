@@ -191,6 +191,7 @@ class ExtrinsicEkf {
   Mat6 C_ref_ = Mat6::Zero();  // its match covariance (0 for L1)
   bool gated_from_first_ = false;  // kLastKeyframeOnceGated: a scan pose was refused
   void CloneReference();
+  void ClonePoseCovariance(int slot);  // P's rows and columns of a clone (kClone, kScan) from the pose's
   Vec6 e_odo_ = Vec6::Zero();  // the odometry's drift (state kOdo)
   bool UpdateScanPoseAgainstClone(const Pose& z, const Mat6& covariance, const Mat6* d_z_d_e_odo);
   MatX P_;
