@@ -7,6 +7,7 @@
 #include <thread>
 
 #include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 
 #include <ceres/normal_prior.h>
 
@@ -527,30 +528,55 @@ ResidualBias BatchProblem::WhitenedBias(const std::vector<ceres::ResidualBlockId
   out.rows = rows;
   std::vector<double> r;
   if (!WhitenedResiduals(blocks, &r) || r.size() != blocks.size() * rows) return out;
-  std::vector<double> sum_wr(rows, 0.0);
+  std::vector<double> weight(blocks.size(), 1.0);
+  Eigen::VectorXd sum_wr = Eigen::VectorXd::Zero(rows);
   double sum_w = 0, sum_w2 = 0;
   for (size_t b = 0; b < blocks.size(); ++b) {
-    const double* rb = &r[b * rows];
+    const Eigen::Map<const Eigen::VectorXd> rb(&r[b * rows], rows);
     double w = 1;
     if (const ceres::LossFunction* loss = problem_->GetLossFunctionForResidualBlock(blocks[b])) {
-      double sq = 0;
-      for (int j = 0; j < rows; ++j) sq += rb[j] * rb[j];
       double rho[3];
-      loss->Evaluate(sq, rho);
+      loss->Evaluate(rb.squaredNorm(), rho);
       w = rho[1];
     }
-    for (int j = 0; j < rows; ++j) sum_wr[j] += w * rb[j];
+    weight[b] = w;
+    sum_wr += w * rb;
     sum_w += w;
     sum_w2 += w * w;
   }
   out.observations = static_cast<int>(blocks.size());
-  if (!(sum_w2 > 0)) return out;
+  if (!(sum_w2 > 0) || !(sum_w > 0)) return out;
+  const Eigen::VectorXd m = sum_wr / sum_w;
+  Eigen::MatrixXd S = Eigen::MatrixXd::Zero(rows, rows);
+  for (size_t b = 0; b < blocks.size(); ++b) {
+    const Eigen::VectorXd e = Eigen::Map<const Eigen::VectorXd>(&r[b * rows], rows) - m;
+    S += weight[b] / sum_w * e * e.transpose();
+  }
+  // n_eff m^T S^-1 m over the directions the residuals span (a row the
+  // planes give no spread, such as r_R's along-normal part, drops out).
+  const double n_eff = sum_w * sum_w / sum_w2;
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(S);
+  const double top = es.eigenvalues().maxCoeff();
+  if (!(top > 0)) return out;
+  double t2 = 0;
+  int dof = 0;
+  for (int k = 0; k < rows; ++k) {
+    if (!(es.eigenvalues()(k) > 1e-9 * top)) continue;
+    t2 += n_eff * std::pow(es.eigenvectors().col(k).dot(m), 2) / es.eigenvalues()(k);
+    ++dof;
+  }
+  // The chi-square(dof) deviate as a one-sided normal one (Wilson-Hilferty).
+  const double v = 2.0 / (9.0 * dof);
+  out.chi2 = t2;
+  out.dof = dof;
+  out.z = (std::cbrt(t2 / dof) - (1.0 - v)) / std::sqrt(v);
   for (int j = 0; j < rows; ++j) {
-    const double z = sum_wr[j] / std::sqrt(sum_w2);
-    if (out.row < 0 || std::abs(z) > std::abs(out.z)) {
+    if (!(S(j, j) > 1e-9 * top)) continue;
+    const double zj = m(j) * std::sqrt(n_eff / S(j, j));
+    if (out.row < 0 || std::abs(zj) > std::abs(out.row_z)) {
       out.row = j;
-      out.z = z;
-      out.mean = sum_wr[j] / sum_w;
+      out.row_z = zj;
+      out.mean = m(j);
     }
   }
   return out;

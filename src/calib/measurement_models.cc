@@ -39,20 +39,31 @@ bool FindSweepBoardPlane(const CalibrationData& d, const MeasurementModelOptions
   auto plane = ExtractBoardPlane(ScanPointsL(scan), PredictBoard(T_Lk_B, Pose(), *d.board_extent), bo);
   if (!plane.ok()) return false;
   out->plane_L = {plane->n_L, plane->d_L};
-  out->covariance_L = LidarPlaneNoise(*plane, *d.board_extent, o);
+  out->covariance_L = LidarPlaneNoise(*plane, o);
   return true;
 }
 
-PlaneCovariance LidarPlaneNoise(const LidarBoardPlane& plane, const BoardExtent& e, const MeasurementModelOptions& o) {
+PlaneCovariance LidarPlaneNoise(const LidarBoardPlane& plane, const MeasurementModelOptions& o) {
   if (o.plane_noise_model == MeasurementModelOptions::PlaneNoiseModel::kCoupled) {
     return plane.covariance + IsotropicPlaneCovariance(plane.n_L, plane.centroid_L, o.lidar_plane_angle_deg * kRadPerDeg,
                                                        o.lidar_plane_distance_m);
   }
-  const double n = static_cast<double>(std::max<size_t>(1, plane.inliers.size()));
-  const double half = 0.25 * (e.width() + e.height());
-  return IsotropicPlaneCovariance(plane.n_L, -plane.d_L * plane.n_L,
-                                  std::max(o.lidar_plane_angle_deg * kRadPerDeg, plane.rms_m / (half * std::sqrt(n))),
-                                  std::max(o.lidar_plane_distance_m, plane.rms_m / std::sqrt(n)));
+  // Independent: each part with its marginal from the fit, floored. The
+  // tilt keeps the fit's two principal directions (the board's short side
+  // is the less constrained); d, the distance at the LiDAR, keeps the
+  // c^T S c that its tilt about the inliers' centroid c adds.
+  const Mat3 tangent = Mat3::Identity() - plane.n_L * plane.n_L.transpose();
+  const Mat3 S = tangent * plane.covariance.topLeftCorner<3, 3>() * tangent;
+  const Eigen::SelfAdjointEigenSolver<Mat3> es(0.5 * (S + S.transpose()));
+  const double floor2 = std::pow(o.lidar_plane_angle_deg * kRadPerDeg, 2);
+  PlaneCovariance P = PlaneCovariance::Zero();
+  for (int k = 0; k < 3; ++k) {
+    const Vec3 v = es.eigenvectors().col(k);
+    if (std::abs(v.dot(plane.n_L)) > 0.5) continue;  // the normal's own direction: no variance
+    P.topLeftCorner<3, 3>() += std::max(floor2, es.eigenvalues()(k)) * v * v.transpose();
+  }
+  P(3, 3) = std::max(plane.covariance(3, 3), o.lidar_plane_distance_m * o.lidar_plane_distance_m);
+  return P;
 }
 
 Mat6 ScanCovariance(const Mat6& information, const MeasurementModelOptions& o) {

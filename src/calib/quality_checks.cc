@@ -71,15 +71,17 @@ std::vector<std::string> CheckBatchQuality(const BatchSolution& b, const FilterS
   for (const Biased& fam : {Biased{"corner reprojection", "corners", b.rms.bias_corner},
                             Biased{"plane", "planes", b.rms.bias_plane}}) {
     const ResidualBias& r = fam.bias;
-    if (r.row < 0 || !(std::abs(r.z) > o.max_residual_bias_sigmas)) continue;
-    out.push_back(std::string("batch: ") + fam.name + " residuals share a bias: row " + std::to_string(r.row + 1) +
-                  " of " + std::to_string(r.rows) + Format(" averages %+.2f sigmas over ", r.mean, 0) +
-                  std::to_string(r.observations) + " " + fam.observations +
-                  Format(", %.1f sigmas of its mean (above %.1f): ", std::abs(r.z), o.max_residual_bias_sigmas) +
+    if (r.dof <= 0 || !(r.z > o.max_residual_bias_sigmas)) continue;
+    out.push_back(std::string("batch: ") + fam.name + " residuals share a bias: over " +
+                  std::to_string(r.observations) + " " + fam.observations + " their mean is " +
+                  Format("%.1f sigmas from zero (chi-square %.1f of %.0f dof; above %.1f)", r.z, r.chi2, r.dof,
+                         o.max_residual_bias_sigmas) +
+                  ", most on row " + std::to_string(r.row + 1) + " of " + std::to_string(r.rows) +
+                  Format(" (%+.2f sigmas of one observation, ", r.mean, 0) +
+                  Format("%.1f standard errors): ", r.row_z, 0) +
                   "their errors are not independent (a systematic error: for example something in the board's "
                   "plane beside the board, such as its stand, in the LiDAR's plane fit), "
-                  "so the estimate may have moved by up to about that many of its own sigmas, which are too "
-                  "small");
+                  "so the estimate may have moved by several of its own sigmas, which are too small");
   }
   // Filtered against smoothed, in the filter's sigma.
   const Vec6 sC = f.SigmaI_C(), sL = f.SigmaI_L();

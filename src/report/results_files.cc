@@ -116,11 +116,13 @@ void WriteSolution(std::ostream& y, const std::string& indent, const ReportedSol
     y << indent << "# per family, residual RMS in units of the noise the problem assumed (1: the model fits)\n";
     y << indent << "whitened_residual_rms: {corners: " << b.rms.whitened_corner << ", scan_poses: "
       << b.rms.whitened_pose << ", planes: " << b.rms.whitened_plane << "}\n";
-    y << indent << "# per family, the bias its observations share (the row of its whitened residual with the\n";
-    y << indent << "# largest weighted mean): z in sigmas of that mean (about N(0, 1) for independent errors),\n";
-    y << indent << "# the mean itself in sigmas of one observation, the row (1-based) of how many\n";
+    y << indent << "# per family, the bias its observations share: chi2 = n m^T S^-1 m of the whitened residuals'\n";
+    y << indent << "# mean m and measured scatter S over dof rows, z its normal deviate (about N(0, 1) for independent\n";
+    y << indent << "# errors); the row (1-based, of rows) whose mean is the most standard errors (row_z) from zero, and\n";
+    y << indent << "# that mean in sigmas of one observation\n";
     auto bias = [&](const char* name, const ResidualBias& r) {
-      y << name << ": {z: " << r.z << ", mean: " << r.mean << ", row: " << r.row + 1 << ", rows: " << r.rows
+      y << name << ": {z: " << r.z << ", chi2: " << r.chi2 << ", dof: " << r.dof << ", row: " << r.row + 1
+        << ", rows: " << r.rows << ", row_z: " << r.row_z << ", mean: " << r.mean
         << ", observations: " << r.observations << "}";
     };
     y << indent << "whitened_residual_bias: {";

@@ -882,12 +882,12 @@ TEST(CalibrateCommand, PlanesThatShareABiasAreMarkedSuspect) {
   EXPECT_NE(u.output.find("plane residuals share a bias"), std::string::npos) << u.output;
   const YAML::Node yu = YAML::LoadFile(dir + "/untrimmed/results.yaml");
   EXPECT_EQ(yu["status"].as<std::string>(), "suspect");
-  EXPECT_GT(std::abs(yu["smoothed"]["whitened_residual_bias"]["planes"]["z"].as<double>()), 4.5);
+  EXPECT_GT(yu["smoothed"]["whitened_residual_bias"]["planes"]["z"].as<double>(), 4.5);
   CliRun t = RunCli("calibrate " + args + " --out " + dir + "/trimmed");
   ASSERT_TRUE(t.exit_code == 0 || t.exit_code == 3) << t.output;
   EXPECT_EQ(t.output.find("share a bias"), std::string::npos) << t.output;
   const YAML::Node yt = YAML::LoadFile(dir + "/trimmed/results.yaml");
-  EXPECT_LT(std::abs(yt["smoothed"]["whitened_residual_bias"]["planes"]["z"].as<double>()), 3.0);
+  EXPECT_LT(yt["smoothed"]["whitened_residual_bias"]["planes"]["z"].as<double>(), 3.0);
 }
 
 // LiDARs at their datasheet noise (VLP-16: 3 cm): every sweep matches, the

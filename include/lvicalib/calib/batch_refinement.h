@@ -208,23 +208,34 @@ struct BatchIteration {
   int scans_matched = 0, plane_pairs = 0;  ///< observations the solve used
 };
 
-/// A bias the observations of a family share: per row r_j of its whitened
-/// residual (no robust loss), over its n observations,
-///   z_j = sum_i w_i r_ij / sqrt(sum_i w_i^2),
-/// w_i the robust loss's rho' at observation i (an outlier the solve
-/// down-weighted counts as little here). With independent zero-mean errors
-/// of the assumed noise z_j ~ N(0, 1) (less after the fit, which absorbs
-/// part of every mean); a bias b (in sigmas) that the observations share
-/// and the estimate cannot absorb gives z_j ~ b sqrt(n), and moves the
-/// estimate by about |z_j| of its own sigmas (its covariance assumes the
-/// errors independent). The row with the largest |z|.
+/// A bias the observations of a family share. Over its n observations of
+/// whitened residuals r_i (no robust loss), weighted by w_i, the robust
+/// loss's rho' (an outlier the solve down-weighted counts as little here):
+/// the weighted mean m, the weighted scatter S about it (measured: the
+/// noise model's scale is the RMS check's business; a conservative model
+/// would otherwise hide a bias), n_eff = (sum w)^2 / sum w^2 and
+///   T^2 = n_eff m^T S^-1 m,
+/// chi-square with `dof` (the rows with spread) for independent zero-mean
+/// errors (less after the fit, which absorbs part of every mean), reported
+/// as z, its one-sided normal deviate (Wilson-Hilferty). A bias b (in
+/// units of the spread) that the observations share and the estimate
+/// cannot absorb gives T^2 ~ n b^2. All rows together: a board's stand in
+/// the LiDAR plane fit tilts the plane along a direction that two whitened
+/// rows share (means of 0.21 and 0.20 sigmas, 4.2 standard errors each,
+/// over 363 planes of random rig 2 in 20 s: z = 4.9, chi-square 36.7 of 4;
+/// with the stand left out 1.9), and the plane noise model since
+/// 2026-12-22 is conservative in some rows (spread 0.3-0.9 sigmas).
 struct ResidualBias {
   int observations = 0;
   int rows = 0;
-  int row = -1;      ///< 0-based, in the family's residual order (residuals/*.h)
-  double mean = 0;   ///< the weighted mean of that row, in sigmas: sum w r / sum w
-  double z = 0;      ///< its statistic (above)
+  int dof = 0;        ///< rows with spread
+  double chi2 = 0;    ///< T^2
+  double z = 0;       ///< T^2's normal deviate (above)
+  int row = -1;       ///< 0-based, in the family's residual order (residuals/*.h): the largest |row_z|
+  double mean = 0;    ///< that row's weighted mean, in sigmas: sum w r / sum w
+  double row_z = 0;   ///< that row's mean in standard errors of it, m_j sqrt(n_eff / S_jj)
 };
+
 
 struct ResidualRms {
   double pixels = 0;                              ///< corner reprojection, px

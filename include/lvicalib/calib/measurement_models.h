@@ -28,19 +28,27 @@ struct MeasurementModelOptions {
   double scan_rotation_floor_deg = 0.0;
   double scan_translation_floor_m = 0.0;
   /// Board-plane noise model (residuals/camera_lidar_plane.h):
-  /// kIndependent (the default): n and d independent, isotropic in angle,
-  /// the fit's own sigmas (LiDAR: distance rms / sqrt(n), tilt rms / (half
-  /// the board's size sqrt(n)); camera: the board pose's covariance)
-  /// floored by the four values below.
+  /// kIndependent (the default): n and d independent, each with its own
+  /// marginal variance. LiDAR: the tilt covariance of the fit
+  /// (FitPlaneWithRangeNoise) along its two principal directions, and d's
+  /// variance at the LiDAR, which holds c^T S c, the tilt about the inliers'
+  /// centroid c (tests/calib/plane_noise_model_test.cc); camera: the board
+  /// pose's covariance. Each floored by the four values below. (Before
+  /// 2026-12-22 the LiDAR's were rms / (half the board's size sqrt(n)), isotropic,
+  /// and rms / sqrt(n) for d: 2-5x too small on boards seen off their
+  /// normal or with a short side, so that the filter gated 12-29 % of the
+  /// plane pairs on 7 of 40 random rigs.)
   /// kCoupled: the full covariances from the statistics (the LiDAR's
   /// FitPlaneWithRangeNoise, the camera's BoardPlaneCovarianceInCamera), with
   /// the tilt-distance correlation, plus the four values below added as a
   /// tilt about the plane's centre and a shift along its normal. Each model
   /// is right in isolation against Monte Carlo
-  /// (tests/frontend/plane_covariance_test.cc), but kCoupled pulls T_I_L's
-  /// yaw by 0.05-0.07 degrees on the short suite (a systematic in the plane
-  /// pairs it exposes and kIndependent's floors hide, not yet found), so it
-  /// is for studies (--plane-noise coupled), not the default.
+  /// (tests/frontend/plane_covariance_test.cc), but kCoupled constrains the
+  /// distance at the centroid to about a millimetre, where the plane pairs
+  /// share a bias of a quarter sigma that is not yet found (the batch's
+  /// shared-bias check flags 3 of 40 random rigs for it, and the smoothed
+  /// NEES median rises from 10.1 to 12.7 of 14), so it is for studies
+  /// (--plane-noise coupled), not the default.
   enum class PlaneNoiseModel { kIndependent, kCoupled };
   PlaneNoiseModel plane_noise_model = PlaneNoiseModel::kIndependent;
   /// 1-sigma: the floors (kIndependent) or the added noise (kCoupled) for
@@ -71,8 +79,7 @@ PlaneCovariance CameraPlaneNoise(const CameraFrame& frame, const BoardExtent* ex
                                  const MeasurementModelOptions& options);
 /// Covariance of a sweep's board plane [n_L, d_L] under the options'
 /// plane_noise_model.
-PlaneCovariance LidarPlaneNoise(const LidarBoardPlane& plane, const BoardExtent& extent,
-                                const MeasurementModelOptions& options);
+PlaneCovariance LidarPlaneNoise(const LidarBoardPlane& plane, const MeasurementModelOptions& options);
 
 /// The board plane of a deskewed sweep whose IMU pose is T_W_Ik (W = the
 /// board frame, so the board is predicted at T_I_L^-1 T_W_Ik^-1), searched

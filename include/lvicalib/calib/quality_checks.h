@@ -27,17 +27,16 @@ struct QualityOptions {
   /// filter's own 1-sigma, above which the run is suspect: both use the same
   /// data, so a consistent pair differs by well under one sigma.
   double max_filter_smoother_sigmas = 3.0;
-  /// The corners' or planes' shared residual bias |z| (ResidualBias,
-  /// batch_refinement.h) above which the run is suspect, in sigmas of the
-  /// mean: up to about that many of its own sigmas is how far the bias
-  /// moved the estimate. With independent errors each of the 6 rows
-  /// (corners 2, planes 4) is N(0, 1): 4.5 keeps the false alarm of the
-  /// six under 1e-4. Measured on the planes: 0.5-1.8 on the default suite
-  /// (20 and 60 s) and vlp16; 12.6 on random rig 2 with the board's stand
-  /// in the LiDAR's plane fit, whose smoothed NEES was 114 of 14 (10
-  /// without the planes, 23 with the stand left out). The scan poses'
-  /// figure is reported, not checked: it is the odometry's drift (3.3 on
-  /// vlp16 with 3 outer iterations, 8.0 with 2).
+  /// The corners' or planes' shared residual bias z (ResidualBias,
+  /// batch_refinement.h: the normal deviate of the chi-square of their mean
+  /// over all rows) above which the run is suspect, in sigmas. With
+  /// independent errors z is about N(0, 1) for each of the two families:
+  /// 4.5 keeps the false alarm under 1e-5. Measured on the planes: 0.5-1.8
+  /// on the default suite (20 and 60 s) and vlp16 (one row at a time, before
+  /// 2026-12-22); 12.6 on random rig 2 with the board's stand in the LiDAR's
+  /// plane fit, whose smoothed NEES was 114 of 14 (10 without the planes, 23
+  /// with the stand left out). The scan poses' figure is reported, not
+  /// checked: it is the odometry's drift.
   double max_residual_bias_sigmas = 4.5;
 };
 

@@ -30,10 +30,12 @@
 // a tilt dn (in the normal's tangent plane, covariance S) about c moves d by
 // -dn^T c, so
 //   Cov(n) = S,  Cov(n, d) = -S c,  Var(d) = c^T S c + var_c,
-// var_c the variance of c along the normal. Treating n and d as independent
-// (as DESIGN.md 4.3 did) drops the c^T S c term, which dominates for a board
+// var_c the variance of c along the normal. Giving d only var_c (as
+// DESIGN.md 4.3 did) drops the c^T S c term, which dominates for a board
 // seen off its normal (c's in-plane offset from the foot of the
 // perpendicular is metres: a 0.3 degree tilt moves d by 16 mm at 3 m).
+// Dropping only the correlation Cov(n, d) keeps each marginal right
+// (MeasurementModelOptions::kIndependent, the default).
 // Residual covariance: R = J_planes blockdiag(Cov_L, Cov_C) J_planes^T. r_R
 // has 3 rows for 2 DoF: its component along n_C is second order (1 - cos of
 // the angle between the normals) and the planes give it no variance; it gets
