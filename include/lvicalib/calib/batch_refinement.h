@@ -236,7 +236,6 @@ struct ResidualBias {
   double row_z = 0;   ///< that row's mean in standard errors of it, m_j sqrt(n_eff / S_jj)
 };
 
-
 struct ResidualRms {
   double pixels = 0;                              ///< corner reprojection, px
   double pose_rotation_deg = 0, pose_translation_m = 0;  ///< LiDAR-IMU

@@ -47,7 +47,7 @@ struct MeasurementModelOptions {
   /// distance at the centroid to about a millimetre, where the plane pairs
   /// share a bias of a quarter sigma that is not yet found (the batch's
   /// shared-bias check flags 3 of 40 random rigs for it, and the smoothed
-  /// NEES median rises from 10.1 to 12.7 of 14), so it is for studies
+  /// NEES median rises from 10.2 to 12.5 of 14), so it is for studies
   /// (--plane-noise coupled), not the default.
   enum class PlaneNoiseModel { kIndependent, kCoupled };
   PlaneNoiseModel plane_noise_model = PlaneNoiseModel::kIndependent;
