@@ -66,6 +66,8 @@ find_package(ZLIB REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
 pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)
+# PNG frames inflated in one call (io/png_decoder.h).
+pkg_check_modules(DEFLATE REQUIRED IMPORTED_TARGET libdeflate)
 pkg_check_modules(APRILTAG REQUIRED IMPORTED_TARGET apriltag)
 find_package(GTest REQUIRED)
 find_package(benchmark QUIET)
@@ -146,6 +148,7 @@ add_library(lvicalib_io
   src/io/pointcloud_decoder.cc
   src/io/pointcloud_encoder.cc
   src/io/image_decode.cc
+  src/io/png_decoder.cc
   src/io/bag_reader.cc
   src/io/bag_record_check.cc
   src/io/bag_writer.cc
@@ -163,7 +166,7 @@ add_library(lvicalib_io
 target_link_libraries(lvicalib_io
   PUBLIC lvicalib_core
   PRIVATE lvicalib_ros ${OpenCV_LIBS} Threads::Threads SQLite::SQLite3 yaml-cpp ZLIB::ZLIB PkgConfig::ZSTD
-          PkgConfig::LZ4)
+          PkgConfig::LZ4 PkgConfig::DEFLATE)
 
 # lvicalib_frontend: board detection and PnP (camera); deskew, scan matching
 # and board planes (LiDAR). OpenCV and PCL stay private.

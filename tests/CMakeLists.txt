@@ -24,6 +24,7 @@ endfunction()
 lvicalib_test(lie_test SOURCES core/lie_test.cc core/pose_trajectory_test.cc core/output_files_test.cc LIBS lvicalib_core)
 lvicalib_test(pointcloud_test SOURCES io/pointcloud_test.cc LIBS lvicalib_io)
 lvicalib_test(image_decode_test SOURCES io/image_decode_test.cc LIBS lvicalib_io ${OpenCV_LIBS})
+lvicalib_test(png_decoder_test SOURCES io/png_decoder_test.cc LIBS lvicalib_io ${OpenCV_LIBS} PkgConfig::DEFLATE)
 lvicalib_test(bag_io_test SOURCES io/bag_io_test.cc io/test_bags.cc LIBS lvicalib_io)
 lvicalib_test(rosbag2_test SOURCES io/rosbag2_test.cc io/test_bags.cc LIBS lvicalib_io SQLite::SQLite3)
 lvicalib_test(mcap_test SOURCES io/mcap_test.cc io/test_bags.cc LIBS lvicalib_io)
@@ -93,7 +94,7 @@ set_tests_properties(malformed_corpus_test PROPERTIES TIMEOUT 600)
 # sanitize): every test but the end-to-end simulate/detect/calibrate runs,
 # which take 3-10x longer instrumented and reach the same parsers and
 # estimators that the subset and the malformed corpus cover.
-set_tests_properties(lie_test pointcloud_test image_decode_test bag_io_test sweep_store_test folder_reader_test
+set_tests_properties(lie_test pointcloud_test image_decode_test png_decoder_test bag_io_test sweep_store_test folder_reader_test
                      real_clouds_test config_test cli_test camera_model_test board_pose_test
                      camera_frontend_test lidar_frontend_test residuals_test ekf_test calib_test
                      factors_test malformed_corpus_test report_test rosbag2_test mcap_test

@@ -21,7 +21,7 @@ CC=clang CXX=clang++ cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=RelWithDebInf
   -DLVICALIB_FUZZ=ON -DBUILD_TESTING=OFF > "$BUILD_DIR.configure.log" 2>&1 ||
   { cat "$BUILD_DIR.configure.log" >&2; exit 1; }
 cmake --build "$BUILD_DIR" -j"$(nproc)" --target lvicalib_fuzzers
-all=(bag_fuzzer rosbag2_fuzzer ros2_message_fuzzer mcap_fuzzer mcap_chunk_fuzzer folder_fuzzer pointcloud_fuzzer image_fuzzer pcd_fuzzer camchain_yaml_fuzzer
+all=(bag_fuzzer rosbag2_fuzzer ros2_message_fuzzer mcap_fuzzer mcap_chunk_fuzzer folder_fuzzer pointcloud_fuzzer image_fuzzer png_fuzzer pcd_fuzzer camchain_yaml_fuzzer
      imu_yaml_fuzzer target_yaml_fuzzer rig_yaml_fuzzer ground_truth_yaml_fuzzer truth_trajectory_fuzzer)
 targets=("$@")
 [ ${#targets[@]} -eq 0 ] && targets=("${all[@]}")

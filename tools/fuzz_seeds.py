@@ -23,12 +23,15 @@ def write(path, data):
         f.write(data if isinstance(data, bytes) else data.encode())
 
 
-def png(width, height, gray=True):
-    raw = b"".join(b"\0" + bytes((x * 37 + y * 11) & 255 for x in range(width * (1 if gray else 3)))
+def png(width, height, gray=True, color_type=None, depth=8, filters=(0,)):
+    color_type = (0 if gray else 2) if color_type is None else color_type
+    row_bytes = width * {0: 1, 2: 3, 4: 2, 6: 4}[color_type] * depth // 8
+    # Any bytes are valid filtered data, so each row may name any filter.
+    raw = b"".join(bytes([filters[y % len(filters)]]) + bytes((x * 37 + y * 11) & 255 for x in range(row_bytes))
                    for y in range(height))
     def chunk(kind, body):
         return struct.pack(">I", len(body)) + kind + body + struct.pack(">I", zlib.crc32(kind + body))
-    ihdr = struct.pack(">IIBBBBB", width, height, 8, 0 if gray else 2, 0, 0, 0)
+    ihdr = struct.pack(">IIBBBBB", width, height, depth, color_type, 0, 0, 0)
     return b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"IDAT", zlib.compress(raw)) + chunk(b"IEND", b"")
 
 
@@ -293,6 +296,16 @@ def image_seeds(out):
     write(f"{out}/image_fuzzer/raw.bin", bytes(range(64)) + b"\x00\x03\x04\x04\x01\x00")
 
 
+def png_seeds(out):
+    # Every colour type the fast decoder handles, at both depths, rows with
+    # all five filters; and one it hands to OpenCV (gray + alpha).
+    for color_type in (0, 2, 6):
+        for depth in (8, 16):
+            write(f"{out}/png_fuzzer/ct{color_type}_{depth}.png",
+                  png(7, 6, color_type=color_type, depth=depth, filters=(0, 1, 2, 3, 4)))
+    write(f"{out}/png_fuzzer/ct4_8.png", png(5, 3, color_type=4, filters=(4,)))
+
+
 def pointcloud_seeds(out):
     write(f"{out}/pointcloud_fuzzer/zeros.bin", bytes(64))
     write(f"{out}/pointcloud_fuzzer/ramp.bin", bytes(range(256)))
@@ -344,6 +357,7 @@ def main():
     mcap_chunk_seeds(out)
     folder_seeds(out)
     image_seeds(out)
+    png_seeds(out)
     pointcloud_seeds(out)
     yaml_seeds(out)
 

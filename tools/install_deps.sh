@@ -12,7 +12,7 @@ PACKAGES=(
   librosbag-storage-dev libsensor-msgs-dev libroscpp-core-dev libconsole-bridge-dev
   python3-rosbag python3-sensor-msgs python3-numpy
   libgtest-dev libgmock-dev googletest libbenchmark-dev
-  libcairo2-dev fonts-dejavu-core poppler-utils chromium libsqlite3-dev libzstd-dev liblz4-dev zlib1g-dev
+  libcairo2-dev fonts-dejavu-core poppler-utils chromium libsqlite3-dev libzstd-dev liblz4-dev zlib1g-dev libdeflate-dev
   libapriltag-dev
   parallel python3-yaml
   clang-14 libclang-rt-14-dev

@@ -76,11 +76,12 @@ struct ImageMessage {
 };
 
 /// A decoded image: 8-bit or 16-bit, 1 channel (gray) or 3 channels (B, G, R
-/// interleaved), rows packed without padding.
+/// interleaved), rows packed without padding. (io/png_decoder.h may also
+/// give 4, B, G, R, A; DecodeImage never does.)
 struct Image {
   int width = 0;
   int height = 0;
-  int channels = 0;        ///< 1 or 3
+  int channels = 0;        ///< 1 or 3 (4 from DecodePng only)
   int bytes_per_channel = 0;  ///< 1 or 2 (native endianness)
   std::vector<uint8_t> data;
   bool empty() const { return width == 0 || height == 0; }

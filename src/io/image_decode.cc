@@ -4,10 +4,13 @@
 #include <climits>
 #include <cstdint>
 #include <cstring>
+#include <utility>
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+
+#include "lvicalib/io/png_decoder.h"
 
 namespace lvicalib {
 namespace {
@@ -158,6 +161,12 @@ Status DecodeRaw(const ImageMessage& msg, ImageColor color, Image* out) {
   return ToImage(result, msg, out);
 }
 
+cv::Mat AsMat(const Image& image) {
+  const int depth = image.bytes_per_channel == 2 ? CV_16U : CV_8U;
+  return cv::Mat(image.height, image.width, CV_MAKETYPE(depth, image.channels),
+                 const_cast<uint8_t*>(image.data.data()));
+}
+
 Status DecodeCompressed(const ImageMessage& msg, ImageColor color, Image* out,
                         int expected_width, int expected_height) {
   std::string fmt = msg.encoding;
@@ -188,17 +197,31 @@ Status DecodeCompressed(const ImageMessage& msg, ImageColor color, Image* out,
                          std::to_string(height) + ", more than " + std::to_string(kMaxImagePixels) +
                          " pixels (not decoded)");
   }
+  // PNG first through the faster decoder (io/png_decoder.h); what it does
+  // not handle or finds damaged goes to OpenCV, whose verdict stands.
+  Image fast;
+  const Status fast_status = DecodePng(msg.data.data(), msg.data.size(), &fast, kMaxImagePixels);
+  if (fast_status.ok() && (fast.channels == 1 || (fast.channels == 3 && color == ImageColor::kNative))) {
+    *out = std::move(fast);
+    return Status::Ok();
+  }
   cv::Mat decoded;
-  try {
-    const cv::Mat buf(1, static_cast<int>(msg.data.size()), CV_8UC1,
-                      const_cast<uint8_t*>(msg.data.data()));
-    decoded = cv::imdecode(buf, cv::IMREAD_UNCHANGED | cv::IMREAD_ANYDEPTH);
-  } catch (const cv::Exception& e) {
-    return Status::Error(Where(msg) + ": " + e.what());
+  if (fast_status.ok()) {
+    decoded = AsMat(fast);
+  } else {
+    try {
+      const cv::Mat buf(1, static_cast<int>(msg.data.size()), CV_8UC1,
+                        const_cast<uint8_t*>(msg.data.data()));
+      decoded = cv::imdecode(buf, cv::IMREAD_UNCHANGED | cv::IMREAD_ANYDEPTH);
+    } catch (const cv::Exception& e) {
+      return Status::Error(Where(msg) + ": " + e.what());
+    }
   }
   if (decoded.empty()) {
+    const bool png = msg.data.size() >= 8 && msg.data[0] == 0x89 && msg.data[1] == 'P';
     return Status::Error(Where(msg) + ": the " + msg.encoding + " payload of " +
-                         std::to_string(msg.data.size()) + " bytes could not be decoded");
+                         std::to_string(msg.data.size()) + " bytes could not be decoded" +
+                         (png ? " (" + fast_status.message() + ")" : std::string()));
   }
   if ((decoded.depth() != CV_8U && decoded.depth() != CV_16U) ||
       (decoded.channels() != 1 && decoded.channels() != 3 && decoded.channels() != 4)) {
@@ -222,12 +245,6 @@ Status DecodeCompressed(const ImageMessage& msg, ImageColor color, Image* out,
     return Status::Error(Where(msg) + ": " + e.what());
   }
   return ToImage(result, msg, out);
-}
-
-cv::Mat AsMat(const Image& image) {
-  const int depth = image.bytes_per_channel == 2 ? CV_16U : CV_8U;
-  return cv::Mat(image.height, image.width, CV_MAKETYPE(depth, image.channels),
-                 const_cast<uint8_t*>(image.data.data()));
 }
 
 StatusOr<std::vector<uint8_t>> Encode(const Image& image, const char* ext,
