@@ -94,7 +94,7 @@ void ImuPreintegration::Integrate() {
     dR_ = dR1;
     dt_ += dt;
   }
-  cov_ = 0.5 * (cov_ + cov_.transpose());
+  cov_ = (0.5 * (cov_ + cov_.transpose())).eval();  // eval: the transpose aliases cov_
 }
 
 Quat ImuPreintegration::DeltaR(const Vec3& b_g) const {

@@ -31,7 +31,7 @@ bool SqrtInformation(const Eigen::Matrix<double, N, N>& covariance, const char* 
   bool ok = cov_llt.info() == Eigen::Success;
   if (ok) {
     info = cov_llt.solve(Mat::Identity());
-    info = 0.5 * (info + info.transpose());
+    info = (0.5 * (info + info.transpose())).eval();  // eval: the transpose aliases info
     const Eigen::LLT<Mat> info_llt(info);
     ok = info_llt.info() == Eigen::Success && info.allFinite();
     if (ok) *sqrt_info = info_llt.matrixL().transpose();

@@ -156,7 +156,7 @@ BatchProblem::Marginals BatchProblem::ComputeMarginals(State* s, const Eigen::Ve
     }
   }
   Eigen::MatrixXd S = Hss - Hns.transpose() * ldlt.solve(Hns);
-  S = 0.5 * (S + S.transpose());
+  S = (0.5 * (S + S.transpose())).eval();  // eval: the transpose aliases S
 
   // The weak directions: the data's information on the extrinsics alone.
   {
@@ -189,7 +189,7 @@ BatchProblem::Marginals BatchProblem::ComputeMarginals(State* s, const Eigen::Ve
     return m;
   }
   Eigen::MatrixXd M = s_ldlt.solve(Eigen::MatrixXd::Identity(ns, ns));
-  M = 0.5 * (M + M.transpose());
+  M = (0.5 * (M + M.transpose())).eval();  // eval: the transpose aliases M
   ScatterSlots(slots, M, &m.covariance);
   if (!m.covariance.allFinite()) {
     m.failure = "the covariance is not finite";

@@ -86,15 +86,30 @@ void ExtrinsicEkf::Propagate(const ImuSample& a, const ImuSample& b) {
   const double dt = NsToSeconds(b.t_ns - a.t_ns);
   PropagateImu(a, b, g_W(), noise_, &imu_, &Phi15, &Q15);
   omega_I_ = b.omega_I - imu_.b_g;
-  MatX Phi = MatX::Identity();
-  Phi.topLeftCorner<15, 15>() = Phi15;
+  // The dense product was the filter's largest serial cost at 400 Hz.
   const Eigen::Matrix<double, 3, 2> gB = g_norm_ * GravityBasis();
-  Phi.block<3, 2>(3, kG) = 0.5 * dt * dt * gB;  // dp
-  Phi.block<3, 2>(6, kG) = dt * gB;             // dv
-  MatX Q = MatX::Zero();
-  Q.topLeftCorner<15, 15>() = Q15;
-  P_ = Phi * P_ * Phi.transpose() + Q;
-  P_ = 0.5 * (P_ + P_.transpose());
+  PropagateCovariance(Phi15, Q15, 0.5 * dt * dt * gB, dt * gB, &P_);
+}
+
+void ExtrinsicEkf::PropagateCovariance(const Mat15& Phi15, const Mat15& Q15,
+                                       const Eigen::Matrix<double, 3, 2>& Phi_p_g,
+                                       const Eigen::Matrix<double, 3, 2>& Phi_v_g, MatX* P_ptr) {
+  MatX& P = *P_ptr;
+  // Rows: M = Phi P.
+  Eigen::Matrix<double, 15, kDim> M_top = Phi15 * P.topRows<15>();
+  M_top.middleRows<3>(3) += Phi_p_g * P.middleRows<2>(kG);
+  M_top.middleRows<3>(6) += Phi_v_g * P.middleRows<2>(kG);
+  P.topRows<15>() = M_top;
+  // Columns: M Phi^T.
+  Eigen::Matrix<double, kDim, 15> left = P.leftCols<15>() * Phi15.transpose();
+  left.middleCols<3>(3) += P.middleCols<2>(kG) * Phi_p_g.transpose();
+  left.middleCols<3>(6) += P.middleCols<2>(kG) * Phi_v_g.transpose();
+  P.leftCols<15>() = left;
+  P.topLeftCorner<15, 15>() += Q15;
+  // eval: without it `P = 0.5 * (P + P.transpose())` reads entries it has
+  // already overwritten (Eigen does not guard transposed aliasing in
+  // release builds) and leaves P slightly asymmetric.
+  P = (0.5 * (P + P.transpose())).eval();
 }
 
 bool ExtrinsicEkf::UpdateCorners(const CameraModel& camera, const std::vector<Vec3>& X_W,
@@ -147,11 +162,13 @@ bool ExtrinsicEkf::Update(const Eigen::MatrixXd& H, const Eigen::VectorXd& y, co
     ++rejected_;
     return false;
   }
-  const Eigen::MatrixXd K = P_ * H.transpose() * ldlt.solve(Eigen::MatrixXd::Identity(rows, rows));
+  // K = P H^T S^-1 = (S^-1 H P)^T (P and S symmetric): one solve with 49
+  // right-hand sides instead of S's inverse (a board's 100-200 rows).
+  const Eigen::MatrixXd K = ldlt.solve(H * P_).transpose();
   const Eigen::Matrix<double, kDim, 1> dx = K * y;
   const MatX IKH = MatX::Identity() - K * H;
   P_ = IKH * P_ * IKH.transpose() + K * R * K.transpose();
-  P_ = 0.5 * (P_ + P_.transpose());
+  P_ = (0.5 * (P_ + P_.transpose())).eval();  // eval: the transpose aliases P_
   // Inject the error state.
   imu_.nav.T_W_I = Plus(imu_.nav.T_W_I, dx.segment<6>(0));
   imu_.nav.v_W += dx.segment<3>(6);

@@ -3,6 +3,7 @@
 #include <libdeflate.h>
 
 #include <algorithm>
+#include <cstdint>
 #include <cstdlib>
 #include <cstring>
 #include <memory>
@@ -173,13 +174,16 @@ Status DecodePng(const uint8_t* data, size_t size, Image* out, int64_t max_pixel
   const int bytes = bit_depth / 8;
   const int bpp = channels * bytes;
   const size_t row_bytes = size_t{width} * bpp;
+  if (row_bytes + 1 > SIZE_MAX / height / 2) return Fail("an image too large to hold");
   const size_t raw_size = size_t{height} * (row_bytes + 1);
+  libdeflate_decompressor* decompressor = ThreadDecompressor();
+  if (decompressor == nullptr) return Fail("libdeflate could not allocate a decompressor");
   std::vector<uint8_t> raw(raw_size);
   const uint8_t* stream = idat_chunks == 1 ? single_idat : idat.data();
   const size_t stream_size = idat_chunks == 1 ? single_idat_size : idat.size();
   // nullptr for the size out-parameter: the stream must fill `raw` exactly.
   const libdeflate_result r =
-      libdeflate_zlib_decompress(ThreadDecompressor(), stream, stream_size, raw.data(), raw_size, nullptr);
+      libdeflate_zlib_decompress(decompressor, stream, stream_size, raw.data(), raw_size, nullptr);
   if (r != LIBDEFLATE_SUCCESS) {
     return Fail(r == LIBDEFLATE_BAD_DATA
                     ? std::string("the IDAT stream is not valid zlib (or its Adler-32 is wrong)")

@@ -60,7 +60,7 @@ Eigen::Matrix4d CameraLidarPlaneResidualCovariance(const CameraLidarPlaneJacobia
   Rm.block<4, 4>(0, 0) = cov_L;
   Rm.block<4, 4>(4, 4) = cov_C;
   Eigen::Matrix4d R = J.d_r_d_planes * Rm * J.d_r_d_planes.transpose();
-  R = 0.5 * (R + R.transpose());
+  R = (0.5 * (R + R.transpose())).eval();  // eval: the transpose aliases R
   // r_R's component along n_C is second order (1 - cos of the angle between
   // the normals): the planes' covariances give it no variance, and a tiny
   // one there turns angle^2 / 2 into a large whitened residual that pulls

@@ -45,7 +45,7 @@ RelativeScanPose RelativeScanPoseBetween(const Pose& z_T_L1_La, const Mat6& C_a,
   Ja.bottomLeftCorner<3, 3>() = Skew<double>(out.z_T_La_Lk.t);
   Ja.bottomRightCorner<3, 3>() = -R_a.transpose();
   out.covariance = Jk * C_k * Jk.transpose() + Ja * C_a * Ja.transpose();
-  out.covariance = 0.5 * (out.covariance + out.covariance.transpose());
+  out.covariance = (0.5 * (out.covariance + out.covariance.transpose())).eval();  // eval: aliasing
   if (J_a) *J_a = Ja;
   if (J_k) *J_k = Jk;
   return out;

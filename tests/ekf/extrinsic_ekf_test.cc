@@ -187,6 +187,37 @@ double RunFilter(bool use_lidar, bool use_planes = false, ScanError scan_error =
   return scan_gated_share;
 }
 
+TEST(ExtrinsicEkf, StructuredCovariancePropagationIsTheDenseProduct) {
+  using MatX = ExtrinsicEkf::MatX;
+  std::mt19937 rng(7);
+  std::normal_distribution<double> g(0.0, 1.0);
+  auto random = [&](auto m) {
+    for (int i = 0; i < m.rows(); ++i)
+      for (int j = 0; j < m.cols(); ++j) m(i, j) = g(rng);
+    return m;
+  };
+  for (int trial = 0; trial < 5; ++trial) {
+    const MatX A = random(MatX());
+    const MatX P0 = A * A.transpose() + MatX::Identity();
+    const Mat15 Phi15 = Mat15::Identity() + 0.1 * random(Mat15());
+    const Mat15 B = random(Mat15());
+    const Mat15 Q15 = 1e-3 * B * B.transpose();
+    const Eigen::Matrix<double, 3, 2> Phi_p_g = random(Eigen::Matrix<double, 3, 2>());
+    const Eigen::Matrix<double, 3, 2> Phi_v_g = random(Eigen::Matrix<double, 3, 2>());
+    MatX Phi = MatX::Identity();
+    Phi.topLeftCorner<15, 15>() = Phi15;
+    Phi.block<3, 2>(3, ExtrinsicEkf::kG) = Phi_p_g;
+    Phi.block<3, 2>(6, ExtrinsicEkf::kG) = Phi_v_g;
+    MatX Q = MatX::Zero();
+    Q.topLeftCorner<15, 15>() = Q15;
+    const MatX dense = Phi * P0 * Phi.transpose() + Q;
+    MatX P = P0;
+    ExtrinsicEkf::PropagateCovariance(Phi15, Q15, Phi_p_g, Phi_v_g, &P);
+    EXPECT_LT((P - dense).cwiseAbs().maxCoeff(), 1e-12 * dense.cwiseAbs().maxCoeff()) << "trial " << trial;
+    EXPECT_EQ(P, P.transpose());
+  }
+}
+
 TEST(ExtrinsicEkf, CameraImuModeConvergesFromNoTranslationGuess) { RunFilter(false); }
 
 TEST(ExtrinsicEkf, CameraAndLidarFamiliesConvergeForBothExtrinsics) { RunFilter(true); }

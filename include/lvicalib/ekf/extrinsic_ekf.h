@@ -121,6 +121,14 @@ class ExtrinsicEkf {
 
   /// Also sets the current angular rate to b's bias-corrected gyro.
   void Propagate(const ImuSample& a, const ImuSample& b);
+
+  /// P <- Phi P Phi^T + Q for Propagate's Phi: the identity but for its
+  /// first 15 rows, Phi15 on the IMU block and Phi_p_g, Phi_v_g (3x2) in the
+  /// dp and dv rows at the gravity direction's columns kG; Q is Q15 on the
+  /// IMU block. Computes only P's first 15 rows and columns, which are all
+  /// that change (2 x 15 x 49^2 multiplications, not 2 x 49^3).
+  static void PropagateCovariance(const Mat15& Phi15, const Mat15& Q15, const Eigen::Matrix<double, 3, 2>& Phi_p_g,
+                                  const Eigen::Matrix<double, 3, 2>& Phi_v_g, MatX* P);
   /// One image's corners (ids into X_W). Returns false when gated out.
   bool UpdateCorners(const CameraModel& camera, const std::vector<Vec3>& X_W,
                      const std::vector<Eigen::Vector2d>& z_px);

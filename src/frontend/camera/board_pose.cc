@@ -127,7 +127,7 @@ StatusOr<BoardPose> SolveBoardPose(const CameraModel& cam, const std::vector<Vec
     return Status::Error("the board pose's normal equations are singular (a degenerate view of the corners)");
   }
   out.covariance = (cost / dof) * jtj.solve(Mat6::Identity());
-  out.covariance = 0.5 * (out.covariance + out.covariance.transpose());
+  out.covariance = (0.5 * (out.covariance + out.covariance.transpose())).eval();  // eval: aliasing
   if (!out.covariance.allFinite()) return Status::Error("the board pose's covariance is not finite");
   return out;
 }
