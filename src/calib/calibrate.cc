@@ -410,10 +410,10 @@ StatusOr<CalibrationResult> Calibrate(const CalibrationInputs& in, const Calibra
     clock.Lap("filter_" + CalibrationModeName(m));
     if (!s.ok()) return s.status().WithContext(bag);
     note("filter (%s): %d corner, %d scan, %d plane updates, %d gated; %lld of %lld sweeps matched, %lld board "
-         "planes; %.1f s",
+         "planes (%lld sweeps not searched before the board's place was known to the search margin); %.1f s",
          CalibrationModeName(m).c_str(), s->corner_updates, s->scan_updates, s->plane_updates, s->rejected,
          static_cast<long long>(s->scans_matched), static_cast<long long>(s->scans),
-         static_cast<long long>(s->planes_found), s->wall_s);
+         static_cast<long long>(s->planes_found), static_cast<long long>(s->planes_unpredictable), s->wall_s);
     for (const auto& w : s->warnings) LOG(WARNING) << CalibrationModeName(m) << ": " << w;
     return s;
   };

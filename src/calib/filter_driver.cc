@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include <Eigen/Eigenvalues>
+
 #include "lvicalib/imu_integration.h"
 #include "lvicalib/units.h"
 
@@ -31,6 +33,32 @@ void FilterDriver::AdvanceTo(int64_t t_ns) {
     HandleFrame(f);
   }
   PropagateTo(t_ns);
+}
+
+double FilterDriver::BoardPrediction3Sigma(const Pose& T_W_I, const Pose& T_I_L) const {
+  // x_L = T_I_L^-1 T_W_I^-1 x_W for the board's centre x_W (W is the board's
+  // frame), differentiated numerically in the pose's and T_I_L's tangents.
+  const BoardExtent& e = *d_.board_extent;
+  const Vec3 x_W(0.5 * (e.x_min + e.x_max), 0.5 * (e.y_min + e.y_max), 0.0);
+  auto predict = [&](const Pose& T_WI, const Pose& T_IL) { return (T_IL.Inverse() * T_WI.Inverse()) * x_W; };
+  const Vec3 x0 = predict(T_W_I, T_I_L);
+  Eigen::Matrix<double, 3, 12> J;
+  constexpr double h = 1e-6;
+  for (int k = 0; k < 6; ++k) {
+    Vec6 dx = Vec6::Zero();
+    dx(k) = h;
+    J.col(k) = (predict(Plus(T_W_I, dx), T_I_L) - x0) / h;
+    J.col(6 + k) = (predict(T_W_I, Plus(T_I_L, dx)) - x0) / h;
+  }
+  const auto& P = ekf_.P();
+  Eigen::Matrix<double, 12, 12> C;
+  C.topLeftCorner<6, 6>() = P.block<6, 6>(0, 0);
+  C.topRightCorner<6, 6>() = P.block<6, 6>(0, ExtrinsicEkf::kL);
+  C.bottomLeftCorner<6, 6>() = P.block<6, 6>(ExtrinsicEkf::kL, 0);
+  C.bottomRightCorner<6, 6>() = P.block<6, 6>(ExtrinsicEkf::kL, ExtrinsicEkf::kL);
+  const Mat3 cov = J * C * J.transpose();
+  const double top = Eigen::SelfAdjointEigenSolver<Mat3>(0.5 * (cov + cov.transpose())).eigenvalues().maxCoeff();
+  return 3.0 * std::sqrt(std::max(0.0, top));
 }
 
 void FilterDriver::HandleScan(LidarScan&& scan, std::optional<ScanToMapMatcher>* matcher, FilterSolution* out) {
@@ -89,7 +117,11 @@ void FilterDriver::HandleScan(LidarScan&& scan, std::optional<ScanToMapMatcher>*
     ++refused_[m.reason.substr(0, m.reason.find_first_of("0123456789"))];
   }
   PlanePairObservation plane;
-  if (mode_ == CalibrationMode::kJoint && FindSweepBoardPlane(d_, o_.measurement, scan, T_W_Ik, T_I_L, DtC(), &plane)) {
+  if (mode_ == CalibrationMode::kJoint && d_.board_extent &&
+      BoardPrediction3Sigma(T_W_Ik, T_I_L) > o_.measurement.board_plane.margin_m) {
+    ++out->planes_unpredictable;
+  } else if (mode_ == CalibrationMode::kJoint &&
+             FindSweepBoardPlane(d_, o_.measurement, scan, T_W_Ik, T_I_L, DtC(), &plane)) {
     ++out->planes_found;
     ekf_.HoldScanPlane(plane.plane_L, plane.covariance_L);
     plane.scan_node = node < 0 ? AddNode(stamp) : node;

@@ -59,6 +59,14 @@ class FilterDriver {
   StatusOr<PoseTrajectory> SweepTrajectory(int64_t from_ns, int64_t to_ns) const;
 
   void HandleFrame(const CameraFrame& f);
+  /// The 3-sigma (largest axis, m) of the board centre's predicted place in
+  /// the sweep's L, from the filter's covariance of its pose and T_I_L. A
+  /// sweep's board plane is searched only when it is within the search's
+  /// margin (BoardPlaneOptions::margin_m): beyond, the region may hold
+  /// another surface that passes the plane's checks (random rig 36: the
+  /// first sweep searched, at 0.5-0.9 m 3-sigma, gave a plane 28 mm from
+  /// the board's along its normal, and the next 29 plane pairs were gated).
+  double BoardPrediction3Sigma(const Pose& T_W_I, const Pose& T_I_L) const;
 
   // The node at the filter's current time (one per distinct time); a
   // sweep's node keeps its LiDAR stamp.

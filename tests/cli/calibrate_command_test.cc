@@ -890,6 +890,31 @@ TEST(CalibrateCommand, PlanesThatShareABiasAreMarkedSuspect) {
   EXPECT_LT(yt["smoothed"]["whitened_residual_bias"]["planes"]["z"].as<double>(), 3.0);
 }
 
+// Random rig 36 (64-ring Hesai at 4 cm, 20 Hz; a 7 x 4 board at 3.8 m),
+// joint from no guess of T_I_L's translation: while the filter's prediction
+// of the board's place is uncertain beyond the search's margin, the search
+// can return another surface. Before the filter waited for the prediction, 31 of the 74 plane
+// updates of these 12 s were gated and the run was suspect (on 30 s of the
+// rig, the first searched sweep's plane pair was 279 mm off and accepted
+// under a 0.37 m innovation sigma; the next 29 were gated). Now the early
+// sweeps are not searched, and the run is ok.
+TEST(CalibrateCommand, TheBoardIsSearchedOnlyOnceItsPlaceIsPredicted) {
+  const std::string dir = testing::TempDir("calibrate_board_search");
+  const std::string args = Simulate(dir + "/sim", std::string(LVICALIB_SOURCE_DIR) + "/configs/sim/paper_suite.yaml",
+                                     "--random-rig 36 --duration 12");
+  CliRun r = RunCli("calibrate " + args + " --out " + dir + "/out");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  const YAML::Node y = YAML::LoadFile(dir + "/out/results.yaml");
+  EXPECT_EQ(y["status"].as<std::string>(), "ok");
+  // "board planes (N sweeps not searched ...)": some, early.
+  const size_t at = r.output.find(" sweeps not searched");
+  ASSERT_NE(at, std::string::npos) << r.output;
+  const size_t open = r.output.rfind('(', at);
+  const int not_searched = std::stoi(r.output.substr(open + 1, at - open - 1));
+  EXPECT_GT(not_searched, 0) << r.output;
+  std::printf("random rig 36, 12 s: %d sweeps not searched for the board\n", not_searched);
+}
+
 // LiDARs at their datasheet noise (VLP-16: 3 cm): every sweep matches, the
 // errors stay within the 1 cm bounds of JointAndIndividualModesOnTheShortSuite
 // scaled by the noise ratio, and a run is either ok with the truth inside 3

@@ -26,7 +26,10 @@ struct BoardPrediction {
 };
 
 struct BoardPlaneOptions {
-  double margin_m = 0.2;            ///< around the board, for the prediction's error
+  /// Around the board, for the prediction's error. The filter searches a
+  /// sweep only once the 3-sigma of the board's predicted place is within
+  /// it (FilterDriver::BoardPrediction3Sigma).
+  double margin_m = 0.2;
   double band_m = 0.3;              ///< +- distance from the predicted plane
   /// RANSAC inlier distance: ransac_sigmas times the LiDAR's point noise
   /// sigma_n when it is known (3: 99.7 % of a plane's points), else
