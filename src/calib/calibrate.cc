@@ -413,7 +413,7 @@ StatusOr<CalibrationResult> Calibrate(const CalibrationInputs& in, const Calibra
          "planes (%lld sweeps not searched before the board's place was known to the search margin); %.1f s",
          CalibrationModeName(m).c_str(), s->corner_updates, s->scan_updates, s->plane_updates, s->rejected,
          static_cast<long long>(s->scans_matched), static_cast<long long>(s->scans),
-         static_cast<long long>(s->planes_found), static_cast<long long>(s->planes_unpredictable), s->wall_s);
+         static_cast<long long>(s->planes_found), static_cast<long long>(s->planes_not_searched), s->wall_s);
     for (const auto& w : s->warnings) LOG(WARNING) << CalibrationModeName(m) << ": " << w;
     return s;
   };

@@ -36,20 +36,21 @@ void FilterDriver::AdvanceTo(int64_t t_ns) {
 }
 
 double FilterDriver::BoardPrediction3Sigma(const Pose& T_W_I, const Pose& T_I_L) const {
-  // x_L = T_I_L^-1 T_W_I^-1 x_W for the board's centre x_W (W is the board's
-  // frame), differentiated numerically in the pose's and T_I_L's tangents.
+  // x_L = R_I_L^T (x_I - t_I_L), x_I = R_W_I^T (x_W - t_W_I), for the
+  // board's centre x_W (W is the board's frame). Under lie.h's Plus,
+  // R Exp(dtheta) and t + dt: d x_L / d theta_W_I = R_I_L^T [x_I]x,
+  // d x_L / d t_W_I = -R_I_L^T R_W_I^T, d x_L / d theta_I_L = [x_L]x,
+  // d x_L / d t_I_L = -R_I_L^T.
   const BoardExtent& e = *d_.board_extent;
   const Vec3 x_W(0.5 * (e.x_min + e.x_max), 0.5 * (e.y_min + e.y_max), 0.0);
-  auto predict = [&](const Pose& T_WI, const Pose& T_IL) { return (T_IL.Inverse() * T_WI.Inverse()) * x_W; };
-  const Vec3 x0 = predict(T_W_I, T_I_L);
+  const Mat3 R_W_I = T_W_I.q.toRotationMatrix(), R_I_L = T_I_L.q.toRotationMatrix();
+  const Vec3 x_I = R_W_I.transpose() * (x_W - T_W_I.t);
+  const Vec3 x_L = R_I_L.transpose() * (x_I - T_I_L.t);
   Eigen::Matrix<double, 3, 12> J;
-  constexpr double h = 1e-6;
-  for (int k = 0; k < 6; ++k) {
-    Vec6 dx = Vec6::Zero();
-    dx(k) = h;
-    J.col(k) = (predict(Plus(T_W_I, dx), T_I_L) - x0) / h;
-    J.col(6 + k) = (predict(T_W_I, Plus(T_I_L, dx)) - x0) / h;
-  }
+  J.block<3, 3>(0, 0) = R_I_L.transpose() * Skew(x_I);
+  J.block<3, 3>(0, 3) = -R_I_L.transpose() * R_W_I.transpose();
+  J.block<3, 3>(0, 6) = Skew(x_L);
+  J.block<3, 3>(0, 9) = -R_I_L.transpose();
   const auto& P = ekf_.P();
   Eigen::Matrix<double, 12, 12> C;
   C.topLeftCorner<6, 6>() = P.block<6, 6>(0, 0);
@@ -119,7 +120,7 @@ void FilterDriver::HandleScan(LidarScan&& scan, std::optional<ScanToMapMatcher>*
   PlanePairObservation plane;
   if (mode_ == CalibrationMode::kJoint && d_.board_extent &&
       BoardPrediction3Sigma(T_W_Ik, T_I_L) > o_.measurement.board_plane.margin_m) {
-    ++out->planes_unpredictable;
+    ++out->planes_not_searched;
   } else if (mode_ == CalibrationMode::kJoint &&
              FindSweepBoardPlane(d_, o_.measurement, scan, T_W_Ik, T_I_L, DtC(), &plane)) {
     ++out->planes_found;

@@ -26,8 +26,8 @@ struct DecompressorDeleter {
   void operator()(libdeflate_decompressor* d) const { libdeflate_free_decompressor(d); }
 };
 
-/// One decompressor per thread (libdeflate's are not shared across threads;
-/// allocating one costs about as much as inflating a small image).
+/// One decompressor per thread, kept for its frames (a libdeflate
+/// decompressor must not be used by two threads at once).
 libdeflate_decompressor* ThreadDecompressor() {
   thread_local std::unique_ptr<libdeflate_decompressor, DecompressorDeleter> d(
       libdeflate_alloc_decompressor());

@@ -124,7 +124,7 @@ struct FilterSolution {
   int64_t scans = 0, scans_matched = 0, planes_found = 0;
   /// Sweeps whose board plane was not searched: its predicted place's
   /// 3-sigma was above the search margin (early in the run).
-  int64_t planes_unpredictable = 0;
+  int64_t planes_not_searched = 0;
   std::vector<std::string> warnings;  ///< weakly observed directions, skipped data
   std::vector<FilterHistoryRow> history;
   double wall_s = 0;
