@@ -6,6 +6,7 @@
 #include <cstdint>
 
 #include <console_bridge/console.h>
+#include <rosbag/bag.h>
 
 #include "fuzz_support.h"
 #include "recording_fuzzer.h"
@@ -13,6 +14,14 @@
 extern "C" int LLVMFuzzerInitialize(int*, char***) {
   lvicalib::fuzz::QuietLogging();
   console_bridge::setLogLevel(console_bridge::CONSOLE_BRIDGE_LOG_NONE);
+  // Every rosbag::Bag loads its encryptor plugin through class_loader and
+  // unloads it when it is destroyed, so each input would dlopen the plugin
+  // anew and leave its static destructors registered with atexit: more
+  // allocations than frees per input, which libFuzzer answers by running the
+  // input again under leak tracing (a third of the throughput). One Bag kept
+  // for the process holds the plugin loaded; the inputs' Bags then share it.
+  static rosbag::Bag* const keep_plugin_loaded = new rosbag::Bag();
+  (void)keep_plugin_loaded;
   return 0;
 }
 
