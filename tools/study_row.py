@@ -5,7 +5,12 @@ Usage: study_row.py DIR SIM_EXIT CALIBRATE_EXIT [--header]
 Columns: the drawn rig (random_rig.yaml), the outcome, the smoothed errors
 against the truth (rotation deg, translation mm, offsets ms), the 1-sigma of
 each, the 14-DoF NEES of [T_I_C, T_I_L, dt_I_C, dt_I_L] and whether every DoF
-lies inside 3 sigma, the calibrate wall time, and the refusal reason.
+lies inside 3 sigma, the calibrate wall time, and the refusal reason; and
+from the information bound at the truth (results.yaml's crlb: block, written
+when the truth's trajectory is beside gt.yaml) the bound's 1-sigma of the same
+quantities and p_targets_at_bound, the probability that an estimator at the
+bound meets all the study's targets on this rig (errors drawn from the bound's
+per-DoF normals, the quantities taken as independent).
 
 Outcomes: calibrated (exit 0, truth inside 3 sigma), confidently_wrong (exit 0,
 truth outside 3 sigma: the failure the study exists to find), suspect (exit 3:
@@ -26,7 +31,14 @@ RIG_KEYS = ["seed", "imu_noise_factor", "imu_rate_hz", "lidar_rings", "lidar_lay
 RESULT_KEYS = ["outcome", "exit_code", "wall_s",
                "err_I_C_deg", "err_I_C_mm", "err_I_L_deg", "err_I_L_mm", "err_dt_I_C_ms", "err_dt_I_L_ms",
                "sigma_I_C_deg", "sigma_I_C_mm", "sigma_I_L_deg", "sigma_I_L_mm", "sigma_dt_I_C_ms",
-               "sigma_dt_I_L_ms", "nees14", "inside_3sigma", "quality_warnings", "reason"]
+               "sigma_dt_I_L_ms", "nees14", "inside_3sigma", "crlb_I_C_deg", "crlb_I_C_mm", "crlb_I_L_deg",
+               "crlb_I_L_mm", "crlb_dt_I_C_ms", "crlb_dt_I_L_ms", "p_targets_at_bound", "quality_warnings", "reason"]
+
+# The study's targets (issue 10): smoothed T_I_C within 0.02 deg / 1 mm, T_I_L
+# within 0.05 deg / 3 mm, the offsets within 0.02 / 0.2 ms. study_summary.py
+# holds the same figures.
+TARGET_DEG_MM = [(0, 3, 0.02, True), (3, 6, 1.0, False), (6, 9, 0.05, True), (9, 12, 3.0, False)]
+TARGET_DT_MS = [(12, 0.02), (13, 0.2)]
 
 
 def rot(m):
@@ -46,6 +58,23 @@ def tangent_error(est, truth):
     """Minus(truth, est) = [Log(R_est^T R_true); t_true - t_est] (lie.h)."""
     E, T = np.array(est, dtype=float), np.array(truth, dtype=float)
     return np.concatenate([log_so3(E[:3, :3].T @ T[:3, :3]), T[:3, 3] - E[:3, 3]])
+
+
+def p_targets_at_bound(sigma):
+    """P(every target met) for errors ~ N(0, diag(sigma^2)) in the 14 DoF of
+    covariance_with_offsets (rad, m, s): Monte Carlo for the norms of the
+    3-DoF blocks, the normal's CDF for the offsets; a fixed seed keeps the row
+    reproducible."""
+    rng = np.random.default_rng(12345)
+    p = 1.0
+    for a, b, target, is_rotation in TARGET_DEG_MM:
+        draws = rng.standard_normal((200000, 3)) * sigma[a:b]
+        norms = np.linalg.norm(draws, axis=1) * (math.degrees(1) if is_rotation else 1e3)
+        p *= float(np.mean(norms <= target))
+    for i, target in TARGET_DT_MS:
+        s = 1e3 * sigma[i]
+        p *= 1.0 if s == 0 else math.erf(target / (s * math.sqrt(2)))
+    return p
 
 
 def reason_of(log_path):
@@ -116,6 +145,15 @@ def main():
             row["nees14"] = float("inf")
         inside = bool(np.all(np.abs(e[used]) <= 3 * sig[used]))
         row["inside_3sigma"] = inside
+        crlb = s.get("crlb") or {}
+        if crlb.get("ok") and len(crlb.get("sigma") or []) == 14:
+            b = np.array(crlb["sigma"], dtype=float)
+            row["crlb_I_C_deg"] = math.degrees(np.linalg.norm(b[0:3]))
+            row["crlb_I_C_mm"] = 1e3 * np.linalg.norm(b[3:6])
+            row["crlb_I_L_deg"] = math.degrees(np.linalg.norm(b[6:9]))
+            row["crlb_I_L_mm"] = 1e3 * np.linalg.norm(b[9:12])
+            row["crlb_dt_I_C_ms"], row["crlb_dt_I_L_ms"] = 1e3 * b[12], 1e3 * b[13]
+            row["p_targets_at_bound"] = p_targets_at_bound(b)
         row["quality_warnings"] = len(y.get("quality_warnings") or [])
         if cal_rc == 3:
             row["outcome"] = "suspect"
