@@ -91,7 +91,7 @@ find_library(GFLAGS_LIBRARY gflags REQUIRED)
 # pulls in ROS 2 ament files and fails, so the libraries are linked directly;
 # Debian's rosbag/bag.h includes the ROS 2 pluginlib headers, hence the extra
 # include directories.
-set(LVICALIB_ROS_LIBS rosbag_storage roscpp_serialization rostime cpp_common console_bridge)
+set(LVICALIB_ROS_LIBS rosbag_storage roscpp_serialization rostime cpp_common console_bridge roslz4 bz2)
 set(LVICALIB_ROS_LIBRARIES "")
 foreach(lib ${LVICALIB_ROS_LIBS})
   find_library(LVICALIB_ROS_${lib} ${lib} REQUIRED)

@@ -9,7 +9,7 @@ PACKAGES=(
   libeigen3-dev libceres-dev libsuitesparse-dev
   libgoogle-glog-dev libgflags-dev libyaml-cpp-dev
   libpcl-dev libopencv-dev
-  librosbag-storage-dev libsensor-msgs-dev libroscpp-core-dev libconsole-bridge-dev
+  librosbag-storage-dev libsensor-msgs-dev libroscpp-core-dev libconsole-bridge-dev libroslz4-dev libbz2-dev
   python3-rosbag python3-sensor-msgs python3-numpy
   libgtest-dev libgmock-dev googletest libbenchmark-dev
   libcairo2-dev fonts-dejavu-core poppler-utils chromium libsqlite3-dev libzstd-dev liblz4-dev zlib1g-dev libdeflate-dev

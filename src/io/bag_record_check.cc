@@ -1,5 +1,7 @@
 #include "bag_record_check.h"
 
+#include <bzlib.h>
+#include <roslz4/lz4s.h>
 #include <sys/stat.h>
 
 #include <algorithm>
@@ -53,6 +55,87 @@ Status ParseFields(const std::string& bytes, std::map<std::string, std::string>*
   return Status::Ok();
 }
 
+// Decompresses a chunk's data as rosbag does (bz2: libbz2's one-call
+// decompressor; lz4: roslz4's, the frame format rosbag writes) into
+// `out`, sized to the chunk's stated uncompressed size, which it must fill.
+template <typename Fail>
+Status Decompress(const std::string& compression, std::string* in, std::string* out, const Fail& fail) {
+  unsigned int produced = static_cast<unsigned int>(out->size());
+  int rc = 0;
+  if (compression == "bz2") {
+    rc = BZ2_bzBuffToBuffDecompress(out->data(), &produced, in->data(), static_cast<unsigned int>(in->size()),
+                                    /*small=*/0, /*verbosity=*/0);
+    if (rc != BZ_OK) {
+      return fail("a bz2 chunk does not decompress to its stated " + std::to_string(out->size()) +
+                  " bytes (libbz2 error " + std::to_string(rc) + ")");
+    }
+  } else {
+    rc = roslz4_buffToBuffDecompress(in->data(), static_cast<unsigned int>(in->size()), out->data(), &produced);
+    if (rc != ROSLZ4_OK) {
+      return fail("an lz4 chunk does not decompress to its stated " + std::to_string(out->size()) +
+                  " bytes (roslz4 error " + std::to_string(rc) + ")");
+    }
+  }
+  if (produced != out->size()) {
+    return fail("a " + compression + " chunk says " + std::to_string(out->size()) +
+                " bytes uncompressed but holds " + std::to_string(produced));
+  }
+  return Status::Ok();
+}
+
+// Walks the records of one chunk's uncompressed data of `size` bytes, read
+// through `read(at, n, dst)`: each record's header and data lie inside the
+// chunk, its header's fields inside the header, a connection record's
+// connection header likewise. Collects where each record starts.
+template <typename Read, typename Fail>
+Status CheckChunkRecords(uint32_t size, const Read& read, const BagRecordLimits& limits,
+                         std::vector<uint32_t>* record_starts, const Fail& fail) {
+  uint64_t at = 0;
+  std::string inner, data;
+  while (at < size) {
+    char b[4];
+    if (size - at < 8) return fail("a record inside the chunk is cut short");
+    read(at, 4, b);
+    const uint32_t inner_header = U32(b);
+    const std::string where = "a record inside the chunk, at its byte " + std::to_string(at);
+    if (inner_header > size - at - 8) {
+      return fail(where + ", has a header of " + std::to_string(inner_header) + " bytes, past the chunk's end");
+    }
+    if (inner_header > limits.max_header_bytes) {
+      return fail(where + ", has a header of " + std::to_string(inner_header) +
+                  " bytes, far above any real record's");
+    }
+    inner.resize(inner_header);
+    read(at + 4, inner_header, inner.data());
+    std::map<std::string, std::string> inner_fields;
+    LVICALIB_RETURN_IF_ERROR(
+        ParseFields(inner, &inner_fields, [&](const std::string& why) { return fail(where + ": " + why); }));
+    read(at + 4 + inner_header, 4, b);
+    const uint32_t inner_data = U32(b);
+    if (inner_data > size - at - 8 - inner_header) {
+      return fail(where + ", has " + std::to_string(inner_data) + " bytes of data, past the chunk's end");
+    }
+    const auto inner_op = inner_fields.find("op");
+    if (inner_op != inner_fields.end() && inner_op->second.size() == 1 &&
+        static_cast<uint8_t>(inner_op->second[0]) == kOpConnection) {
+      // A connection record's data is a connection header, parsed by rosbag
+      // the same way.
+      if (inner_data > limits.max_header_bytes) {
+        return fail(where + " is a connection record of " + std::to_string(inner_data) +
+                    " bytes, far above any real one's");
+      }
+      data.resize(inner_data);
+      read(at + 8 + inner_header, inner_data, data.data());
+      std::map<std::string, std::string> connection;
+      LVICALIB_RETURN_IF_ERROR(ParseFields(
+          data, &connection, [&](const std::string& why) { return fail(where + ", a connection header: " + why); }));
+    }
+    record_starts->push_back(static_cast<uint32_t>(at));
+    at += 8 + uint64_t{inner_header} + inner_data;
+  }
+  return Status::Ok();
+}
+
 }  // namespace
 
 Status CheckBagRecords(const std::string& path, const BagRecordLimits& limits) {
@@ -80,13 +163,13 @@ Status CheckBagRecords(const std::string& path, const BagRecordLimits& limits) {
   }
   std::map<uint64_t, uint8_t> op_at;  // record offset -> op
   // The chunk the index records that follow it point into: its uncompressed
-  // size and, for an uncompressed chunk, where each of its records starts.
+  // size and where each of its records starts.
   struct LastChunk {
     bool seen = false;
     uint32_t size = 0;
-    bool uncompressed = false;
     std::vector<uint32_t> record_starts;  // sorted
   } chunk;
+  std::string compressed, decompressed;  // a compressed chunk's bytes, reused
   std::optional<uint64_t> index_pos;
   uint32_t conn_count = 0, chunk_count = 0;  // the bag header's
   uint32_t connections_after_index = 0, chunk_infos_after_index = 0;  // found there
@@ -186,65 +269,38 @@ Status CheckBagRecords(const std::string& path, const BagRecordLimits& limits) {
                                     " is far above any real chunk's (at most " +
                                     std::to_string(limits.max_chunk_bytes) + ")");
         }
-        chunk = LastChunk{true, size, c == "none", {}};
-        if (chunk.uncompressed) {
-          // rosbag reads a message inside a chunk by the lengths in its
-          // record without checking them against the chunk (the fuzzer: a
-          // heap-buffer-overflow read in readMessageDataIntoStream). In an
-          // uncompressed chunk they are checked here; a compressed chunk's
-          // are not (it would have to be decompressed at every open), and
-          // its index entries are only checked to point inside it.
-          uint64_t at = 0;
-          while (at < size) {
-            char b[4];
-            if (size - at < 8) return fail(r.offset, "a record inside the chunk is cut short");
-            in.seekg(static_cast<std::streamoff>(pos + at));
-            in.read(b, 4);
-            const uint32_t inner_header = U32(b);
-            if (inner_header > size - at - 8) {
-              return fail(r.offset, "a record inside the chunk, at its byte " + std::to_string(at) +
-                                        ", has a header of " + std::to_string(inner_header) +
-                                        " bytes, past the chunk's end");
-            }
-            const std::string where = "a record inside the chunk, at its byte " + std::to_string(at);
-            if (inner_header > limits.max_header_bytes) {
-              return fail(r.offset, where + ", has a header of " + std::to_string(inner_header) +
-                                        " bytes, far above any real record's");
-            }
-            // Its header's fields, which rosbag parses with unchecked
-            // lengths too (the fuzzer: a field length past the header made
-            // ros::Header::parse copy 11 KB from beyond it).
-            std::string inner(inner_header, '\0');
-            in.read(inner.data(), inner_header);
-            std::map<std::string, std::string> inner_fields;
-            LVICALIB_RETURN_IF_ERROR(ParseFields(inner, &inner_fields, [&](const std::string& why) {
-              return fail(r.offset, where + ": " + why);
-            }));
-            in.read(b, 4);
-            const uint32_t inner_data = U32(b);
-            if (inner_data > size - at - 8 - inner_header) {
-              return fail(r.offset, where + ", has " + std::to_string(inner_data) +
-                                        " bytes of data, past the chunk's end");
-            }
-            const auto inner_op = inner_fields.find("op");
-            if (inner_op != inner_fields.end() && inner_op->second.size() == 1 &&
-                static_cast<uint8_t>(inner_op->second[0]) == kOpConnection) {
-              // A connection record's data is a connection header, parsed
-              // by rosbag the same way.
-              if (inner_data > limits.max_header_bytes) {
-                return fail(r.offset, where + " is a connection record of " + std::to_string(inner_data) +
-                                          " bytes, far above any real one's");
-              }
-              std::string data(inner_data, '\0');
-              in.read(data.data(), inner_data);
-              std::map<std::string, std::string> connection;
-              LVICALIB_RETURN_IF_ERROR(ParseFields(data, &connection, [&](const std::string& why) {
-                return fail(r.offset, where + ", a connection header: " + why);
-              }));
-            }
-            chunk.record_starts.push_back(static_cast<uint32_t>(at));
-            at += 8 + uint64_t{inner_header} + inner_data;
+        chunk = LastChunk{true, size, {}};
+        // rosbag reads a message inside a chunk by the lengths in its
+        // records without checking them against the chunk (the fuzzer: a
+        // heap-buffer-overflow read in readMessageDataIntoStream, and in
+        // ros::Header::parse from a field length past its header, in an
+        // uncompressed chunk and later in an lz4 one). Each chunk's records
+        // are walked here: an uncompressed chunk's in the file, a compressed
+        // one's after decompressing it as rosbag will.
+        auto chunk_fail = [&](const std::string& why) { return fail(r.offset, why); };
+        if (c == "none") {
+          const uint64_t data_at = pos;
+          LVICALIB_RETURN_IF_ERROR(CheckChunkRecords(
+              size,
+              [&](uint64_t at, uint32_t n, char* dst) {
+                in.seekg(static_cast<std::streamoff>(data_at + at));
+                in.read(dst, n);
+              },
+              limits, &chunk.record_starts, chunk_fail));
+        } else {
+          if (r.data_len > limits.max_chunk_bytes) {
+            return fail(r.offset, "a compressed chunk of " + std::to_string(r.data_len) +
+                                      " bytes is far above any real chunk's (at most " +
+                                      std::to_string(limits.max_chunk_bytes) + ")");
           }
+          compressed.resize(r.data_len);
+          in.seekg(static_cast<std::streamoff>(pos));
+          in.read(compressed.data(), r.data_len);
+          decompressed.resize(size);
+          LVICALIB_RETURN_IF_ERROR(Decompress(c, &compressed, &decompressed, chunk_fail));
+          LVICALIB_RETURN_IF_ERROR(CheckChunkRecords(
+              size, [&](uint64_t at, uint32_t n, char* dst) { std::memcpy(dst, decompressed.data() + at, n); },
+              limits, &chunk.record_starts, chunk_fail));
         }
         break;
       }
@@ -260,9 +316,8 @@ Status CheckBagRecords(const std::string& path, const BagRecordLimits& limits) {
         in.read(entries.data(), r.data_len);
         for (uint32_t k = 0; k < count; ++k) {
           const uint32_t offset = U32(entries.data() + 12 * k + 8);  // after the 8-byte time
-          const bool inside = chunk.uncompressed
-                                  ? std::binary_search(chunk.record_starts.begin(), chunk.record_starts.end(), offset)
-                                  : uint64_t{offset} + 8 <= chunk.size;
+          const bool inside =
+              std::binary_search(chunk.record_starts.begin(), chunk.record_starts.end(), offset);
           if (!inside) {
             return fail(r.offset, "index entry " + std::to_string(k) + " points at byte " + std::to_string(offset) +
                                       " of its chunk, where no record starts (the chunk holds " +

@@ -28,8 +28,12 @@ struct BagRecordLimits {
 /// Ok when every top-level record lies inside the file, every header field
 /// inside its header, the bag header's index position and every chunk
 /// info's chunk position at a record of the right kind, chunk sizes are
-/// consistent with their compression, and index and chunk-info data have
-/// the size their counts say. Errors name the path and the byte offset.
+/// consistent with their compression, index and chunk-info data have the
+/// size their counts say, and every record inside a chunk lies inside it,
+/// its header fields inside its header, each index entry at one of them.
+/// Compressed chunks are decompressed for that, one at a time: an lz4 bag's
+/// open decompresses it once more than reading it does. Errors name the
+/// path and the byte offset.
 Status CheckBagRecords(const std::string& path, const BagRecordLimits& limits = BagRecordLimits{});
 
 }  // namespace lvicalib::internal

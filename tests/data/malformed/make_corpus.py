@@ -251,6 +251,22 @@ def bags():
         mid = start + 200
         write(name, src[:mid] + bytes(b ^ 0x5A for b in src[mid:mid + 400]) + src[mid + 400:])
         case(name, "bag", ALL, name)
+    # Inside a compressed chunk (the fuzzer, 2026-12-22: an lz4 bag whose
+    # index entry pointed into the middle of a record made rosbag parse
+    # message bytes as a header, a heap-buffer-overflow read in
+    # ros::Header::parse).
+    lz4 = open(write_bag("bag_lz4_for_surgery.bag", compression="lz4"), "rb").read()
+    os.remove(os.path.join(HERE, "bag_lz4_for_surgery.bag"))
+    lz4_records = top_level_records(lz4)
+    index = next(r for r in lz4_records if r["op"] == 4)
+    entry = index["data_at"] + 8
+    write("bag_lz4_index_entry_offset.bag", lz4[:entry] + struct.pack("<I", 3) + lz4[entry + 4:])
+    case("bag_lz4_index_entry_offset.bag", "bag", ALL, "where no record starts")
+    # The first chunk's stated uncompressed size one byte short.
+    at = lz4.index(b"size=") + len(b"size=")
+    size = struct.unpack("<I", lz4[at:at + 4])[0]
+    write("bag_lz4_chunk_size_short.bag", lz4[:at] + struct.pack("<I", size - 1) + lz4[at + 4:])
+    case("bag_lz4_chunk_size_short.bag", "bag", ALL, "does not decompress to its stated")
     write_bag("bag_no_imu_topic.bag", imu=[])
     case("bag_no_imu_topic.bag", "bag", "detect,calibrate", "'/imu'")
     # /imu carries PointCloud2.
