@@ -167,6 +167,11 @@ target_link_libraries(lvicalib_io
   PUBLIC lvicalib_core
   PRIVATE lvicalib_ros ${OpenCV_LIBS} Threads::Threads SQLite::SQLite3 yaml-cpp ZLIB::ZLIB PkgConfig::ZSTD
           PkgConfig::LZ4 PkgConfig::DEFLATE)
+if(OpenMP_CXX_FOUND)
+  # The bag record walk's compressed chunks, decompressed in parallel
+  # (io/bag_record_check.cc).
+  target_link_libraries(lvicalib_io PRIVATE OpenMP::OpenMP_CXX)
+endif()
 
 # lvicalib_frontend: board detection and PnP (camera); deskew, scan matching
 # and board planes (LiDAR). OpenCV and PCL stay private.

@@ -162,14 +162,21 @@ Status CheckBagRecords(const std::string& path, const BagRecordLimits& limits) {
     return Status::Error(path + ": not a ROS1 bag (it does not start with '#ROSBAG V2.0')");
   }
   std::map<uint64_t, uint8_t> op_at;  // record offset -> op
-  // The chunk the index records that follow it point into: its uncompressed
-  // size and where each of its records starts.
-  struct LastChunk {
-    bool seen = false;
-    uint32_t size = 0;
+  // Every chunk, and every index record with the chunk before it, which its
+  // entries point into.
+  struct ChunkWalk {
+    uint64_t record_offset = 0, data_pos = 0;
+    uint32_t data_len = 0, size = 0;  // compressed and uncompressed
+    std::string compression;
     std::vector<uint32_t> record_starts;  // sorted
-  } chunk;
-  std::string compressed, decompressed;  // a compressed chunk's bytes, reused
+  };
+  struct IndexCheck {
+    uint64_t record_offset = 0;
+    size_t chunk = 0;
+    std::vector<uint32_t> offsets;
+  };
+  std::vector<ChunkWalk> chunks;
+  std::vector<IndexCheck> index_checks;
   std::optional<uint64_t> index_pos;
   uint32_t conn_count = 0, chunk_count = 0;  // the bag header's
   uint32_t connections_after_index = 0, chunk_infos_after_index = 0;  // found there
@@ -269,15 +276,20 @@ Status CheckBagRecords(const std::string& path, const BagRecordLimits& limits) {
                                     " is far above any real chunk's (at most " +
                                     std::to_string(limits.max_chunk_bytes) + ")");
         }
-        chunk = LastChunk{true, size, {}};
         // rosbag reads a message inside a chunk by the lengths in its
         // records without checking them against the chunk (the fuzzer: a
         // heap-buffer-overflow read in readMessageDataIntoStream, and in
         // ros::Header::parse from a field length past its header, in an
         // uncompressed chunk and later in an lz4 one). Each chunk's records
-        // are walked here: an uncompressed chunk's in the file, a compressed
-        // one's after decompressing it as rosbag will.
-        auto chunk_fail = [&](const std::string& why) { return fail(r.offset, why); };
+        // are walked: an uncompressed chunk's here, in the file; a
+        // compressed one's after the walk, decompressed as rosbag will,
+        // chunks in parallel.
+        ChunkWalk walk;
+        walk.record_offset = r.offset;
+        walk.data_pos = pos;
+        walk.data_len = r.data_len;
+        walk.size = size;
+        walk.compression = c;
         if (c == "none") {
           const uint64_t data_at = pos;
           LVICALIB_RETURN_IF_ERROR(CheckChunkRecords(
@@ -286,22 +298,13 @@ Status CheckBagRecords(const std::string& path, const BagRecordLimits& limits) {
                 in.seekg(static_cast<std::streamoff>(data_at + at));
                 in.read(dst, n);
               },
-              limits, &chunk.record_starts, chunk_fail));
-        } else {
-          if (r.data_len > limits.max_chunk_bytes) {
-            return fail(r.offset, "a compressed chunk of " + std::to_string(r.data_len) +
-                                      " bytes is far above any real chunk's (at most " +
-                                      std::to_string(limits.max_chunk_bytes) + ")");
-          }
-          compressed.resize(r.data_len);
-          in.seekg(static_cast<std::streamoff>(pos));
-          in.read(compressed.data(), r.data_len);
-          decompressed.resize(size);
-          LVICALIB_RETURN_IF_ERROR(Decompress(c, &compressed, &decompressed, chunk_fail));
-          LVICALIB_RETURN_IF_ERROR(CheckChunkRecords(
-              size, [&](uint64_t at, uint32_t n, char* dst) { std::memcpy(dst, decompressed.data() + at, n); },
-              limits, &chunk.record_starts, chunk_fail));
+              limits, &walk.record_starts, [&](const std::string& why) { return fail(r.offset, why); }));
+        } else if (r.data_len > limits.max_chunk_bytes) {
+          return fail(r.offset, "a compressed chunk of " + std::to_string(r.data_len) +
+                                    " bytes is far above any real chunk's (at most " +
+                                    std::to_string(limits.max_chunk_bytes) + ")");
         }
+        chunks.push_back(std::move(walk));
         break;
       }
       case kOpIndexData: {
@@ -310,20 +313,18 @@ Status CheckBagRecords(const std::string& path, const BagRecordLimits& limits) {
           return fail(r.offset, "an index record's data (" + std::to_string(r.data_len) +
                                     " bytes) does not hold its count of 12-byte entries");
         }
-        if (!chunk.seen) return fail(r.offset, "an index record comes before any chunk");
+        if (chunks.empty()) return fail(r.offset, "an index record comes before any chunk");
+        // Its entries point into the chunk before it; checked once that
+        // chunk's records are known.
+        IndexCheck check;
+        check.record_offset = r.offset;
+        check.chunk = chunks.size() - 1;
         std::string entries(r.data_len, '\0');
         in.seekg(static_cast<std::streamoff>(pos));
         in.read(entries.data(), r.data_len);
-        for (uint32_t k = 0; k < count; ++k) {
-          const uint32_t offset = U32(entries.data() + 12 * k + 8);  // after the 8-byte time
-          const bool inside =
-              std::binary_search(chunk.record_starts.begin(), chunk.record_starts.end(), offset);
-          if (!inside) {
-            return fail(r.offset, "index entry " + std::to_string(k) + " points at byte " + std::to_string(offset) +
-                                      " of its chunk, where no record starts (the chunk holds " +
-                                      std::to_string(chunk.size) + " bytes)");
-          }
-        }
+        check.offsets.resize(count);
+        for (uint32_t k = 0; k < count; ++k) check.offsets[k] = U32(entries.data() + 12 * k + 8);  // after the time
+        index_checks.push_back(std::move(check));
         break;
       }
       case kOpChunkInfo: {
@@ -342,6 +343,47 @@ Status CheckBagRecords(const std::string& path, const BagRecordLimits& limits) {
     }
     op_at[r.offset] = r.op;
     pos += r.data_len;
+  }
+  // The compressed chunks, each decompressed and walked on its own; the
+  // first failure in file order is reported.
+  std::vector<Status> chunk_status(chunks.size(), Status::Ok());
+#pragma omp parallel
+  {
+    std::ifstream chunk_in;
+    std::string compressed, decompressed;
+#pragma omp for schedule(dynamic)
+    for (size_t i = 0; i < chunks.size(); ++i) {
+      ChunkWalk& walk = chunks[i];
+      if (walk.compression == "none") continue;
+      if (!chunk_in.is_open()) chunk_in.open(path, std::ios::binary);
+      auto chunk_fail = [&](const std::string& why) { return fail(walk.record_offset, why); };
+      compressed.resize(walk.data_len);
+      chunk_in.seekg(static_cast<std::streamoff>(walk.data_pos));
+      chunk_in.read(compressed.data(), walk.data_len);
+      if (!chunk_in) {
+        chunk_status[i] = chunk_fail("the chunk's data cannot be read");
+        chunk_in.clear();
+        continue;
+      }
+      decompressed.resize(walk.size);
+      chunk_status[i] = Decompress(walk.compression, &compressed, &decompressed, chunk_fail);
+      if (!chunk_status[i].ok()) continue;
+      chunk_status[i] = CheckChunkRecords(
+          walk.size, [&](uint64_t at, uint32_t n, char* dst) { std::memcpy(dst, decompressed.data() + at, n); },
+          limits, &walk.record_starts, chunk_fail);
+    }
+  }
+  for (const Status& st : chunk_status) LVICALIB_RETURN_IF_ERROR(st);
+  for (const IndexCheck& check : index_checks) {
+    const ChunkWalk& walk = chunks[check.chunk];
+    for (size_t k = 0; k < check.offsets.size(); ++k) {
+      const uint32_t offset = check.offsets[k];
+      if (!std::binary_search(walk.record_starts.begin(), walk.record_starts.end(), offset)) {
+        return fail(check.record_offset, "index entry " + std::to_string(k) + " points at byte " +
+                                             std::to_string(offset) + " of its chunk, where no record starts "
+                                             "(the chunk holds " + std::to_string(walk.size) + " bytes)");
+      }
+    }
   }
   if (index_pos && *index_pos != 0) {
     const auto it = op_at.find(*index_pos);
