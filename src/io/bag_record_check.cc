@@ -8,6 +8,7 @@
 #include <cstring>
 #include <fstream>
 #include <map>
+#include <new>
 #include <optional>
 #include <vector>
 
@@ -357,7 +358,14 @@ Status CheckBagRecords(const std::string& path, const BagRecordLimits& limits) {
       if (walk.compression == "none") continue;
       if (!chunk_in.is_open()) chunk_in.open(path, std::ios::binary);
       auto chunk_fail = [&](const std::string& why) { return fail(walk.record_offset, why); };
-      compressed.resize(walk.data_len);
+      try {  // both at most max_chunk_bytes, checked in the walk
+        compressed.resize(walk.data_len);
+        decompressed.resize(walk.size);
+      } catch (const std::bad_alloc&) {  // an exception may not leave the parallel region
+        chunk_status[i] = chunk_fail("the chunk's " + std::to_string(walk.data_len) + " bytes and " +
+                                     std::to_string(walk.size) + " bytes uncompressed cannot be allocated");
+        continue;
+      }
       chunk_in.seekg(static_cast<std::streamoff>(walk.data_pos));
       chunk_in.read(compressed.data(), walk.data_len);
       if (!chunk_in) {
@@ -365,7 +373,6 @@ Status CheckBagRecords(const std::string& path, const BagRecordLimits& limits) {
         chunk_in.clear();
         continue;
       }
-      decompressed.resize(walk.size);
       chunk_status[i] = Decompress(walk.compression, &compressed, &decompressed, chunk_fail);
       if (!chunk_status[i].ok()) continue;
       chunk_status[i] = CheckChunkRecords(
