@@ -34,11 +34,15 @@ RESULT_KEYS = ["outcome", "exit_code", "wall_s",
                "sigma_dt_I_L_ms", "nees14", "inside_3sigma", "crlb_I_C_deg", "crlb_I_C_mm", "crlb_I_L_deg",
                "crlb_I_L_mm", "crlb_dt_I_C_ms", "crlb_dt_I_L_ms", "p_targets_at_bound", "quality_warnings", "reason"]
 
-# The study's targets (issue 10): smoothed T_I_C within 0.02 deg / 1 mm, T_I_L
-# within 0.05 deg / 3 mm, the offsets within 0.02 / 0.2 ms. study_summary.py
-# holds the same figures.
-TARGET_DEG_MM = [(0, 3, 0.02, True), (3, 6, 1.0, False), (6, 9, 0.05, True), (9, 12, 3.0, False)]
-TARGET_DT_MS = [(12, 0.02), (13, 0.2)]
+# The study's targets (issue 10), by the suffix of the err_* columns:
+# smoothed T_I_C within 0.02 deg / 1 mm, T_I_L within 0.05 deg / 3 mm, the
+# offsets within 0.02 / 0.2 ms. study_summary.py reads them from here.
+TARGETS = {"I_C_deg": 0.02, "I_C_mm": 1.0, "I_L_deg": 0.05, "I_L_mm": 3.0, "dt_I_C_ms": 0.02, "dt_I_L_ms": 0.2}
+# The same, as (first, last + 1, target, is_rotation) over the 14 DoF of
+# covariance_with_offsets, and (index, target ms) for the offsets.
+TARGET_DEG_MM = [(0, 3, TARGETS["I_C_deg"], True), (3, 6, TARGETS["I_C_mm"], False),
+                 (6, 9, TARGETS["I_L_deg"], True), (9, 12, TARGETS["I_L_mm"], False)]
+TARGET_DT_MS = [(12, TARGETS["dt_I_C_ms"]), (13, TARGETS["dt_I_L_ms"])]
 
 
 def rot(m):

@@ -16,6 +16,8 @@ import csv
 import math
 import sys
 
+from study_row import TARGETS
+
 
 def pct(values, q):
     v = sorted(values)
@@ -34,9 +36,7 @@ def f(row, key):
 
 
 def within_targets(r):
-    return (r["outcome"] == "calibrated" and f(r, "err_I_C_deg") <= 0.02 and f(r, "err_I_C_mm") <= 1.0 and
-            f(r, "err_I_L_deg") <= 0.05 and f(r, "err_I_L_mm") <= 3.0 and abs(f(r, "err_dt_I_C_ms")) <= 0.02 and
-            abs(f(r, "err_dt_I_L_ms")) <= 0.2)
+    return r["outcome"] == "calibrated" and all(abs(f(r, "err_" + k)) <= v for k, v in TARGETS.items())
 
 
 def main():
