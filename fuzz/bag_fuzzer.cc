@@ -11,6 +11,14 @@
 #include "fuzz_support.h"
 #include "recording_fuzzer.h"
 
+// The Bag kept for the process (LLVMFuzzerInitialize says why). A global
+// with external linkage, so that the compiler keeps the pointer and
+// LeakSanitizer finds the Bag reachable at exit; a function-local static
+// that is never read was optimised away under RelWithDebInfo, and the
+// sanitizer build's replay of the regression inputs then reported the Bag
+// and its plugin as leaked.
+rosbag::Bag* g_bag_keeping_plugin_loaded = nullptr;
+
 extern "C" int LLVMFuzzerInitialize(int*, char***) {
   lvicalib::fuzz::QuietLogging();
   console_bridge::setLogLevel(console_bridge::CONSOLE_BRIDGE_LOG_NONE);
@@ -20,8 +28,7 @@ extern "C" int LLVMFuzzerInitialize(int*, char***) {
   // allocations than frees per input, which libFuzzer answers by running the
   // input again under leak tracing (a third of the throughput). One Bag kept
   // for the process holds the plugin loaded; the inputs' Bags then share it.
-  static rosbag::Bag* const keep_plugin_loaded = new rosbag::Bag();
-  (void)keep_plugin_loaded;
+  if (g_bag_keeping_plugin_loaded == nullptr) g_bag_keeping_plugin_loaded = new rosbag::Bag();
   return 0;
 }
 
