@@ -12,6 +12,8 @@
 #include <optional>
 #include <vector>
 
+#include "inflation_bounds.h"
+
 namespace lvicalib::internal {
 namespace {
 
@@ -56,30 +58,67 @@ Status ParseFields(const std::string& bytes, std::map<std::string, std::string>*
   return Status::Ok();
 }
 
-// Decompresses a chunk's data as rosbag does (bz2: libbz2's one-call
-// decompressor; lz4: roslz4's, the frame format rosbag writes) into
-// `out`, sized to the chunk's stated uncompressed size, which it must fill.
+// Decompresses a chunk's data as rosbag does (bz2: libbz2; lz4: roslz4's
+// one-call decompressor, the frame format rosbag writes) into `out`, which
+// must come to the chunk's stated uncompressed size `stated`. Memory follows
+// the data, not the header (inflation_bounds.h): an lz4 size that its data
+// cannot reach is refused before allocating, and bz2 (whose runs inflate
+// by many thousands) is inflated into a buffer that grows with the output.
 template <typename Fail>
-Status Decompress(const std::string& compression, std::string* in, std::string* out, const Fail& fail) {
-  unsigned int produced = static_cast<unsigned int>(out->size());
-  int rc = 0;
+Status Decompress(const std::string& compression, std::string* in, uint32_t stated, std::string* out,
+                  const Fail& fail) {
   if (compression == "bz2") {
-    rc = BZ2_bzBuffToBuffDecompress(out->data(), &produced, in->data(), static_cast<unsigned int>(in->size()),
-                                    /*small=*/0, /*verbosity=*/0);
-    if (rc != BZ_OK) {
-      return fail("a bz2 chunk does not decompress to its stated " + std::to_string(out->size()) +
-                  " bytes (libbz2 error " + std::to_string(rc) + ")");
+    bz_stream z{};
+    int rc = BZ2_bzDecompressInit(&z, /*verbosity=*/0, /*small=*/0);
+    if (rc != BZ_OK) return fail("a bz2 chunk: libbz2 cannot start (error " + std::to_string(rc) + ")");
+    out->resize(internal::FirstInflateCapacity(in->size(), stated));
+    z.next_in = in->data();
+    z.avail_in = static_cast<unsigned int>(in->size());
+    uint64_t produced = 0;
+    for (;;) {
+      if (produced == out->size() && out->size() < stated) out->resize(internal::NextInflateCapacity(out->size(), stated));
+      z.next_out = out->data() + produced;
+      z.avail_out = static_cast<unsigned int>(out->size() - produced);
+      const unsigned int in_before = z.avail_in, out_before = z.avail_out;
+      rc = BZ2_bzDecompress(&z);
+      produced = out->size() - z.avail_out;
+      if (rc != BZ_OK) break;                                           // the stream's end, or an error
+      if (z.avail_in == in_before && z.avail_out == out_before) break;  // input ended, or output at `stated`
     }
-  } else {
-    rc = roslz4_buffToBuffDecompress(in->data(), static_cast<unsigned int>(in->size()), out->data(), &produced);
-    if (rc != ROSLZ4_OK) {
-      return fail("an lz4 chunk does not decompress to its stated " + std::to_string(out->size()) +
-                  " bytes (roslz4 error " + std::to_string(rc) + ")");
+    BZ2_bzDecompressEnd(&z);
+    if (rc != BZ_STREAM_END && rc != BZ_OK) {
+      return fail("a bz2 chunk does not decompress to its stated " + std::to_string(stated) + " bytes (libbz2 error " +
+                  std::to_string(rc) + ")");
     }
+    if (rc == BZ_OK && produced == stated) {
+      return fail("a bz2 chunk holds more than its stated " + std::to_string(stated) + " bytes uncompressed");
+    }
+    if (rc == BZ_OK) {
+      return fail("a bz2 chunk's data end after " + std::to_string(produced) + " of its stated " +
+                  std::to_string(stated) + " bytes uncompressed");
+    }
+    if (produced != stated) {
+      return fail("a bz2 chunk says " + std::to_string(stated) + " bytes uncompressed but holds " +
+                  std::to_string(produced));
+    }
+    out->resize(stated);
+    return Status::Ok();
   }
-  if (produced != out->size()) {
-    return fail("a " + compression + " chunk says " + std::to_string(out->size()) +
-                " bytes uncompressed but holds " + std::to_string(produced));
+  if (stated > internal::kMaxLz4Inflation * in->size()) {
+    return fail("an lz4 chunk says " + std::to_string(stated) + " bytes uncompressed, more than its " +
+                std::to_string(in->size()) + " bytes of lz4 can hold (at most " +
+                std::to_string(internal::kMaxLz4Inflation) + " times as many)");
+  }
+  out->resize(stated);
+  unsigned int produced = stated;
+  const int rc = roslz4_buffToBuffDecompress(in->data(), static_cast<unsigned int>(in->size()), out->data(), &produced);
+  if (rc != ROSLZ4_OK) {
+    return fail("an lz4 chunk does not decompress to its stated " + std::to_string(stated) + " bytes (roslz4 error " +
+                std::to_string(rc) + ")");
+  }
+  if (produced != stated) {
+    return fail("an lz4 chunk says " + std::to_string(stated) + " bytes uncompressed but holds " +
+                std::to_string(produced));
   }
   return Status::Ok();
 }
@@ -360,20 +399,19 @@ Status CheckBagRecords(const std::string& path, const BagRecordLimits& limits) {
       auto chunk_fail = [&](const std::string& why) { return fail(walk.record_offset, why); };
       try {  // both at most max_chunk_bytes, checked in the walk
         compressed.resize(walk.data_len);
-        decompressed.resize(walk.size);
+        chunk_in.seekg(static_cast<std::streamoff>(walk.data_pos));
+        chunk_in.read(compressed.data(), walk.data_len);
+        if (!chunk_in) {
+          chunk_status[i] = chunk_fail("the chunk's data cannot be read");
+          chunk_in.clear();
+          continue;
+        }
+        chunk_status[i] = Decompress(walk.compression, &compressed, walk.size, &decompressed, chunk_fail);
       } catch (const std::bad_alloc&) {  // an exception may not leave the parallel region
         chunk_status[i] = chunk_fail("the chunk's " + std::to_string(walk.data_len) + " bytes and " +
                                      std::to_string(walk.size) + " bytes uncompressed cannot be allocated");
         continue;
       }
-      chunk_in.seekg(static_cast<std::streamoff>(walk.data_pos));
-      chunk_in.read(compressed.data(), walk.data_len);
-      if (!chunk_in) {
-        chunk_status[i] = chunk_fail("the chunk's data cannot be read");
-        chunk_in.clear();
-        continue;
-      }
-      chunk_status[i] = Decompress(walk.compression, &compressed, &decompressed, chunk_fail);
       if (!chunk_status[i].ok()) continue;
       chunk_status[i] = CheckChunkRecords(
           walk.size, [&](uint64_t at, uint32_t n, char* dst) { std::memcpy(dst, decompressed.data() + at, n); },

@@ -18,6 +18,7 @@
 #include "lvicalib/io/ros2_messages.h"
 #include "lvicalib/logging.h"
 #include "mcap_format.h"
+#include "inflation_bounds.h"
 #include "stream_common.h"
 
 namespace lvicalib {
@@ -131,17 +132,50 @@ Status Decompress(const std::string& where, const uint8_t* body, size_t size, st
     if (n != usize) return Status::Error(where + ": " + std::to_string(n) + " bytes, its header says " + std::to_string(usize));
     *records_out = records;
     *n_out = n;
-  } else {
+  } else if (compression == "zstd") {
+    // Inflated into a buffer that grows with the output (inflation_bounds.h).
+    ZSTD_DCtx* ctx = ZSTD_createDCtx();
+    if (ctx == nullptr) return Status::Error(where + ": zstd context");
+    out->resize(internal::FirstInflateCapacity(n, usize));
+    ZSTD_inBuffer in{records, n, 0};
+    ZSTD_outBuffer o{out->data(), out->size(), 0};
+    size_t left = 1;  // ZSTD_decompressStream's: 0 once a frame is whole and flushed
+    for (;;) {
+      if (o.pos == o.size && out->size() < usize) {
+        out->resize(internal::NextInflateCapacity(out->size(), usize));
+        o.dst = out->data();
+        o.size = out->size();
+      }
+      const size_t in_before = in.pos, out_before = o.pos;
+      left = ZSTD_decompressStream(ctx, &o, &in);
+      if (ZSTD_isError(left)) {
+        const std::string e = ZSTD_getErrorName(left);
+        ZSTD_freeDCtx(ctx);
+        return Status::Error(where + ": zstd: " + e);
+      }
+      if (left == 0 && in.pos == in.size) break;                // every frame whole
+      if (in.pos == in_before && o.pos == out_before) break;  // input ended, or output at the stated size
+    }
+    ZSTD_freeDCtx(ctx);
+    if (left != 0 && o.pos == usize) {
+      return Status::Error(where + ": zstd data go on past the " + std::to_string(usize) + " bytes its header says");
+    }
+    if (left != 0) {
+      return Status::Error(where + ": zstd data end inside a frame, after " + std::to_string(o.pos) + " of the " +
+                           std::to_string(usize) + " bytes its header says");
+    }
+    if (o.pos != usize) return Status::Error(where + ": zstd gave " + std::to_string(o.pos) + " bytes, its header says " + std::to_string(usize));
+    *records_out = out->data();
+    *n_out = static_cast<size_t>(usize);
+  } else if (compression == "lz4") {
+    if (usize > internal::kMaxLz4Inflation * n) {
+      return Status::Error(where + ": its header says " + std::to_string(usize) + " bytes uncompressed, more than " +
+                           std::to_string(n) + " bytes of lz4 can hold (at most " +
+                           std::to_string(internal::kMaxLz4Inflation) + " times as many)");
+    }
     out->resize(static_cast<size_t>(usize));
     *records_out = out->data();
     *n_out = out->size();
-  }
-  if (compression.empty()) {
-  } else if (compression == "zstd") {
-    const size_t got = ZSTD_decompress(out->data(), out->size(), records, n);
-    if (ZSTD_isError(got)) return Status::Error(where + ": zstd: " + ZSTD_getErrorName(got));
-    if (got != usize) return Status::Error(where + ": zstd gave " + std::to_string(got) + " bytes, its header says " + std::to_string(usize));
-  } else if (compression == "lz4") {
     LZ4F_dctx* ctx = nullptr;
     if (LZ4F_isError(LZ4F_createDecompressionContext(&ctx, LZ4F_VERSION))) return Status::Error(where + ": lz4 context");
     size_t in_pos = 0, out_pos = 0;

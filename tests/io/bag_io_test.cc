@@ -1,3 +1,5 @@
+#include <sys/resource.h>
+
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
@@ -270,6 +272,51 @@ TEST(BagReader, LengthsAndOffsetsPastTheFileAreRefusedBeforeRosbagAllocates) {
     ASSERT_FALSE(c.ok());
     EXPECT_NE(c.status().message().find("an uncompressed chunk says 4026531840 bytes"), std::string::npos)
         << c.status().message();
+  }
+}
+
+// The process's peak resident memory so far, MB.
+double PeakRssMb() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return u.ru_maxrss / 1024.0;
+}
+
+TEST(BagReader, ACompressedChunkStatingAGibibyteIsRefusedWithoutAllocatingIt) {
+  // mcap_fuzzer: a 3 KB input whose chunk header stated nearly 1 GiB made
+  // the reader allocate and zero 690 MB; the bag walk allocated the stated
+  // size of every compressed chunk the same way. Now memory follows the data:
+  // lz4 is refused when its data cannot inflate that far, bz2 is inflated
+  // into a buffer that grows with the output. (The peak check assumes that no
+  // earlier test in this process peaked 1 GiB above this one's start, which
+  // holds for these small bags; with the stated size allocated the peak
+  // grows by a gibibyte.)
+  for (const BagCompression compression : {BagCompression::kLz4, BagCompression::kBz2}) {
+    const std::string dir = TempDir("gibibyte");
+    TestBagSpec spec;
+    spec.compression = compression;
+    testing::WriteTestBag(dir + "/full.bag", spec);
+    std::ifstream in(dir + "/full.bag", std::ios::binary);
+    std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const size_t at = bytes.find("size=") + 5;  // the first chunk's stated uncompressed size
+    ASSERT_NE(at, std::string::npos + 5);
+    const uint32_t stated = (1u << 30) - 1;  // just inside the walk's 1 GiB cap
+    std::memcpy(&bytes[at], &stated, 4);
+    const std::string path = dir + "/stated.bag";
+    std::ofstream(path, std::ios::binary) << bytes;
+    const double before_mb = PeakRssMb();
+    auto src = OpenBag(path);
+    const double grew_mb = PeakRssMb() - before_mb;
+    ASSERT_FALSE(src.ok());
+    const std::string& m = src.status().message();
+    EXPECT_NE(m.find("stated.bag"), std::string::npos) << m;
+    if (compression == BagCompression::kLz4) {
+      EXPECT_NE(m.find("an lz4 chunk says 1073741823 bytes uncompressed, more than its"), std::string::npos) << m;
+      EXPECT_NE(m.find("bytes of lz4 can hold (at most 255 times as many)"), std::string::npos) << m;
+    } else {
+      EXPECT_NE(m.find("a bz2 chunk says 1073741823 bytes uncompressed but holds"), std::string::npos) << m;
+    }
+    EXPECT_LT(grew_mb, 256.0) << m;
   }
 }
 

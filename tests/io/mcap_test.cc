@@ -5,6 +5,8 @@
 // inside a rosbag2 folder; a file cut short is read up to its last whole
 // record, a corrupt chunk is refused naming its byte, a damaged summary
 // falls back to a scan.
+#include <sys/resource.h>
+
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -169,6 +171,40 @@ TEST(Mcap, DamagedFilesAreReadAsFarAsTheyGoOrRefusedWithTheByte) {
     ASSERT_FALSE(st.ok());
     EXPECT_NE(st.message().find("the chunk at byte " + std::to_string(chunk) + ": CRC mismatch"), std::string::npos)
         << st.message();
+  }
+  // A compressed chunk stating nearly 1 GiB uncompressed (mcap_fuzzer: a
+  // 3 KB input made the reader allocate and zero 690 MB): refused, with
+  // memory that follows the data, not the header. The peak check assumes no
+  // earlier test in this process peaked 1 GiB above this one's start.
+  for (const BagCompression compression : {BagCompression::kLz4, BagCompression::kBz2}) {  // lz4, zstd
+    TestBagSpec zspec = spec;
+    zspec.compression = compression;
+    const std::string zpath = dir + "/z.mcap";
+    testing::WriteTestBag(zpath, zspec);
+    std::ifstream zin(zpath, std::ios::binary);
+    std::string b((std::istreambuf_iterator<char>(zin)), std::istreambuf_iterator<char>());
+    const size_t chunk = b.find(std::string("\x06", 1), 8 + 9 + 8);
+    ASSERT_NE(chunk, std::string::npos);
+    const uint64_t stated = (uint64_t{1} << 30) - 1;
+    std::memcpy(&b[chunk + 9 + 8 + 8], &stated, 8);  // after the opcode, length, start and end times
+    rusage u{};
+    getrusage(RUSAGE_SELF, &u);
+    const double before_mb = u.ru_maxrss / 1024.0;
+    auto src = OpenRecording(write("stated.mcap", b));
+    Status st = src.ok() ? Status::Ok() : src.status();
+    if (src.ok()) {
+      Collected c;
+      st = ReadAll(**src, DefaultRequest(), &c);
+    }
+    getrusage(RUSAGE_SELF, &u);
+    ASSERT_FALSE(st.ok());
+    EXPECT_NE(st.message().find("the chunk at byte " + std::to_string(chunk)), std::string::npos) << st.message();
+    EXPECT_NE(st.message().find(compression == BagCompression::kLz4
+                                    ? "its header says 1073741823 bytes uncompressed, more than"
+                                    : "bytes, its header says 1073741823"),
+              std::string::npos)
+        << st.message();
+    EXPECT_LT(u.ru_maxrss / 1024.0 - before_mb, 256.0) << st.message();
   }
   // The summary's CRC broken: a warning and a scan, the same messages.
   {
