@@ -101,8 +101,7 @@ Status Decompress(const std::string& compression, std::string* in, uint32_t stat
       return fail("a bz2 chunk says " + std::to_string(stated) + " bytes uncompressed but holds " +
                   std::to_string(produced));
     }
-    out->resize(stated);
-    return Status::Ok();
+    return Status::Ok();  // `out` holds `stated` bytes: its capacities never exceed it
   }
   if (stated > internal::kMaxLz4Inflation * in->size()) {
     return fail("an lz4 chunk says " + std::to_string(stated) + " bytes uncompressed, more than its " +

@@ -17,8 +17,8 @@
 #include "lvicalib/io/mcap.h"
 #include "lvicalib/io/ros2_messages.h"
 #include "lvicalib/logging.h"
-#include "mcap_format.h"
 #include "inflation_bounds.h"
+#include "mcap_format.h"
 #include "stream_common.h"
 
 namespace lvicalib {
