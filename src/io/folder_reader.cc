@@ -288,11 +288,17 @@ StatusOr<LidarScan> FolderSource::LoadScan(const ScanFile& f, const TimeFieldSpe
     if (!ok) {
       return Status::Error(csv.Where() + ": expected 6 numbers x,y,z,intensity,ring,dt_ns");
     }
-    if (!std::isfinite(v[0]) || !std::isfinite(v[1]) || !std::isfinite(v[2])) {
+    // Points are kept in float, as the PointCloud2 decoder keeps them: a
+    // coordinate beyond float's range (3.4e38 m) would become Inf there, so
+    // it counts as non-finite, as NaN and Inf do (the folder fuzzer's
+    // z = 3.1e95 passed a check made in double).
+    constexpr double kFloatMax = std::numeric_limits<float>::max();
+    if (!(std::abs(v[0]) <= kFloatMax && std::abs(v[1]) <= kFloatMax && std::abs(v[2]) <= kFloatMax)) {
       ++scan.dropped.non_finite;
       continue;
     }
-    if (v[0] == 0.0 && v[1] == 0.0 && v[2] == 0.0) {
+    const Eigen::Vector3f p_L = Eigen::Vector3d(v[0], v[1], v[2]).cast<float>();
+    if ((p_L.array() == 0.0f).all()) {  // also coordinates below float's smallest, rounded to 0
       ++scan.dropped.zero_range;
       continue;
     }
@@ -307,7 +313,7 @@ StatusOr<LidarScan> FolderSource::LoadScan(const ScanFile& f, const TimeFieldSpe
       continue;
     }
     LidarPoint& p = scan.points.emplace_back();
-    p.p_L = Eigen::Vector3f(v[0], v[1], v[2]);
+    p.p_L = p_L;
     p.intensity = static_cast<float>(v[3]);
     p.ring = static_cast<uint16_t>(v[4]);
     p.dt_ns = static_cast<int32_t>(v[5]);

@@ -160,5 +160,31 @@ TEST(FolderReader, RingThatIsNotAUint16IsAnErrorWithFileAndLine) {
   }
 }
 
+// Points are kept in float: a coordinate that is finite as a double but
+// beyond float's range is dropped as non-finite, not kept as Inf (the folder
+// fuzzer's z = 3.1e95), and one below float's smallest counts as zero range.
+TEST(FolderReader, CoordinatesBeyondFloatAreDroppedAsNonFinite) {
+  const std::string dir = MakeFolder();
+  std::ofstream(dir + "/lidar/" + std::to_string(kT0 + 200000000LL) + ".csv")
+      << "x,y,z,intensity,ring,dt_ns\n1,2,3,4,5,600\n0,2,3.1e95,10,0,0\n-1e39,1,1,4,1,700\n"
+         "nan,1,1,4,1,700\n1e-50,0,0,4,1,700\n3.4e38,-1,2,4,2,800\n";
+  auto src = OpenFolder(dir);
+  ASSERT_TRUE(src.ok()) << src.status().message();
+  StreamRequest req;
+  req.lidar_topic = "/lidar";
+  std::vector<LidarScan> scans;
+  StreamHandlers h;
+  h.on_scan = [&](LidarScan&& s) { scans.push_back(std::move(s)); };
+  StreamReport report;
+  ASSERT_TRUE((*src)->Read(req, h, &report).ok());
+  ASSERT_EQ(scans.size(), 3u);
+  const LidarScan& csv = scans[2];
+  ASSERT_EQ(csv.points.size(), 2u);
+  EXPECT_EQ(csv.dropped.non_finite, 3);
+  EXPECT_EQ(csv.dropped.zero_range, 1);
+  for (const LidarPoint& p : csv.points) EXPECT_TRUE(p.p_L.allFinite()) << p.p_L.transpose();
+  EXPECT_FLOAT_EQ(csv.points[1].p_L.x(), 3.4e38f);
+}
+
 }  // namespace
 }  // namespace lvicalib
