@@ -2,9 +2,15 @@
 // on every file of the folders (or files) given, so that the inputs the
 // fuzzers found are regression tests in the ordinary build
 // (fuzz_regression_test) and under the sanitizers. A failing input aborts,
-// as it did under the fuzzer.
+// as it did under the fuzzer. So does one after which the process's peak
+// resident memory exceeds the fuzzers' limit (tools/fuzz.sh's
+// -rss_limit_mb, libFuzzer's default of 2048 MB): an out-of-memory the
+// fuzzer found fails here too.
+#include <sys/resource.h>
+
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -12,6 +18,9 @@
 
 extern "C" int LLVMFuzzerInitialize(int* argc, char*** argv);
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size);
+
+// tools/fuzz.sh's -rss_limit_mb.
+constexpr long kRssLimitMb = 2048;
 
 int main(int argc, char** argv) {
   LLVMFuzzerInitialize(&argc, &argv);
@@ -33,6 +42,14 @@ int main(int argc, char** argv) {
       std::printf("%s (%zu bytes)\n", f.c_str(), bytes.size());
       std::fflush(stdout);
       LLVMFuzzerTestOneInput(bytes.data(), bytes.size());
+      rusage u{};
+      getrusage(RUSAGE_SELF, &u);
+      const long peak_mb = u.ru_maxrss / 1024;  // KiB on Linux
+      if (peak_mb > kRssLimitMb) {
+        std::fprintf(stderr, "%s: peak resident memory %ld MB after it, above the fuzzers' %ld MB\n",
+                     f.c_str(), peak_mb, kRssLimitMb);
+        std::abort();
+      }
       ++inputs;
     }
   }

@@ -118,7 +118,7 @@ set(LVICALIB_REPLAYS "")
 # (LVICALIB_FUZZ_LOADER: 1 camchain, 2 imu, 3 target, 4 rig, 5 ground truth).
 set(LVICALIB_LOADER_camchain_yaml 1)
 set(LVICALIB_LOADER_rig_yaml 4)
-foreach(target bag folder pcd pointcloud image ros2_message camchain_yaml rig_yaml)
+foreach(target bag folder pcd pointcloud image ros2_message mcap camchain_yaml rig_yaml)
   if(DEFINED LVICALIB_LOADER_${target})
     set(source config_fuzzer.cc)
   else()

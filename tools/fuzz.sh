@@ -20,6 +20,11 @@
 #                                   510 MB with 1 frame. Long runs set 1 or 2; a
 #                                   finding is replayed at full depth with
 #                                   build-fuzz/fuzz/<target> <artifact>.
+#   LVICALIB_FUZZ_LEDGER=FILE       append one CSV row per target to FILE (date,
+#                                   target, commit, executions, exec/s, peak RSS
+#                                   in MB, result), as docs/fuzz_ledger.csv holds
+#                                   the long runs; the commit gets "+changes"
+#                                   when src/ or fuzz/ differ from it
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds="${1:-60}"
@@ -59,6 +64,13 @@ run_one() {
 }
 export -f run_one
 export BUILD_DIR seconds runs
+ledger="${LVICALIB_FUZZ_LEDGER:-}"
+commit=""
+if [ -n "$ledger" ]; then
+  commit=$(git rev-parse --short HEAD 2>/dev/null || echo unknown)
+  [ -n "$(git status --porcelain -- src fuzz 2>/dev/null)" ] && commit="$commit+changes"
+  [ -s "$ledger" ] || echo "date,target,commit,executions,exec_per_s,peak_rss_mb,result" > "$ledger"
+fi
 failed=0
 printf '%s\n' "${targets[@]}" | xargs -P "$(nproc)" -I{} bash -c 'run_one {}' || failed=1
 printf '%-26s %12s %10s  %s\n' target executions exec/s result
@@ -72,5 +84,11 @@ for t in "${targets[@]}"; do
     failed=1
   fi
   printf '%-26s %12s %10s  %s\n' "$t" "${executed:-?}" "${rate:-?}" "$result"
+  if [ -n "$ledger" ]; then
+    average=$(grep -o 'stat::average_exec_per_sec: *[0-9]*' "$log" | awk '{print $2}' | tail -1)
+    peak=$(grep -o 'stat::peak_rss_mb: *[0-9]*' "$log" | awk '{print $2}' | tail -1)
+    printf '%s,%s,%s,%s,%s,%s,"%s"\n' "$(date -u +%F)" "$t" "$commit" "${executed:-}" "${average:-}" \
+      "${peak:-}" "${result//\"/\"\"}" >> "$ledger"
+  fi
 done
 exit "$failed"

@@ -1,5 +1,3 @@
-#include <sys/resource.h>
-
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
@@ -15,6 +13,7 @@ namespace lvicalib {
 namespace {
 
 using testing::kT0;
+using testing::PeakRssMb;
 using testing::TempDir;
 using testing::TestBagSpec;
 
@@ -273,13 +272,6 @@ TEST(BagReader, LengthsAndOffsetsPastTheFileAreRefusedBeforeRosbagAllocates) {
     EXPECT_NE(c.status().message().find("an uncompressed chunk says 4026531840 bytes"), std::string::npos)
         << c.status().message();
   }
-}
-
-// The process's peak resident memory so far, MB.
-double PeakRssMb() {
-  rusage u{};
-  getrusage(RUSAGE_SELF, &u);
-  return u.ru_maxrss / 1024.0;
 }
 
 TEST(BagReader, ACompressedChunkStatingAGibibyteIsRefusedWithoutAllocatingIt) {

@@ -5,7 +5,6 @@
 // inside a rosbag2 folder; a file cut short is read up to its last whole
 // record, a corrupt chunk is refused naming its byte, a damaged summary
 // falls back to a scan.
-#include <sys/resource.h>
 
 #include <cstring>
 #include <filesystem>
@@ -187,16 +186,14 @@ TEST(Mcap, DamagedFilesAreReadAsFarAsTheyGoOrRefusedWithTheByte) {
     ASSERT_NE(chunk, std::string::npos);
     const uint64_t stated = (uint64_t{1} << 30) - 1;
     std::memcpy(&b[chunk + 9 + 8 + 8], &stated, 8);  // after the opcode, length, start and end times
-    rusage u{};
-    getrusage(RUSAGE_SELF, &u);
-    const double before_mb = u.ru_maxrss / 1024.0;
+    const double before_mb = testing::PeakRssMb();
     auto src = OpenRecording(write("stated.mcap", b));
     Status st = src.ok() ? Status::Ok() : src.status();
     if (src.ok()) {
       Collected c;
       st = ReadAll(**src, DefaultRequest(), &c);
     }
-    getrusage(RUSAGE_SELF, &u);
+    const double grew_mb = testing::PeakRssMb() - before_mb;
     ASSERT_FALSE(st.ok());
     EXPECT_NE(st.message().find("the chunk at byte " + std::to_string(chunk)), std::string::npos) << st.message();
     EXPECT_NE(st.message().find(compression == BagCompression::kLz4
@@ -204,7 +201,7 @@ TEST(Mcap, DamagedFilesAreReadAsFarAsTheyGoOrRefusedWithTheByte) {
                                     : "bytes, its header says 1073741823"),
               std::string::npos)
         << st.message();
-    EXPECT_LT(u.ru_maxrss / 1024.0 - before_mb, 256.0) << st.message();
+    EXPECT_LT(grew_mb, 256.0) << st.message();
   }
   // The summary's CRC broken: a warning and a scan, the same messages.
   {

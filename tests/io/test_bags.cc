@@ -2,6 +2,7 @@
 
 #include "lvicalib/io/rosbag2.h"
 
+#include <sys/resource.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -95,6 +96,12 @@ fs::path MakeFolder(const std::string& name, bool shared) {
 }
 
 }  // namespace
+
+double PeakRssMb() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return u.ru_maxrss / 1024.0;  // KiB on Linux
+}
 
 std::string TempDir(const std::string& name) { return MakeFolder(name, /*shared=*/false).string(); }
 

@@ -22,6 +22,10 @@ std::string TempDir(const std::string& name);
 /// once); removed when the program ends with every test passed.
 std::string SharedTempDir(const std::string& name);
 
+/// The process's peak resident memory so far (getrusage's ru_maxrss), MB.
+/// A test that bounds what one call allocates compares it before and after.
+double PeakRssMb();
+
 /// IMU sample i of a deterministic stream at 400 Hz starting at kT0.
 ImuSample TestImu(int i);
 /// Organized 16 x 32 scan k at 10 Hz with a few empty cells.

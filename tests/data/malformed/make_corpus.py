@@ -267,6 +267,17 @@ def bags():
     size = struct.unpack("<I", lz4[at:at + 4])[0]
     write("bag_lz4_chunk_size_short.bag", lz4[:at] + struct.pack("<I", size - 1) + lz4[at + 4:])
     case("bag_lz4_chunk_size_short.bag", "bag", ALL, "does not decompress to its stated")
+    # The first chunk stating a gibibyte (the fuzzer, 2026-12-24: the readers
+    # allocated a chunk's stated size before inflating it). lz4 cannot hold
+    # it at all; bz2 could, so the bz2 chunk is inflated until it ends short.
+    gib = (1 << 30) - 1
+    write("bag_lz4_chunk_states_a_gibibyte.bag", lz4[:at] + struct.pack("<I", gib) + lz4[at + 4:])
+    case("bag_lz4_chunk_states_a_gibibyte.bag", "bag", ALL, "bytes of lz4 can hold")
+    bz2 = open(write_bag("bag_bz2_for_surgery.bag", compression="bz2"), "rb").read()
+    os.remove(os.path.join(HERE, "bag_bz2_for_surgery.bag"))
+    at = bz2.index(b"size=") + len(b"size=")
+    write("bag_bz2_chunk_states_a_gibibyte.bag", bz2[:at] + struct.pack("<I", gib) + bz2[at + 4:])
+    case("bag_bz2_chunk_states_a_gibibyte.bag", "bag", ALL, "a bz2 chunk says 1073741823 bytes")
     write_bag("bag_no_imu_topic.bag", imu=[])
     case("bag_no_imu_topic.bag", "bag", "detect,calibrate", "'/imu'")
     # /imu carries PointCloud2.
