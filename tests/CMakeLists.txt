@@ -54,7 +54,8 @@ add_dependencies(calibrate_command_test lvicalib)
 lvicalib_test(report_test SOURCES report/report_test.cc report/calibration_exports_test.cc io/test_bags.cc
               LIBS lvicalib_report opencv_core opencv_imgcodecs)
 lvicalib_test(calib_test SOURCES calib/extrinsic_chain_test.cc calib/time_offset_init_test.cc calib/truth_consistency_test.cc
-              calib/estimation_settings_test.cc calib/scan_noise_split_test.cc calib/plane_noise_model_test.cc io/test_bags.cc
+              calib/estimation_settings_test.cc calib/scan_noise_split_test.cc calib/plane_noise_model_test.cc
+              calib/plane_distance_slope_test.cc io/test_bags.cc
               LIBS lvicalib_calib lvicalib_factors)
 # The library entry point in process (simulates with the binary first).
 lvicalib_test(calibrate_test SOURCES calib/calibrate_test.cc io/test_bags.cc LIBS lvicalib_calib)

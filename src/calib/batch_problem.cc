@@ -521,6 +521,77 @@ double CorrelationInflationOf(const std::vector<double>& r, int rows, int max_la
   return inflation;
 }
 
+PlaneDistanceSlope FitPlaneDistanceSlope(const std::vector<double>& d_C_m, const std::vector<double>& r_p_m,
+                                         const std::vector<double>& weight, int max_lag) {
+  PlaneDistanceSlope out;
+  const size_t n = d_C_m.size();
+  if (n < 10 || r_p_m.size() != n || weight.size() != n) return out;
+  double sw = 0, sx = 0, sy = 0;
+  for (size_t i = 0; i < n; ++i) {
+    sw += weight[i];
+    sx += weight[i] * d_C_m[i];
+    sy += weight[i] * r_p_m[i];
+  }
+  if (!(sw > 0)) return out;
+  const double x_bar = sx / sw, y_bar = sy / sw;
+  double sxx = 0, sxy = 0;
+  for (size_t i = 0; i < n; ++i) {
+    sxx += weight[i] * std::pow(d_C_m[i] - x_bar, 2);
+    sxy += weight[i] * (d_C_m[i] - x_bar) * (r_p_m[i] - y_bar);
+  }
+  if (!(sxx > 0)) return out;
+  out.slope = sxy / sxx;
+  // White's variance of the slope, sum w^2 (x - x_bar)^2 e^2 / sxx^2, from
+  // the residuals e about the line; their correlation in time order
+  // inflates it as it does a mean's.
+  std::vector<double> e(n), we(n);
+  double meat = 0;
+  for (size_t i = 0; i < n; ++i) {
+    e[i] = r_p_m[i] - y_bar - out.slope * (d_C_m[i] - x_bar);
+    we[i] = weight[i] * (d_C_m[i] - x_bar) * e[i];
+    meat += we[i] * we[i];
+  }
+  out.inflation = std::max(1.0, CorrelationInflationOf(we, 1, max_lag));
+  out.standard_error = std::sqrt(out.inflation * meat) / sxx;
+  out.z = out.standard_error > 0 ? out.slope / out.standard_error : 0;
+  out.planes = static_cast<int>(n);
+  out.d_min_m = *std::min_element(d_C_m.begin(), d_C_m.end());
+  out.d_max_m = *std::max_element(d_C_m.begin(), d_C_m.end());
+  return out;
+}
+
+PlaneDistanceSlope BatchProblem::DistanceSlope(const State& s, const std::vector<TrajectoryNode>& nodes) const {
+  std::vector<std::pair<int, size_t>> order;  // (scan node, block)
+  for (size_t b = 0; b < plane_blocks_.size(); ++b) {
+    order.emplace_back(obs_.planes[plane_of_block_[b]].scan_node, b);
+  }
+  std::sort(order.begin(), order.end());
+  std::vector<double> d_C, r_p, weight;
+  for (const auto& [node, b] : order) {
+    const PlanePairObservation& pp = obs_.planes[plane_of_block_[b]];
+    const Vec4 e = CameraLidarPlaneResidual(
+        pp.plane_L, pp.plane_C, ScanShift(nodes[pp.scan_node]).At(s.NodePose(pp.scan_node), s.dt_I_L),
+        FrameShift(d_, nodes[pp.frame_node]).At(s.NodePose(pp.frame_node), s.dt_I_C), s.L(), s.C());
+    double w = 1;
+    if (const ceres::LossFunction* loss = problem_->GetLossFunctionForResidualBlock(plane_blocks_[b])) {
+      const int rows = problem_->GetCostFunctionForResidualBlock(plane_blocks_[b])->num_residuals();
+      std::vector<double> r(rows);
+      double cost = 0;
+      if (!problem_->EvaluateResidualBlock(plane_blocks_[b], false, &cost, r.data(), nullptr)) continue;
+      double sq = 0;
+      for (double v : r) sq += v * v;
+      double rho[3];
+      loss->Evaluate(sq, rho);
+      w = rho[1];
+    }
+    if (!std::isfinite(e(3)) || !std::isfinite(pp.plane_C.d)) continue;
+    d_C.push_back(pp.plane_C.d);
+    r_p.push_back(e(3));
+    weight.push_back(w);
+  }
+  return FitPlaneDistanceSlope(d_C, r_p, weight, o_.max_correlation_lag);
+}
+
 ResidualBias BatchProblem::WhitenedBias(const std::vector<ceres::ResidualBlockId>& blocks) const {
   ResidualBias out;
   if (blocks.empty()) return out;

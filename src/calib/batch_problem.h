@@ -154,6 +154,9 @@ class BatchProblem {
   /// The shared bias of a family's whitened residuals (ResidualBias); its
   /// blocks all have the first one's number of rows.
   ResidualBias WhitenedBias(const std::vector<ceres::ResidualBlockId>& blocks) const;
+  /// The planes' r_p against d_C at `s` (PlaneDistanceSlope), in the order
+  /// of the planes' scan nodes.
+  PlaneDistanceSlope DistanceSlope(const State& s, const std::vector<TrajectoryNode>& nodes) const;
   void Whitened(ResidualRms* r) const;
   /// The redundancy of a family: its residual rows m_f less the share of
   /// them the estimate absorbs, tr(H^-1 H_f) (H: the information of all the

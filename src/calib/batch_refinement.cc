@@ -215,6 +215,7 @@ StatusOr<BatchSolution> RefineBatch(const CalibrationData& d, CalibrationMode mo
   out.nodes = nodes;
   out.rms = bp.Rms(s, nodes, obs);
   bp.Whitened(&out.rms);
+  if (mode == CalibrationMode::kJoint) out.rms.plane_distance_slope = bp.DistanceSlope(s, nodes);
   out.residuals = bp.Residuals(s, nodes);
   if (auto traj = SmoothedTrajectory(s, nodes, *d.imu); traj.ok()) {
     out.trajectory = std::move(traj).value();

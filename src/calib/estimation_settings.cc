@@ -358,6 +358,10 @@ const std::vector<Tunable>& Tunables() {
       Number("quality.max_residual_bias_sigmas", "sigma",
              "a family's shared whitened residual bias, in sigmas of its mean, above which the run is suspect",
              kPositive, LVICALIB_FIELD(quality.max_residual_bias_sigmas)),
+      Number("quality.max_plane_distance_slope_sigmas", "sigma",
+             "the planes' distance residual's slope against the board's distance (a board size or LiDAR range "
+             "scale error), in its standard errors, above which the run is suspect",
+             kPositive, LVICALIB_FIELD(quality.max_plane_distance_slope_sigmas)),
   };
   return kTunables;
 }

@@ -83,6 +83,21 @@ std::vector<std::string> CheckBatchQuality(const BatchSolution& b, const FilterS
                   "plane beside the board, such as its stand, in the LiDAR's plane fit), "
                   "so the estimate may have moved by several of its own sigmas, which are too small");
   }
+  // A distance error proportional to the board's distance: the board's
+  // scale (or the LiDAR's range scale), which the extrinsics absorb.
+  if (const PlaneDistanceSlope& p = b.rms.plane_distance_slope;
+      p.planes > 0 && std::abs(p.z) > o.max_plane_distance_slope_sigmas) {
+    out.push_back(
+        "batch: the camera-LiDAR plane distances disagree in proportion to the board's distance: over " +
+        std::to_string(p.planes) + Format(" planes at %.2f-%.2f m", p.d_min_m, p.d_max_m) +
+        Format(" the camera's board distance less the LiDAR's changes by %+.2f mm per metre (%.1f standard errors;",
+               p.slope * 1e3, p.z) +
+        Format(" above %.1f): the board's size in the target file is likely %.2f %% ", o.max_plane_distance_slope_sigmas,
+               std::abs(p.slope) * 100) +
+        (p.slope > 0 ? "larger" : "smaller") +
+        " than the printed board's (measure a square and correct it), or the LiDAR's range has a scale error; "
+        "the extrinsics absorb it and are off");
+  }
   // Filtered against smoothed, in the filter's sigma.
   const Vec6 sC = f.SigmaI_C(), sL = f.SigmaI_L();
   auto compare = [&](const char* name, const Pose& smoothed, const Pose& filtered, const Vec6& sigma) {

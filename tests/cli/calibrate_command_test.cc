@@ -890,6 +890,52 @@ TEST(CalibrateCommand, PlanesThatShareABiasAreMarkedSuspect) {
   EXPECT_LT(yt["smoothed"]["whitened_residual_bias"]["planes"]["z"].as<double>(), 3.0);
 }
 
+// A target file whose square size is 1 % larger than the printed board's
+// (80.8 mm written for 80 mm): the camera's board poses are 1 % too far, the
+// LiDAR's planes are not, and the extrinsics absorb what they can. The
+// planes' distance residual then grows with the board's distance by about
+// 10 mm per metre, and the run is suspect with the likely cause and its
+// size; with the right size it is not. (Before this check, on this
+// recording, only the filter-smoother comparison fired, at 3.1-3.9 sigmas,
+// naming no cause; the smoothed NEES was 9104 of 14.)
+TEST(CalibrateCommand, ABoardSizeErrorIsNamed) {
+  const std::string dir = testing::TempDir("calibrate_board_size");
+  const std::string args = Simulate(dir + "/sim", kShort);
+  std::string target = ReadFile(dir + "/sim/target.yaml");
+  for (const std::string key : {"rowSpacingMeters: ", "colSpacingMeters: "}) {
+    const size_t at = target.find(key);
+    ASSERT_NE(at, std::string::npos) << target;
+    const size_t end = target.find('\n', at);
+    const double spacing = std::stod(target.substr(at + key.size(), end - at - key.size()));
+    EXPECT_DOUBLE_EQ(spacing, 0.08);
+    target.replace(at, end - at, key + "0.0808");
+  }
+  std::ofstream(dir + "/sim/target_1pc.yaml") << target;
+  std::string wrong = args;
+  const std::string target_path = dir + "/sim/target.yaml";
+  wrong.replace(wrong.find(target_path), target_path.size(), dir + "/sim/target_1pc.yaml");
+  CliRun w = RunCli("calibrate " + wrong + " --out " + dir + "/wrong");
+  EXPECT_EQ(w.exit_code, 3) << w.output;
+  EXPECT_NE(w.output.find("in proportion to the board's distance"), std::string::npos) << w.output;
+  EXPECT_NE(w.output.find("larger than the printed board's"), std::string::npos) << w.output;
+  const YAML::Node yw = YAML::LoadFile(dir + "/wrong/results.yaml");
+  const YAML::Node sw = yw["smoothed"]["plane_distance_slope"];
+  ASSERT_TRUE(sw.IsMap());
+  const double slope = sw["mm_per_m"].as<double>();
+  std::printf("board 1 %% large: plane distance slope %.2f mm per m (z %.1f), over %d planes\n", slope,
+              sw["z"].as<double>(), sw["planes"].as<int>());
+  EXPECT_GT(sw["z"].as<double>(), 4.5);
+  // 1 % of the camera's distance: 10 mm per metre, within 4 of its standard errors.
+  EXPECT_NEAR(slope, 10.0, 4 * sw["standard_error_mm_per_m"].as<double>());
+  CliRun ok = RunCli("calibrate " + args + " --out " + dir + "/ok");
+  EXPECT_EQ(ok.output.find("in proportion to the board's distance"), std::string::npos) << ok.output;
+  const YAML::Node so = YAML::LoadFile(dir + "/ok/results.yaml")["smoothed"]["plane_distance_slope"];
+  ASSERT_TRUE(so.IsMap());
+  std::printf("board right: plane distance slope %.2f mm per m (z %.1f)\n", so["mm_per_m"].as<double>(),
+              so["z"].as<double>());
+  EXPECT_LT(std::abs(so["z"].as<double>()), 4.5);
+}
+
 // Random rig 36 (64-ring Hesai at 4 cm, 20 Hz; a 7 x 4 board at 3.8 m),
 // joint from no guess of T_I_L's translation: while the filter's prediction
 // of the board's place is uncertain beyond the search's margin, the search

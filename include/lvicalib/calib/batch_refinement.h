@@ -236,6 +236,34 @@ struct ResidualBias {
   double row_z = 0;   ///< that row's mean in standard errors of it, m_j sqrt(n_eff / S_jj)
 };
 
+/// The camera-LiDAR planes' distance residual against the board's distance
+/// from the camera. r_p = n_C^T p_T + d_C - d_L (residuals/
+/// camera_lidar_plane.h) carries the camera-LiDAR lever arm, which is the
+/// same in every pair; a board whose true size differs from the target
+/// file's by a factor 1 + k puts the camera's board distance d_C (from the
+/// corners) k d_C off, and the LiDAR's d_L not at all, so r_p grows by about
+/// k per metre of d_C, which no constant absorbs. A LiDAR range scale error
+/// does the same with the other sign. The slope is the weighted
+/// least-squares fit of r_p on d_C (weights: the solve's robust-loss
+/// weights), its standard error from the residuals about the line
+/// (heteroscedasticity-consistent, White's), times the square root of their
+/// correlation inflation in time order (CorrelationInflationOf, up to
+/// BatchOptions::max_correlation_lag planes). z = slope / standard error is
+/// about N(0, 1) when the sizes are right.
+struct PlaneDistanceSlope {
+  int planes = 0;
+  double slope = 0;           ///< dr_p / dd_C, m per m (0.01: 10 mm per m, a 1 % scale)
+  double standard_error = 0;  ///< of slope, m per m
+  double z = 0;               ///< slope / standard_error
+  double inflation = 1;       ///< the correlation inflation applied to the variance
+  double d_min_m = 0, d_max_m = 0;  ///< the range of d_C
+};
+
+/// The fit of PlaneDistanceSlope to pairs (d_C, r_p) with weights w, in time
+/// order. Fewer than 10 pairs, or d_C without spread, leave planes = 0.
+PlaneDistanceSlope FitPlaneDistanceSlope(const std::vector<double>& d_C_m, const std::vector<double>& r_p_m,
+                                         const std::vector<double>& weight, int max_lag);
+
 struct ResidualRms {
   double pixels = 0;                              ///< corner reprojection, px
   double pose_rotation_deg = 0, pose_translation_m = 0;  ///< LiDAR-IMU
@@ -246,6 +274,8 @@ struct ResidualRms {
   double whitened_corner = 0, whitened_pose = 0, whitened_plane = 0;
   /// Per family, the shared bias of its whitened residuals.
   ResidualBias bias_corner, bias_pose, bias_plane;
+  /// The planes' distance residual against the board's distance (joint only).
+  PlaneDistanceSlope plane_distance_slope;
 };
 
 /// One direction of the extrinsics' information from the data alone (the

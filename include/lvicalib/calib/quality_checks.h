@@ -38,6 +38,13 @@ struct QualityOptions {
   /// with the stand left out). The scan poses' figure is reported, not
   /// checked: it is the odometry's drift.
   double max_residual_bias_sigmas = 4.5;
+  /// The planes' distance residual growing with the board's distance
+  /// (PlaneDistanceSlope, batch_refinement.h: a target file whose square
+  /// size is not the printed board's, or a LiDAR range scale error), in
+  /// standard errors of the slope, above which the run is suspect. z is
+  /// about N(0, 1) when the sizes are right; 4.5 for the false alarm of
+  /// max_residual_bias_sigmas.
+  double max_plane_distance_slope_sigmas = 4.5;
 };
 
 /// The filter's checks: per family, the gated share.
