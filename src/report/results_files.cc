@@ -134,10 +134,11 @@ void WriteSolution(std::ostream& y, const std::string& indent, const ReportedSol
     y << "}\n";
     if (const PlaneDistanceSlope& p = b.rms.plane_distance_slope; p.planes > 0) {
       y << indent << "# the planes' distance residual against the camera's board distance: its slope (a board size\n"
-        << indent << "# or LiDAR range scale error gives about that relative error), standard error, z = their ratio\n";
+        << indent << "# or LiDAR range scale error gives about that relative error), standard error, z = their ratio,\n"
+        << indent << "# and the variance scale for the residuals' correlation in time (1: white)\n";
       y << indent << "plane_distance_slope: {mm_per_m: " << p.slope * 1e3
         << ", standard_error_mm_per_m: " << p.standard_error * 1e3 << ", z: " << p.z << ", planes: " << p.planes
-        << ", distance_m: [" << p.d_min_m << ", " << p.d_max_m << "], correlation_inflation: " << p.inflation
+        << ", distance_m: [" << p.d_min_m << ", " << p.d_max_m << "], correlation_scale: " << p.inflation
         << "}\n";
     }
     y << indent << "# the noise (variance) scales the batch estimated from those residuals (1: as modelled)\n";
