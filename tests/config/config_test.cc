@@ -284,7 +284,7 @@ TEST(YamlFiles, OversizedDeeplyNestedAndAliasBombFilesAreRefusedQuickly) {
   const std::vector<std::pair<std::string, std::string>> cases = {
       {"big.yaml", "far larger than any configuration file"},
       {"nested.yaml", "YAML syntax error at line 2"},
-      {"bomb.yaml", "bomb.yaml"},
+      {"bomb.yaml", "YAML values once aliases are expanded"},
   };
   for (const auto& [name, expected] : cases) {
     const auto t0 = std::chrono::steady_clock::now();
@@ -294,6 +294,50 @@ TEST(YamlFiles, OversizedDeeplyNestedAndAliasBombFilesAreRefusedQuickly) {
     EXPECT_NE(imu.status().message().find(dir + "/" + name), std::string::npos) << imu.status().message();
     EXPECT_NE(imu.status().message().find(expected), std::string::npos) << imu.status().message();
     EXPECT_LT(s, 5.0) << name;
+  }
+}
+
+TEST(YamlFiles, AliasesAreCheckedOnceWhereTheirAnchorIsDefined) {
+  const std::string dir = testing::TempDir("yaml_aliases");
+  // Anchors shared between cameras load: the intrinsics are read through the
+  // alias as if written out.
+  std::string shared = kCamchain;
+  shared.replace(shared.find("intrinsics: ["), 13, "intrinsics: &k [");
+  shared += "cam2:\n  camera_model: pinhole\n  intrinsics: *k\n  distortion_model: radtan\n"
+            "  distortion_coeffs: [0, 0, 0, 0]\n  resolution: [752, 480]\n  rostopic: /cam2/image_raw\n";
+  auto chain = LoadCameraChain(Write(dir, "shared.yaml", shared));
+  ASSERT_TRUE(chain.ok()) << chain.status().message();
+  ASSERT_EQ(chain->cameras.size(), 3u);
+  EXPECT_EQ(chain->cameras[2].intrinsics.fu, 461.629);
+  EXPECT_EQ(chain->cameras[2].intrinsics.cv, chain->cameras[0].intrinsics.cv);
+
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      // The fuzzer's slow unit (tests/data/fuzz_regressions/camchain_yaml_fuzzer/):
+      // a list that holds itself took 13.6 s and 1.27 GB under ASan when the
+      // old check walked it up to its node cap.
+      {"rostopic: /imu\nloop: &a0 [x, , o, *a0]\n",
+       "alias '*a0' (line 2) is inside the value its anchor '&a0' names"},
+      {"rostopic: /imu\nm: &m {k: *m}\n", "alias '*m' (line 2) is inside the value"},
+      // An alias used as a key repeats the key it aliases.
+      {"&t rostopic: /imu\n*t : /other\n", "key 'rostopic' (line 2) appears twice"},
+      // A duplicate inside an anchored map is found where the map is written,
+      // once, not at each alias.
+      {"rostopic: /imu\nm: &m {a: 1, a: 2}\nn: *m\n", "key 'a' (line 2) appears twice"},
+      // Aliases of aliases count as the values they stand for: 10 x 10^4
+      // values is past the cap although the file has 50 of them.
+      {"rostopic: /imu\na0: &a0 [x, x, x, x, x, x, x, x, x, x]\n"
+       "a1: &a1 [*a0, *a0, *a0, *a0, *a0, *a0, *a0, *a0, *a0, *a0]\n"
+       "a2: &a2 [*a1, *a1, *a1, *a1, *a1, *a1, *a1, *a1, *a1, *a1]\n"
+       "a3: &a3 [*a2, *a2, *a2, *a2, *a2, *a2, *a2, *a2, *a2, *a2]\n"
+       "a4: [*a3, *a3, *a3, *a3, *a3, *a3, *a3, *a3, *a3, *a3]\n",
+       "more than 100000 YAML values once aliases are expanded"},
+  };
+  for (const auto& [text, expected] : cases) {
+    const std::string path = Write(dir, "bad.yaml", text);
+    auto imu = LoadImuConfig(path);
+    ASSERT_FALSE(imu.ok()) << text;
+    EXPECT_EQ(imu.status().message().rfind(path + ": ", 0), 0u) << imu.status().message();
+    EXPECT_NE(imu.status().message().find(expected), std::string::npos) << imu.status().message();
   }
 }
 
