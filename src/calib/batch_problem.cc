@@ -408,31 +408,30 @@ ResidualRms BatchProblem::Rms(const State& s, const std::vector<TrajectoryNode>&
   return r;
 }
 
+bool BatchProblem::WhitenedBlock(ceres::ResidualBlockId id, double* norm, double* weight) const {
+  const int n = problem_->GetCostFunctionForResidualBlock(id)->num_residuals();
+  std::vector<double> r(n);
+  double cost = 0;
+  *norm = 0;
+  *weight = 1;
+  if (!problem_->EvaluateResidualBlock(id, false, &cost, r.data(), nullptr)) return false;
+  double sq = 0;
+  for (double v : r) sq += v * v;
+  *norm = std::sqrt(sq);
+  if (const ceres::LossFunction* loss = problem_->GetLossFunctionForResidualBlock(id)) {
+    double rho[3];
+    loss->Evaluate(sq, rho);
+    *weight = rho[1];
+  }
+  return true;
+}
+
 ObservationResiduals BatchProblem::Residuals(const State& s, const std::vector<TrajectoryNode>& nodes) const {
   ObservationResiduals out;
   out.pixel_sigma_px = m_.pixel_sigma;
   if (nodes.empty()) return out;
   const int64_t t0 = nodes.front().t_ns;
   auto seconds = [&](int node) { return 1e-9 * static_cast<double>(nodes[node].t_ns - t0); };
-  // One block without its loss: the whitened residual r; the loss's
-  // rho'(|r|^2) is the weight the solve gave it.
-  auto whiten = [&](ceres::ResidualBlockId id, double* norm, double* weight) {
-    const int n = problem_->GetCostFunctionForResidualBlock(id)->num_residuals();
-    std::vector<double> r(n);
-    double cost = 0;
-    *norm = 0;
-    *weight = 1;
-    if (!problem_->EvaluateResidualBlock(id, false, &cost, r.data(), nullptr)) return false;
-    double sq = 0;
-    for (double v : r) sq += v * v;
-    *norm = std::sqrt(sq);
-    if (const ceres::LossFunction* loss = problem_->GetLossFunctionForResidualBlock(id)) {
-      double rho[3];
-      loss->Evaluate(sq, rho);
-      *weight = rho[1];
-    }
-    return true;
-  };
   for (size_t b = 0; b < corner_blocks_.size(); ++b) {
     const auto [k, i] = corner_of_block_[b];
     const CameraFrame& f = *d_.frames[nodes[k].frame];
@@ -444,7 +443,7 @@ ObservationResiduals BatchProblem::Residuals(const State& s, const std::vector<T
     c.z_px = f.corners_px[i];
     double norm = 0;
     if (!CameraImuReprojectionResidual(*d_.camera, d_.corners_B[c.corner], f.corners_px[i], T_W_I, s.C(), &c.e_px) ||
-        !whiten(corner_blocks_[b], &norm, &c.weight)) {
+        !WhitenedBlock(corner_blocks_[b], &norm, &c.weight)) {
       continue;
     }
     out.corners.push_back(c);
@@ -458,7 +457,7 @@ ObservationResiduals BatchProblem::Residuals(const State& s, const std::vector<T
     p.t_s = seconds(m.node);
     p.rotation_deg = e.head<3>().norm() * kDegPerRad;
     p.translation_m = e.tail<3>().norm();
-    if (whiten(pose_blocks_[b], &p.whitened, &p.weight)) out.scan_poses.push_back(p);
+    if (WhitenedBlock(pose_blocks_[b], &p.whitened, &p.weight)) out.scan_poses.push_back(p);
   }
   for (size_t b = 0; b < plane_blocks_.size(); ++b) {
     const PlanePairObservation& pp = obs_.planes[plane_of_block_[b]];
@@ -469,7 +468,7 @@ ObservationResiduals BatchProblem::Residuals(const State& s, const std::vector<T
     p.t_s = seconds(pp.scan_node);
     p.angle_deg = e.head<3>().norm() * kDegPerRad;
     p.distance_m = std::abs(e(3));
-    if (whiten(plane_blocks_[b], &p.whitened, &p.weight)) out.planes.push_back(p);
+    if (WhitenedBlock(plane_blocks_[b], &p.whitened, &p.weight)) out.planes.push_back(p);
   }
   return out;
 }
@@ -572,18 +571,8 @@ PlaneDistanceSlope BatchProblem::DistanceSlope(const State& s, const std::vector
     const Vec4 e = CameraLidarPlaneResidual(
         pp.plane_L, pp.plane_C, ScanShift(nodes[pp.scan_node]).At(s.NodePose(pp.scan_node), s.dt_I_L),
         FrameShift(d_, nodes[pp.frame_node]).At(s.NodePose(pp.frame_node), s.dt_I_C), s.L(), s.C());
-    double w = 1;
-    if (const ceres::LossFunction* loss = problem_->GetLossFunctionForResidualBlock(plane_blocks_[b])) {
-      const int rows = problem_->GetCostFunctionForResidualBlock(plane_blocks_[b])->num_residuals();
-      std::vector<double> r(rows);
-      double cost = 0;
-      if (!problem_->EvaluateResidualBlock(plane_blocks_[b], false, &cost, r.data(), nullptr)) continue;
-      double sq = 0;
-      for (double v : r) sq += v * v;
-      double rho[3];
-      loss->Evaluate(sq, rho);
-      w = rho[1];
-    }
+    double norm = 0, w = 1;
+    if (!WhitenedBlock(plane_blocks_[b], &norm, &w)) continue;
     if (!std::isfinite(e(3)) || !std::isfinite(pp.plane_C.d)) continue;
     d_C.push_back(pp.plane_C.d);
     r_p.push_back(e(3));

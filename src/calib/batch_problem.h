@@ -173,6 +173,11 @@ class BatchProblem {
   int parameters() const { return problem_->NumParameters(); }
 
  private:
+  // One block at the problem's current parameters, without its loss: the
+  // norm of its whitened residual, and the weight rho'(norm^2) its robust
+  // loss gave it in the solve (1 without a loss). False when the block
+  // cannot be evaluated.
+  bool WhitenedBlock(ceres::ResidualBlockId id, double* norm, double* weight) const;
   const CalibrationData& d_;
   CalibrationMode mode_;
   const BatchOptions& o_;
