@@ -131,6 +131,12 @@ add_library(lvicalib_ekf
   src/ekf/innovation_scale.cc)
 target_link_libraries(lvicalib_ekf PUBLIC lvicalib_core lvicalib_residuals)
 
+# lvicalib_yaml: reading a YAML file that may be hostile (size cap, one
+# linear check of keys and aliases, then yaml-cpp's tree); shared by the
+# configuration loaders, the rosbag2 reader and the report.
+add_library(lvicalib_yaml src/yaml/checked_yaml.cc)
+target_link_libraries(lvicalib_yaml PUBLIC lvicalib_core yaml-cpp)
+
 # lvicalib_config: Kalibr-style and rig YAML files (yaml-cpp kept private).
 add_library(lvicalib_config
   src/config/yaml_fields.cc
@@ -140,7 +146,7 @@ add_library(lvicalib_config
   src/config/rig_config.cc
   src/config/ground_truth.cc)
 # rig_config reads the per-point time spec with lvicalib_io's parsers.
-target_link_libraries(lvicalib_config PUBLIC lvicalib_core lvicalib_io PRIVATE yaml-cpp)
+target_link_libraries(lvicalib_config PUBLIC lvicalib_core lvicalib_io PRIVATE lvicalib_yaml yaml-cpp)
 
 # lvicalib_io: ROS 1 bags, ROS 2 bags (sqlite3), folders, PointCloud2 and
 # image decoding.
@@ -165,7 +171,7 @@ add_library(lvicalib_io
   src/io/mcap_writer.cc)
 target_link_libraries(lvicalib_io
   PUBLIC lvicalib_core
-  PRIVATE lvicalib_ros ${OpenCV_LIBS} Threads::Threads SQLite::SQLite3 yaml-cpp ZLIB::ZLIB PkgConfig::ZSTD
+  PRIVATE lvicalib_ros lvicalib_yaml ${OpenCV_LIBS} Threads::Threads SQLite::SQLite3 yaml-cpp ZLIB::ZLIB PkgConfig::ZSTD
           PkgConfig::LZ4 PkgConfig::DEFLATE)
 if(OpenMP_CXX_FOUND)
   # The bag record walk's compressed chunks, decompressed in parallel
@@ -265,7 +271,7 @@ add_library(lvicalib_report
   src/report/report_data.cc
   src/report/report_writer.cc
   src/report/study_report.cc)
-target_link_libraries(lvicalib_report PUBLIC lvicalib_calib PRIVATE PkgConfig::CAIRO yaml-cpp opencv_core opencv_imgproc opencv_imgcodecs)
+target_link_libraries(lvicalib_report PUBLIC lvicalib_calib PRIVATE PkgConfig::CAIRO lvicalib_yaml yaml-cpp opencv_core opencv_imgproc opencv_imgcodecs)
 
 # lvicalib_cli: the subcommands (flags live here only).
 add_library(lvicalib_cli

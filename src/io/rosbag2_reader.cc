@@ -19,6 +19,7 @@
 #include "lvicalib/io/ros2_messages.h"
 #include "lvicalib/io/rosbag2.h"
 #include "lvicalib/logging.h"
+#include "../yaml/checked_yaml.h"
 #include "stream_common.h"
 
 namespace lvicalib {
@@ -290,14 +291,13 @@ StatusOr<std::unique_ptr<SensorSource>> OpenRosbag2(const std::string& path) {
   std::string storage;
   if (S_ISDIR(st.st_mode)) {
     const std::string meta = path + "/metadata.yaml";
-    YAML::Node m;
-    try {
-      m = YAML::LoadFile(meta);
-    } catch (const YAML::BadFile&) {
-      return Status::Error(meta + ": cannot be opened (a rosbag2 folder has one)");
-    } catch (const YAML::Exception& e) {
-      return Status::Error(meta + ": not valid YAML: " + e.what());
-    }
+    if (!IsRegularFile(meta)) return Status::Error(meta + ": missing (a rosbag2 folder has one)");
+    // ros2 bag writes about 20 lines per topic and per split file; 16 MiB
+    // holds some 100,000 of them, far beyond any recording.
+    constexpr std::int64_t kMaxMetadataBytes = 16 << 20;
+    auto loaded = internal::LoadCheckedYamlFile(meta, kMaxMetadataBytes, "rosbag2 metadata.yaml");
+    if (!loaded.ok()) return loaded.status();
+    const YAML::Node m = *loaded;
     try {
       const YAML::Node info = m["rosbag2_bagfile_information"];
       if (!info) return Status::Error(meta + ": no rosbag2_bagfile_information: not a rosbag2 metadata file");

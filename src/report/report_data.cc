@@ -1,5 +1,6 @@
 #include "lvicalib/report/report_data.h"
 
+#include <sys/stat.h>
 #include <yaml-cpp/yaml.h>
 
 #include <opencv2/imgproc.hpp>
@@ -16,6 +17,7 @@
 #include "lvicalib/logging.h"
 #include "lvicalib/output_files.h"
 #include "lvicalib/units.h"
+#include "../yaml/checked_yaml.h"
 #include "text_escape.h"
 
 namespace lvicalib::report {
@@ -413,14 +415,16 @@ StatusOr<ReportData> ReadReportData(const std::string& dir) {
   ReportData d;
   d.dir = dir;
   const std::string results = dir + "/results.yaml";
-  YAML::Node y;
-  try {
-    y = YAML::LoadFile(results);
-  } catch (const YAML::BadFile&) {
+  struct stat st;
+  if (stat(results.c_str(), &st) != 0 || !S_ISREG(st.st_mode)) {
     return Status::Error(results + ": cannot be opened (is " + dir + " the --out folder of a finished calibrate?)");
-  } catch (const YAML::Exception& e) {
-    return Status::Error(results + ": not valid YAML: " + e.what());
   }
+  // calibrate writes a few KB here (a 17x17 covariance at most); 4 MiB is a
+  // thousand times that.
+  constexpr std::int64_t kMaxOwnYamlBytes = 4 << 20;
+  auto loaded_results = internal::LoadCheckedYamlFile(results, kMaxOwnYamlBytes, "lvicalib results.yaml");
+  if (!loaded_results.ok()) return loaded_results.status();
+  const YAML::Node y = *loaded_results;
   try {
     if (!y["status"] || !y["filtered"]) {
       return Status::Error(results + ": no 'status' or 'filtered': not lvicalib's results.yaml");
@@ -479,14 +483,13 @@ StatusOr<ReportData> ReadReportData(const std::string& dir) {
   LVICALIB_RETURN_IF_ERROR(ReadCsv(dir + "/filter_history.csv", 1, &d.history.columns, &d.history.rows));
 
   const std::string rd = dir + "/" + kReportDataDir;
-  YAML::Node m;
-  try {
-    m = YAML::LoadFile(rd + "/report_data.yaml");
-  } catch (const YAML::BadFile&) {
+  const std::string report_yaml = rd + "/report_data.yaml";
+  if (stat(report_yaml.c_str(), &st) != 0) {
     return d;  // a run from before the report, or with --no-report: the summary and convergence only
-  } catch (const YAML::Exception& e) {
-    return Status::Error(rd + "/report_data.yaml: not valid YAML: " + e.what());
   }
+  auto loaded_report = internal::LoadCheckedYamlFile(report_yaml, kMaxOwnYamlBytes, "lvicalib report_data.yaml");
+  if (!loaded_report.ok()) return loaded_report.status();
+  const YAML::Node m = *loaded_report;
   d.has_report_data = true;
   try {
     d.pixel_sigma_px = m["pixel_sigma_px"].as<double>(0);

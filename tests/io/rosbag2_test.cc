@@ -287,7 +287,30 @@ TEST(Rosbag2, DamagedBagsAreRefusedWithTheFileNamed) {
              "  relative_file_paths: [a.db3]\n");
   EXPECT_NE(open_error().find("compression_format 'zstd'"), std::string::npos) << open_error();
   write_meta("rosbag2_bagfile_information: [\n");
-  EXPECT_NE(open_error().find("metadata.yaml: not valid YAML"), std::string::npos) << open_error();
+  EXPECT_NE(open_error().find("metadata.yaml: YAML syntax error at line 2"), std::string::npos) << open_error();
+  // The metadata goes through the same key and alias check as the
+  // configuration files: a second storage_identifier would be silently
+  // ignored, and a self-containing list would loop whoever walks it.
+  write_meta("rosbag2_bagfile_information:\n  storage_identifier: sqlite3\n  storage_identifier: mcap\n"
+             "  relative_file_paths: [a.db3]\n");
+  EXPECT_NE(open_error().find("metadata.yaml: key 'storage_identifier' (line 3) appears twice"), std::string::npos)
+      << open_error();
+  write_meta("rosbag2_bagfile_information:\n  storage_identifier: sqlite3\n  relative_file_paths: &p [a.db3, *p]\n");
+  EXPECT_NE(open_error().find("metadata.yaml: alias '*p' (line 3) is inside the value its anchor '&p' names"),
+            std::string::npos)
+      << open_error();
+  {
+    std::string bomb = "a0: &a0 [x, x, x, x, x, x, x, x, x, x]\n";
+    for (int i = 1; i <= 6; ++i) {
+      const std::string p = "a" + std::to_string(i - 1);
+      bomb += "a" + std::to_string(i) + ": &a" + std::to_string(i) + " [*" + p + ", *" + p + ", *" + p + ", *" + p +
+              ", *" + p + ", *" + p + ", *" + p + ", *" + p + ", *" + p + ", *" + p + "]\n";
+    }
+    write_meta(bomb + meta);
+    EXPECT_NE(open_error().find("metadata.yaml: more than 100000 YAML values once aliases are expanded"),
+              std::string::npos)
+        << open_error();
+  }
   write_meta(meta);
   ASSERT_EQ(open_error(), "opened");
 

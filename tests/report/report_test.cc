@@ -192,8 +192,20 @@ TEST(ReportData, DamagedFilesAreRefusedWithTheFileAndLine) {
   WriteText(dir + "/results.yaml", "status: [unclosed\n");
   auto bad_yaml = ReadReportData(dir);
   ASSERT_FALSE(bad_yaml.ok());
-  EXPECT_NE(bad_yaml.status().message().find("results.yaml: not valid YAML"), std::string::npos)
+  EXPECT_NE(bad_yaml.status().message().find("results.yaml: YAML syntax error at line 2"), std::string::npos)
       << bad_yaml.status().message();
+  // The same key and alias check as the configuration files.
+  WriteText(dir + "/results.yaml", "status: ok\nfiltered: &f {mode: joint, again: *f}\n");
+  auto cycle = ReadReportData(dir);
+  ASSERT_FALSE(cycle.ok());
+  EXPECT_NE(cycle.status().message().find("results.yaml: alias '*f' (line 2) is inside the value its anchor"),
+            std::string::npos)
+      << cycle.status().message();
+  WriteText(dir + "/results.yaml", "status: ok\nstatus: failed\nfiltered: {mode: joint}\n");
+  auto twice = ReadReportData(dir);
+  ASSERT_FALSE(twice.ok());
+  EXPECT_NE(twice.status().message().find("results.yaml: key 'status' (line 2) appears twice"), std::string::npos)
+      << twice.status().message();
   WriteText(dir + "/results.yaml", "status: ok\nother: 1\n");
   auto foreign = ReadReportData(dir);
   ASSERT_FALSE(foreign.ok());
