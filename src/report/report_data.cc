@@ -419,8 +419,9 @@ StatusOr<ReportData> ReadReportData(const std::string& dir) {
   if (stat(results.c_str(), &st) != 0 || !S_ISREG(st.st_mode)) {
     return Status::Error(results + ": cannot be opened (is " + dir + " the --out folder of a finished calibrate?)");
   }
-  // calibrate writes a few KB here (a 17x17 covariance at most); 4 MiB is a
-  // thousand times that.
+  // calibrate writes about 30 KB here (rig 18 of the random-rig study, with
+  // its covariances and bound) and 2 KB in report_data.yaml; 4 MiB is more
+  // than a hundred times either.
   constexpr std::int64_t kMaxOwnYamlBytes = 4 << 20;
   auto loaded_results = internal::LoadCheckedYamlFile(results, kMaxOwnYamlBytes, "lvicalib results.yaml");
   if (!loaded_results.ok()) return loaded_results.status();
