@@ -291,7 +291,7 @@ StatusOr<std::unique_ptr<SensorSource>> OpenRosbag2(const std::string& path) {
   std::string storage;
   if (S_ISDIR(st.st_mode)) {
     const std::string meta = path + "/metadata.yaml";
-    if (!IsRegularFile(meta)) return Status::Error(meta + ": missing (a rosbag2 folder has one)");
+    if (!IsRegularFile(meta)) return Status::Error(meta + ": missing, or not a regular file (a rosbag2 folder has one)");
     // ros2 bag writes about 20 lines per topic and per split file; 16 MiB
     // holds some 100,000 of them, far beyond any recording.
     constexpr std::int64_t kMaxMetadataBytes = 16 << 20;
