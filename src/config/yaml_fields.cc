@@ -1,10 +1,10 @@
 #include "yaml_fields.h"
 
-#include "../yaml/checked_yaml.h"
-
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+
+#include "../yaml/checked_yaml.h"
 
 namespace lvicalib::internal {
 namespace {

@@ -159,8 +159,6 @@ class KeysAndAliasesChecker : public YAML::EventHandler {
 
 }  // namespace
 
-std::size_t MaxExpandedYamlValues() { return kMaxExpandedValues; }
-
 Status CheckYamlKeysAndAliases(const std::string& path, const std::string& text) {
   std::istringstream in(text);
   YAML::Parser parser(in);

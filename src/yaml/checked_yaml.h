@@ -15,17 +15,14 @@
 
 namespace lvicalib::internal {
 
-/// The most values a YAML file may hold once its aliases are expanded
-/// (see checked_yaml.cc for how it was chosen).
-std::size_t MaxExpandedYamlValues();
-
 /// Checks the first document of `text` (the one YAML::Load reads) without
 /// expanding aliases, in time linear in the text:
 ///  - a map that lists a scalar key twice (yaml-cpp keeps both and answers
 ///    lookups with the first, so the second would be silently ignored);
 ///  - an alias to a value that is not complete yet (`&a [x, *a]`): the value
 ///    would contain itself, and the loaders expect a tree;
-///  - more than MaxExpandedYamlValues() values with aliases expanded.
+///  - more than 100,000 values with aliases expanded (checked_yaml.cc says
+///    how that cap was chosen).
 /// An error reads "path: key 'k' (line 3) appears twice in the same map; ...".
 /// A syntax error throws YAML::ParserException, as YAML::Load does.
 Status CheckYamlKeysAndAliases(const std::string& path, const std::string& text);
