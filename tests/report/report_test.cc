@@ -189,27 +189,21 @@ TEST(ReportData, DamagedFilesAreRefusedWithTheFileAndLine) {
   ASSERT_FALSE(missing.ok());
   EXPECT_NE(missing.status().message().find(dir + "/results.yaml: cannot be opened"), std::string::npos)
       << missing.status().message();
-  WriteText(dir + "/results.yaml", "status: [unclosed\n");
-  auto bad_yaml = ReadReportData(dir);
-  ASSERT_FALSE(bad_yaml.ok());
-  EXPECT_NE(bad_yaml.status().message().find("results.yaml: YAML syntax error at line 2"), std::string::npos)
-      << bad_yaml.status().message();
+  // Each damaged results.yaml below must be refused: "loaded" fails the find.
+  auto refusal = [&](const std::string& text) {
+    WriteText(dir + "/results.yaml", text);
+    auto d = ReadReportData(dir);
+    return d.ok() ? std::string("loaded") : d.status().message();
+  };
+  std::string m = refusal("status: [unclosed\n");
+  EXPECT_NE(m.find("results.yaml: YAML syntax error at line 2"), std::string::npos) << m;
   // The same key and alias check as the configuration files.
-  WriteText(dir + "/results.yaml", "status: ok\nfiltered: &f {mode: joint, again: *f}\n");
-  auto cycle = ReadReportData(dir);
-  ASSERT_FALSE(cycle.ok());
-  EXPECT_NE(cycle.status().message().find("results.yaml: alias '*f' (line 2) is inside the value its anchor"),
-            std::string::npos)
-      << cycle.status().message();
-  WriteText(dir + "/results.yaml", "status: ok\nstatus: failed\nfiltered: {mode: joint}\n");
-  auto twice = ReadReportData(dir);
-  ASSERT_FALSE(twice.ok());
-  EXPECT_NE(twice.status().message().find("results.yaml: key 'status' (line 2) appears twice"), std::string::npos)
-      << twice.status().message();
-  WriteText(dir + "/results.yaml", "status: ok\nother: 1\n");
-  auto foreign = ReadReportData(dir);
-  ASSERT_FALSE(foreign.ok());
-  EXPECT_NE(foreign.status().message().find("not lvicalib's results.yaml"), std::string::npos);
+  m = refusal("status: ok\nfiltered: &f {mode: joint, again: *f}\n");
+  EXPECT_NE(m.find("results.yaml: alias '*f' (line 2) is inside the value its anchor"), std::string::npos) << m;
+  m = refusal("status: ok\nstatus: failed\nfiltered: {mode: joint}\n");
+  EXPECT_NE(m.find("results.yaml: key 'status' (line 2) appears twice"), std::string::npos) << m;
+  m = refusal("status: ok\nother: 1\n");
+  EXPECT_NE(m.find("not lvicalib's results.yaml"), std::string::npos) << m;
   WriteResults(dir);
   WriteText(dir + "/filter_history.csv", "t_s,a\n0.1,2\n0.2,x3\n");
   auto bad_csv = ReadReportData(dir);
